@@ -1,0 +1,62 @@
+#pragma once
+/// @file reference.hpp
+/// Joint-angle references theta_r(t) with their first two derivatives.
+/// cosine: theta_r = a_r cos(omega_r t) (paper Section 5); constant; quintic point-to-point move
+/// (zero velocity and acceleration at both ends). evaluate() is RT-safe.
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace flexarm {
+
+struct ReferenceSample {
+  double r = 0, rd = 0, rdd = 0;
+};
+
+class Reference {
+ public:
+  enum class Type { Cosine, Constant, Quintic };
+  static Reference cosine(double amplitude, double omega) { return Reference(Type::Cosine, amplitude, omega, 0, 0, 0, 1); }
+  static Reference constant(double value) { return Reference(Type::Constant, 0, 0, value, 0, 0, 1); }
+  /// move from `start` to `target` during [t0, t0 + duration]
+  static Reference quintic(double start, double target, double t0, double duration) {
+    if (!(duration > 0)) throw std::invalid_argument("reference.duration must be > 0");
+    return Reference(Type::Quintic, 0, 0, start, target, t0, duration);
+  }
+  Type type() const noexcept { return type_; }
+
+  ReferenceSample evaluate(double t) const noexcept {
+    ReferenceSample s;
+    switch (type_) {
+      case Type::Cosine:
+        s.r = a_ * std::cos(w_ * t);
+        s.rd = -a_ * w_ * std::sin(w_ * t);
+        s.rdd = -a_ * w_ * w_ * std::cos(w_ * t);
+        break;
+      case Type::Constant:
+        s.r = v0_;
+        break;
+      case Type::Quintic: {
+        const double tau = std::min(std::max((t - t0_) / T_, 0.0), 1.0);
+        const double d = v1_ - v0_;
+        const double p = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
+        const double dp = 30 * tau * tau * (1 - 2 * tau + tau * tau);
+        const double ddp = 60 * tau * (1 - 3 * tau + 2 * tau * tau);
+        const bool inside = (t > t0_) && (t < t0_ + T_);
+        s.r = v0_ + d * p;
+        s.rd = inside ? d * dp / T_ : 0.0;
+        s.rdd = inside ? d * ddp / (T_ * T_) : 0.0;
+        break;
+      }
+    }
+    return s;
+  }
+
+ private:
+  Reference(Type t, double a, double w, double v0, double v1, double t0, double T)
+      : type_(t), a_(a), w_(w), v0_(v0), v1_(v1), t0_(t0), T_(T) {}
+  Type type_;
+  double a_, w_, v0_, v1_, t0_, T_;
+};
+
+}  // namespace flexarm

@@ -1,0 +1,38 @@
+#pragma once
+/// @file closed_loop.hpp
+/// The loop of Figure 2 for the foundation: reference -> sensor -> controller -> plant, one
+/// sample period T per iteration (Table 2 at t = nT). With controller.pds.continuous the PDS
+/// law runs inside the plant residual and the loop only samples the outputs.
+#include <functional>
+#include <memory>
+#include "flexarm/control/reference.hpp"
+#include "flexarm/loop/simulation_config.hpp"
+#include "flexarm/operators/spatial_operator.hpp"
+#include "flexarm/plant/plant.hpp"
+
+namespace flexarm {
+
+/// One output row (CSV columns t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy, ...).
+struct SampleRecord {
+  double t = 0, theta = 0, theta_d = 0, theta_r = 0, w_tip = 0, w_tip_d = 0, tau = 0, F_b = 0, energy = 0;
+  double w3_tip = 0, w2_root = 0, input_power = 0;
+};
+
+/// Build the spatial operator named by the config (throws std::invalid_argument naming the key).
+SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool allow_zero_tip_mass = false);
+/// Build the reference of the config.
+Reference make_reference(const ReferenceConfig& cfg);
+
+/// Runs the closed loop of the config. on_sample is called at t = 0 and after every sample
+/// with the record and the plant (for profile output). Throws on bad config or solver failure.
+void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample);
+
+/// Natural frequencies of the arm linearised at rest (gravity does not enter the linear
+/// stiffness at theta = 0, w = 0).
+struct ModeFrequency {
+  double clamped = 0;   ///< hub locked [rad/s]
+  double free_hub = 0;  ///< hub free with inertia I_h [rad/s] (flexible modes; rigid mode omitted)
+};
+std::vector<ModeFrequency> compute_modes(const SimulationConfig& cfg, int count);
+
+}  // namespace flexarm

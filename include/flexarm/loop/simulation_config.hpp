@@ -1,0 +1,63 @@
+#pragma once
+/// @file simulation_config.hpp
+/// Everything a closed-loop run needs, as plain data. Every field has the paper's default;
+/// the YAML loader (io/config_loader.hpp) fills it and validates ranges. Key names in the
+/// comments are the YAML keys (docs/config.md).
+#include <string>
+#include <vector>
+#include "flexarm/model/parameters.hpp"
+#include "flexarm/plant/plant.hpp"
+
+namespace flexarm {
+
+struct DiscretizationConfig {
+  std::string method = "chebyshev";  ///< discretization.method: chebyshev | fd
+  int nodes = 20;                    ///< discretization.nodes: unknown nodes N (grid has N+1 points incl. the clamped root)
+};
+
+struct ReferenceConfig {
+  std::string type = "cosine";  ///< reference.type: cosine | constant | quintic
+  double amplitude = 0.62;      ///< reference.amplitude a_r [rad] (cosine)
+  double omega = 2.827433388230814;  ///< reference.omega omega_r [rad/s] (cosine; 0.9 pi)
+  double value = 0.0;           ///< reference.value [rad] (constant)
+  double start = 0.0;           ///< reference.start theta_0 [rad] (quintic)
+  double target = 0.5;          ///< reference.target theta_1 [rad] (quintic)
+  double t0 = 0.0;              ///< reference.t0 [s] (quintic move start)
+  double duration = 1.0;        ///< reference.duration [s] (quintic move length)
+};
+
+struct PdsConfig {
+  double kp = 50000, kd = 2000, ki = 0;    ///< controller.pds.kp, kd, ki (hub)
+  double kpw = 50000, kdw = 2000, ksw = 5; ///< controller.pds.kpw, kdw, ksw (tip)
+  bool continuous = true;                  ///< controller.pds.continuous: evaluate inside the plant residual
+};
+
+struct InputsConfig {
+  double tau = 0.0;   ///< inputs.tau [N m] (controller.type none)
+  double F_b = 0.0;   ///< inputs.F_b [N]
+  std::string file;   ///< inputs.file: CSV table t,tau,F_b (linear interpolation; held after the last row)
+};
+
+struct DisturbanceConfig {
+  double d1 = 0.0;  ///< disturbance.d1 [N m], added to the hub equation (11)
+  double d2 = 0.0;  ///< disturbance.d2 [m/s^2], added to the tip equation (13)
+};
+
+struct SimulationConfig {
+  Parameters plant;                ///< plant.rho_A, plant.EI, plant.length, plant.tip_mass, plant.hub_inertia, plant.gravity
+  DiscretizationConfig discretization;
+  IntegratorSettings integrator;   ///< integrator.rtol, integrator.atol, integrator.max_order, integrator.max_steps
+  double sampling_period = 1e-3;   ///< sampling.period T [s]
+  double t_end = 5.0;              ///< simulation.t_end [s]
+  int output_every = 1;            ///< simulation.output_every: write every k-th sample
+  int profile_every = 10;          ///< simulation.profile_every: profile CSV decimation (samples)
+  double theta0 = 0.0;             ///< initial.theta [rad]
+  double theta_d0 = 0.0;           ///< initial.theta_d [rad/s]
+  ReferenceConfig reference;
+  std::string controller = "pds";  ///< controller.type: none | pds
+  PdsConfig pds;
+  InputsConfig inputs;
+  DisturbanceConfig disturbance;
+};
+
+}  // namespace flexarm

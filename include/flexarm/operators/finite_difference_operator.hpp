@@ -1,0 +1,78 @@
+#pragma once
+/// @file finite_difference_operator.hpp
+/// Second-order finite differences on a uniform grid, in energy-consistent (lumped-mass) form.
+///
+/// Grid xi_i = i h, h = l / N. Curvature kappa_i = (w_{i+1} - 2 w_i + w_{i-1}) / h^2 at
+/// i = 0..N-1 with the ghost value w_{-1} = w_1 (clamp, w'(0) = 0, second order) and
+/// kappa_N = 0 (w''(l) = 0). The elastic energy is 1/2 EI sum_i q_i kappa_i^2 with trapezoid
+/// weights q, so S = C^T diag(q) C is symmetric positive definite: the clamped spectrum is real
+/// and positive, and the semi-discrete arm is a Lagrangian system (energy is conserved exactly
+/// up to time-integration error). Interior rows are the 5-point w'''' stencil times h; the tip
+/// row gives w'''(l) = (kappa_N - kappa_{N-1}) / h. The tip node carries the trapezoid half-cell
+/// of beam mass rho A h / 2 next to the payload M (the reduced model accounts for it).
+/// Frequencies converge as O(h^2) (tests/test_operators.cpp).
+///
+/// Not real-time: construction allocates.
+#include <cmath>
+#include <stdexcept>
+#include "flexarm/operators/spatial_operator.hpp"
+
+namespace flexarm {
+
+template <typename Scalar = double, int N = Eigen::Dynamic>
+class FiniteDifferenceOperator : public SpatialOperator<Scalar, N> {
+ public:
+  using Base = SpatialOperator<Scalar, N>;
+  static constexpr int kMinNodes = 4;
+  static constexpr int kMaxNodes = 4096;
+
+  explicit FiniteDifferenceOperator(double length, int n = (N == Eigen::Dynamic ? 64 : N)) {
+    if (N != Eigen::Dynamic && n != N) throw std::invalid_argument("FiniteDifferenceOperator: n must equal the compile-time size");
+    if (n < kMinNodes || n > kMaxNodes)
+      throw std::invalid_argument("discretization.nodes must be in [4, 4096] for fd (got " + std::to_string(n) + ")");
+    if (!(length > 0) || !std::isfinite(length)) throw std::invalid_argument("beam length must be > 0");
+    using LD = long double;
+    using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
+    using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
+    SpatialOperator<LD, Eigen::Dynamic> o;
+    o.method = "fd";
+    const LD l = length, h = l / n;
+    o.length = l;
+    o.xi_all = VecLD::LinSpaced(n + 1, 0, l);
+    o.xi_all(n) = l;
+    o.xi = o.xi_all.tail(n);
+    o.weights = VecLD::Constant(n + 1, h);
+    o.weights(0) = o.weights(n) = h / 2;
+    o.mass_weights = o.weights.tail(n);
+    // Nodal values at all nodes from unknowns: P ((n+1) x n), root row zero.
+    MatLD P = MatLD::Zero(n + 1, n);
+    for (int j = 1; j <= n; ++j) P(j, j - 1) = 1;
+    auto val = [&](int i) -> Eigen::Matrix<LD, 1, Eigen::Dynamic> {  // row giving w_i incl. ghosts
+      if (i == -1) return P.row(1);                                   // w_{-1} = w_1
+      if (i == n + 1) return 2 * P.row(n) - P.row(n - 1);             // kappa_N = 0
+      return P.row(i);
+    };
+    MatLD K(n + 1, n);  // curvature at nodes 0..n
+    for (int i = 0; i < n; ++i) K.row(i) = (val(i + 1) - 2 * val(i) + val(i - 1)) / (h * h);
+    K.row(n).setZero();
+    o.stiffness = K.transpose() * o.weights.asDiagonal() * K;
+    o.D[0] = P;
+    o.D[2] = K;
+    MatLD D1(n + 1, n), D3(n + 1, n), D4(n + 1, n);
+    D1.row(0).setZero();  // w'(0) = 0
+    for (int i = 1; i < n; ++i) D1.row(i) = (val(i + 1) - val(i - 1)) / (2 * h);
+    D1.row(n) = (val(n + 1) - val(n - 1)) / (2 * h);
+    for (int i = 1; i < n; ++i) D3.row(i) = (K.row(i + 1) - K.row(i - 1)) / (2 * h);
+    D3.row(0) = (-3 * K.row(0) + 4 * K.row(1) - K.row(2)) / (2 * h);
+    D3.row(n) = (K.row(n) - K.row(n - 1)) / h;  // consistent tip shear (= -S row n)
+    for (int i = 1; i < n; ++i) D4.row(i) = (K.row(i + 1) - 2 * K.row(i) + K.row(i - 1)) / (h * h);
+    D4.row(0) = (2 * K.row(0) - 5 * K.row(1) + 4 * K.row(2) - K.row(3)) / (h * h);
+    D4.row(n) = (2 * K.row(n) - 5 * K.row(n - 1) + 4 * K.row(n - 2) - K.row(n - 3)) / (h * h);
+    o.D[1] = D1;
+    o.D[3] = D3;
+    o.D[4] = D4;
+    static_cast<Base&>(*this) = o.template cast<Scalar, N>();
+  }
+};
+
+}  // namespace flexarm

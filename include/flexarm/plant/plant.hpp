@@ -1,0 +1,125 @@
+#pragma once
+/// @file plant.hpp
+/// The simulated arm: the exact semi-discrete PDE model (beam/beam_dynamics.hpp) integrated by
+/// SUNDIALS IDA (variable-order BDF) with an analytic dense Jacobian.
+///
+/// Block (Drake style)
+///  - inputs : hub torque tau, tip force F_b, disturbances d1, d2 (zero-order hold, set_inputs),
+///             or a ContinuousFeedback law evaluated inside the residual (set_feedback);
+///  - state  : theta, w_1..w_N, thd, v_1..v_N (+ the feedback law's auxiliary states);
+///  - outputs: theta, thd, thdd, w and w_t on the grid, w(l), w_t(l), w'''(l), w''(0),
+///             energy E = T + V (eqs. 5-6) and the input power.
+/// advance(T) integrates one sample period; IDA is re-initialised (with consistent
+/// accelerations computed from the model, not IDACalcIC) only when the held inputs changed.
+/// Not real-time (IDA allocates internally on re-init); intended for simulation.
+#include <Eigen/Dense>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include "flexarm/beam/beam_dynamics.hpp"
+
+namespace flexarm {
+
+/// IDA settings (config keys integrator.*).
+struct IntegratorSettings {
+  double rtol = 1e-8;
+  double atol = 1e-10;
+  int max_order = 5;
+  long max_steps = 200000;  ///< per advance() call
+};
+
+/// Raised when IDA fails; what() gives the simulated time and IDA's cause.
+class IntegrationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Cumulative solver statistics.
+struct IntegratorStats {
+  long steps = 0, residual_evals = 0, jacobian_evals = 0, restarts = 0;
+};
+
+/// A control law evaluated inside the plant's residual (continuous-time feedback).
+/// y is the plant state [theta, w(N), thd, v(N), aux...].
+class ContinuousFeedback {
+ public:
+  virtual ~ContinuousFeedback() = default;
+  /// number of auxiliary states (e.g. the integral of the tracking error)
+  virtual int aux_size() const { return 0; }
+  /// inputs at time t; when dtau/dF are non-null, also their gradients w.r.t. y (length y.size())
+  virtual void inputs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& tau, double& F_b,
+                      double* dtau, double* dF) = 0;
+  /// auxiliary state derivatives z' = f(t, y); gradient rows d f_i / d y into dz (aux_size x y.size()) if non-null
+  virtual void aux_rhs(double /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*y*/, Eigen::Ref<Eigen::VectorXd> /*zdot*/,
+                       Eigen::MatrixXd* /*dz*/) {}
+};
+
+class Plant {
+ public:
+  using Op = SpatialOperator<double>;
+  /// Builds the IDA problem; throws ParameterError / std::invalid_argument on bad settings.
+  Plant(const Model& model, const Op& op, const IntegratorSettings& settings = {});
+  ~Plant();
+  Plant(const Plant&) = delete;
+  Plant& operator=(const Plant&) = delete;
+
+  /// Set the state (beam at rest in the rotating frame if w, v are empty) at time t.
+  void set_state(double t, double theta, double theta_d, const Eigen::VectorXd& w = {}, const Eigen::VectorXd& v = {});
+  /// Zero-order-hold inputs from now on (ignored for tau/F_b while a feedback law is set).
+  void set_inputs(const ArmInputs<double>& u);
+  /// Continuous feedback law (nullptr: use the held inputs). The plant does not own it.
+  void set_feedback(ContinuousFeedback* law);
+  /// Integrate from time() to time() + dt. Throws IntegrationError on failure.
+  void advance(double dt);
+
+  double time() const noexcept { return t_; }
+  double theta() const noexcept { return y_(0); }
+  double theta_d() const noexcept { return y_(n_ + 1); }
+  double theta_dd() const noexcept { return yp_(n_ + 1); }
+  Eigen::Ref<const Eigen::VectorXd> w() const noexcept { return y_.segment(1, n_); }
+  Eigen::Ref<const Eigen::VectorXd> w_t() const noexcept { return y_.segment(n_ + 2, n_); }
+  Eigen::Ref<const Eigen::VectorXd> w_tt() const noexcept { return yp_.segment(n_ + 2, n_); }
+  Eigen::Ref<const Eigen::VectorXd> aux() const noexcept { return y_.tail(naux_); }
+  const Eigen::VectorXd& state() const noexcept { return y_; }
+  double w_tip() const noexcept { return y_(n_); }
+  double w_tip_d() const noexcept { return y_(2 * n_ + 1); }
+  double w_tip_dd() const noexcept { return yp_(2 * n_ + 1); }
+  /// w'''(l): consistent tip shear / EI
+  double w3_tip() const noexcept { return beam_.op().tip_third_derivative(w()); }
+  /// w''(0): consistent root curvature
+  double w2_root() const noexcept { return beam_.op().root_second_derivative(w()); }
+  /// the inputs acting now (held inputs or the feedback law's output)
+  ArmInputs<double> current_inputs() const;
+  double kinetic_energy() const noexcept { return beam_.kinetic_energy(theta_d(), w(), w_t()); }
+  double potential_energy() const { return beam_.potential_energy(theta(), w()); }
+  double energy() const { return kinetic_energy() + potential_energy(); }
+  double input_power() const { return beam_.input_power(theta_d(), w_t(), current_inputs()); }
+  const IntegratorStats& stats() const noexcept { return stats_; }
+  BeamDynamics<double>& beam() noexcept { return beam_; }
+  const BeamDynamics<double>& beam() const noexcept { return beam_; }
+  int dofs() const noexcept { return n_; }
+
+  // IDA callbacks (public for the C trampolines; not part of the user API)
+  int residual(double t, const double* y, const double* yp, double* r);
+  int jacobian(double t, double cj, const double* y, const double* yp, double* J_colmajor);
+
+ private:
+  void consistent_yp();
+  void reinit();
+  ArmInputs<double> inputs_at(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* dtau, double* dF) const;
+  BeamDynamics<double> beam_;
+  IntegratorSettings settings_;
+  int n_ = 0, naux_ = 0, size_ = 0;
+  double t_ = 0;
+  Eigen::VectorXd y_, yp_;
+  ArmInputs<double> held_{};
+  ContinuousFeedback* law_ = nullptr;
+  bool need_reinit_ = true;
+  IntegratorStats stats_;
+  Eigen::VectorXd rw_, grad_tau_, grad_F_;
+  Eigen::MatrixXd Jb_, dz_;
+  struct Ida;
+  std::unique_ptr<Ida> ida_;
+};
+
+}  // namespace flexarm

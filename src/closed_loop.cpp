@@ -1,0 +1,133 @@
+#include "flexarm/loop/closed_loop.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "flexarm/control/pds.hpp"
+#include "flexarm/io/input_table.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
+#include "flexarm/operators/finite_difference_operator.hpp"
+#include "flexarm/sensors/measurement.hpp"
+
+namespace flexarm {
+
+SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool /*allow_zero_tip_mass*/) {
+  const auto& d = cfg.discretization;
+  if (d.method == "chebyshev") return ChebyshevOperator<double>(cfg.plant.length, d.nodes);
+  if (d.method == "fd") return FiniteDifferenceOperator<double>(cfg.plant.length, d.nodes);
+  throw std::invalid_argument("discretization.method must be 'chebyshev' or 'fd' (got '" + d.method + "')");
+}
+
+Reference make_reference(const ReferenceConfig& r) {
+  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega);
+  if (r.type == "constant") return Reference::constant(r.value);
+  if (r.type == "quintic") return Reference::quintic(r.start, r.target, r.t0, r.duration);
+  throw std::invalid_argument("reference.type must be 'cosine', 'constant' or 'quintic' (got '" + r.type + "')");
+}
+
+namespace {
+SampleRecord record(const Plant& p, const Reference& ref) {
+  SampleRecord s;
+  const ArmInputs<double> u = p.current_inputs();
+  s.t = p.time();
+  s.theta = p.theta();
+  s.theta_d = p.theta_d();
+  s.theta_r = ref.evaluate(p.time()).r;
+  s.w_tip = p.w_tip();
+  s.w_tip_d = p.w_tip_d();
+  s.tau = u.tau;
+  s.F_b = u.F_b;
+  s.energy = p.energy();
+  s.w3_tip = p.w3_tip();
+  s.w2_root = p.w2_root();
+  s.input_power = p.input_power();
+  return s;
+}
+}  // namespace
+
+void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample) {
+  const Model model(cfg.plant);
+  const SpatialOperator<double> op = make_operator(cfg);
+  const Reference ref = make_reference(cfg.reference);
+  if (!(cfg.sampling_period > 0)) throw std::invalid_argument("sampling.period must be > 0");
+  if (!(cfg.t_end > 0)) throw std::invalid_argument("simulation.t_end must be > 0");
+  Plant plant(model, op, cfg.integrator);
+  std::unique_ptr<ContinuousPds> cont;
+  PdsController sampled;
+  InputTable table;
+  const bool use_pds = cfg.controller == "pds";
+  if (cfg.controller != "pds" && cfg.controller != "none")
+    throw std::invalid_argument("controller.type must be 'none' or 'pds' (got '" + cfg.controller + "')");
+  if (!use_pds && !cfg.inputs.file.empty()) table = InputTable::read(cfg.inputs.file);
+  if (use_pds && cfg.pds.continuous) {
+    cont = std::make_unique<ContinuousPds>(cfg.pds, ref, plant);
+    plant.set_feedback(cont.get());
+  }
+  if (use_pds) sampled.configure(cfg.pds, cfg.sampling_period);
+  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
+  const long steps = std::max(1L, std::lround(cfg.t_end / cfg.sampling_period));
+  const double T = cfg.sampling_period;
+  ArmInputs<double> u;
+  u.d1 = cfg.disturbance.d1;
+  u.d2 = cfg.disturbance.d2;
+  auto command = [&](double t) {
+    if (use_pds && !cfg.pds.continuous) {
+      const PdsCommand c = sampled.step(ExactSensor::measure(plant), ref.evaluate(t));
+      u.tau = c.tau;
+      u.F_b = c.F_b;
+    } else if (!use_pds) {
+      if (!table.empty()) {
+        table.at(t, u.tau, u.F_b);
+      } else {
+        u.tau = cfg.inputs.tau;
+        u.F_b = cfg.inputs.F_b;
+      }
+    }
+    plant.set_inputs(u);
+  };
+  command(0.0);
+  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
+  on_sample(record(plant, ref), plant);
+  for (long k = 1; k <= steps; ++k) {
+    plant.advance(T);
+    command(plant.time());
+    if (k % std::max(1, cfg.output_every) == 0 || k == steps) on_sample(record(plant, ref), plant);
+  }
+}
+
+std::vector<ModeFrequency> compute_modes(const SimulationConfig& cfg, int count) {
+  const Model model(cfg.plant, /*allow_zero_tip_mass=*/true);
+  const SpatialOperator<double> op = make_operator(cfg);
+  const int n = op.dofs();
+  if (count < 1 || count > n) throw std::invalid_argument("modes --count must be in [1, " + std::to_string(n) + "]");
+  Eigen::VectorXd mu = op.mass_weights * model.rho_A();
+  mu(n - 1) += model.tip_mass();
+  const Eigen::MatrixXd K = model.EI() * op.stiffness;
+  const Eigen::VectorXd muxi = mu.cwiseProduct(op.xi);
+  const double Ihub = model.hub_inertia() + muxi.dot(op.xi);
+  Eigen::MatrixXd Mclamped = mu.asDiagonal();
+  // Hub free: eliminate thdd = -mu xi . vd / (I_h + sum mu xi^2)
+  Eigen::MatrixXd Mfree = Mclamped - muxi * muxi.transpose() / Ihub;
+  auto freqs = [&](const Eigen::MatrixXd& Mm) {
+    // eigenvalues of K^-1 M are 1/omega^2: the small (physical) omegas are computed to full accuracy
+    Eigen::MatrixXd A = K.fullPivLu().solve(Mm);
+    Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+    std::vector<double> om;
+    for (int i = 0; i < n; ++i) {
+      const auto ev = es.eigenvalues()(i);
+      if (ev.real() > 0) om.push_back(1.0 / std::sqrt(ev.real()));
+    }
+    std::sort(om.begin(), om.end());
+    return om;
+  };
+  // M = 0 (Chebyshev): the tip node has no mass, its row is the shear condition w'''(l) = 0;
+  // K^-1 M then has a zero eigenvalue (an infinite frequency), which is skipped.
+  const std::vector<double> c = freqs(Mclamped), f = freqs(Mfree);
+  std::vector<ModeFrequency> out;
+  for (int i = 0; i < count && i < (int)c.size() && i < (int)f.size(); ++i) out.push_back({c[i], f[i]});
+  return out;
+}
+
+}  // namespace flexarm

@@ -1,0 +1,132 @@
+// Spatial operators against independent truth: the clamped beam's characteristic equation,
+// exact polynomial calculus, and the static cantilever.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "analytic.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
+#include "flexarm/operators/finite_difference_operator.hpp"
+
+using namespace flexarm;
+
+namespace {
+// Generalised eigenproblem EI S w = omega^2 diag(mu) w (hub locked). Eigenvalues of
+// (EI S)^-1 diag(mu) are 1/omega^2: the low modes come out to full accuracy.
+Eigen::VectorXcd clamped_spectrum(const SpatialOperator<double>& op, double rhoA, double EI, double M) {
+  Eigen::VectorXd mu = op.mass_weights * rhoA;
+  mu(op.dofs() - 1) += M;
+  Eigen::MatrixXd A = (EI * op.stiffness).fullPivLu().solve(Eigen::MatrixXd(mu.asDiagonal()));
+  Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues();
+  return ev;
+}
+std::vector<double> lowest_frequencies(const SpatialOperator<double>& op, double rhoA, double EI, double M, int k) {
+  const Eigen::VectorXcd ev = clamped_spectrum(op, rhoA, EI, M);
+  std::vector<double> om;
+  for (int i = 0; i < ev.size(); ++i)
+    if (ev(i).real() > 0) om.push_back(1.0 / std::sqrt(ev(i).real()));
+  std::sort(om.begin(), om.end());
+  om.resize(k);
+  return om;
+}
+const double kRhoA = 2.34, kEI = 4.5e3, kL = 1.0;
+}  // namespace
+
+TEST(ChebyshevOperator, ClampedFrequenciesMatchCharacteristicEquation) {
+  for (double mu : {0.0, 0.5, 2.0 / 2.34}) {
+    const double M = mu * kRhoA * kL;
+    const auto ref = truth::clamped_tip_mass_frequencies(kRhoA, kEI, kL, M, 4);
+    ChebyshevOperator<double> op(kL, DiscretizationConfig{}.nodes);  // the default resolution
+    const auto om = lowest_frequencies(op, kRhoA, kEI, M, 4);
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(om[k] / ref[k], 1.0, 1e-8) << "mu=" << mu << " mode " << k + 1;
+  }
+}
+
+TEST(ChebyshevOperator, TextbookRootsForNoTipMass) {
+  const auto r = truth::clamped_tip_mass_roots(0.0, 4);
+  const double book[4] = {1.87510407, 4.69409113, 7.85475744, 10.99554073};
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(r[k], book[k], 1e-7);
+}
+
+TEST(SpatialOperators, ClampedSpectrumIsRealAndPositiveForAllSizes) {
+  for (int n = 8; n <= 48; ++n) {
+    for (int method = 0; method < 2; ++method) {
+      SpatialOperator<double> op = method == 0 ? SpatialOperator<double>(ChebyshevOperator<double>(kL, n))
+                                               : SpatialOperator<double>(FiniteDifferenceOperator<double>(kL, n));
+      const Eigen::VectorXcd ev = clamped_spectrum(op, kRhoA, kEI, 2.0);
+      for (int i = 0; i < ev.size(); ++i) {
+        EXPECT_GT(ev(i).real(), 0.0) << op.method << " N=" << n;
+        EXPECT_LE(std::abs(ev(i).imag()), 1e-12 * std::abs(ev(i))) << op.method << " N=" << n << " eigenvalue " << ev(i);
+      }
+    }
+  }
+}
+
+TEST(FiniteDifferenceOperator, FrequenciesConvergeAtSecondOrder) {
+  const double M = 2.0;
+  const auto ref = truth::clamped_tip_mass_frequencies(kRhoA, kEI, kL, M, 4);
+  std::vector<std::vector<double>> err;
+  for (int n : {32, 64, 128}) {
+    FiniteDifferenceOperator<double> op(kL, n);
+    const auto om = lowest_frequencies(op, kRhoA, kEI, M, 4);
+    std::vector<double> e;
+    for (int k = 0; k < 4; ++k) e.push_back(std::abs(om[k] / ref[k] - 1));
+    err.push_back(e);
+  }
+  for (int k = 0; k < 4; ++k) {
+    for (int r = 0; r + 1 < 3; ++r) {
+      const double order = std::log2(err[r][k] / err[r + 1][k]);
+      EXPECT_NEAR(order, 2.0, 0.1) << "mode " << k + 1;
+    }
+  }
+  EXPECT_LT(err[2][0], 3e-5);
+}
+
+TEST(ChebyshevOperator, ExactCalculusOnAdmissiblePolynomials) {
+  // w = xi^2 (xi - a)(...) chosen to satisfy w(0) = w'(0) = 0 and w''(l) = 0:
+  // w = xi^4 - 4 l xi^3 + 6 l^2 xi^2 (w'' = 12 (xi - l)^2 ... ) -> w''(l) = 0. Degree 4 <= N + 2.
+  const double l = 1.3;
+  ChebyshevOperator<double> op(l, 12);
+  Eigen::VectorXd w(op.dofs());
+  for (int j = 0; j < op.dofs(); ++j) {
+    const double x = op.xi(j);
+    w(j) = x * x * x * x - 4 * l * x * x * x + 6 * l * l * x * x;
+  }
+  for (int j = 0; j < op.nodes(); ++j) {
+    const double x = op.xi_all(j);
+    EXPECT_NEAR((op.D[1] * w)(j), 4 * x * x * x - 12 * l * x * x + 12 * l * l * x, 1e-9);
+    EXPECT_NEAR((op.D[2] * w)(j), 12 * (x - l) * (x - l), 1e-8);
+    EXPECT_NEAR((op.D[3] * w)(j), 24 * (x - l), 1e-7);
+    EXPECT_NEAR((op.D[4] * w)(j), 24.0, 1e-5);
+  }
+  EXPECT_NEAR(op.tip_third_derivative(w), 0.0, 1e-7);
+  EXPECT_NEAR(op.root_second_derivative(w), 12 * l * l, 1e-7);
+  // quadrature: model rule exact to degree N-1, Clenshaw-Curtis to degree N
+  Eigen::VectorXd f(op.nodes()), g(op.nodes());
+  for (int j = 0; j < op.nodes(); ++j) {
+    f(j) = std::pow(op.xi_all(j), 11);
+    g(j) = std::pow(op.xi_all(j), 12);
+  }
+  EXPECT_NEAR(op.weights.dot(f), std::pow(l, 12) / 12, 1e-12 * std::pow(l, 12));
+  EXPECT_NEAR(op.clenshaw_curtis_weights().dot(g), std::pow(l, 13) / 13, 1e-12 * std::pow(l, 13));
+  EXPECT_EQ(op.weights(op.nodes() - 1), 0.0);
+  for (int j = 1; j < op.nodes() - 1; ++j) EXPECT_GT(op.weights(j), 0.0);
+}
+
+TEST(SpatialOperators, StaticTipLoadMatchesCantilever) {
+  // Hub locked, no gravity: EI S w = F e_N  ->  w(l) = F l^3 / (3 EI), w'''(l) = -F / EI.
+  const double F = 37.0, l = 1.0;
+  for (int method = 0; method < 2; ++method) {
+    SpatialOperator<double> op = method == 0 ? SpatialOperator<double>(ChebyshevOperator<double>(l, 16))
+                                             : SpatialOperator<double>(FiniteDifferenceOperator<double>(l, 64));
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(op.dofs());
+    rhs(op.dofs() - 1) = F;
+    const Eigen::VectorXd w = (kEI * op.stiffness).fullPivLu().solve(rhs);
+    const double exact = F * l * l * l / (3 * kEI);
+    // the cubic cantilever lies in both discrete spaces: exact for Chebyshev and FD alike
+    EXPECT_NEAR(w(op.dofs() - 1) / exact, 1.0, method == 0 ? 1e-10 : 1e-10) << op.method;
+    EXPECT_NEAR(op.tip_third_derivative(w) * kEI / F, -1.0, 1e-9) << op.method;
+  }
+}
