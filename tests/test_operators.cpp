@@ -118,15 +118,22 @@ TEST(ChebyshevOperator, ExactCalculusOnAdmissiblePolynomials) {
 TEST(SpatialOperators, StaticTipLoadMatchesCantilever) {
   // Hub locked, no gravity: EI S w = F e_N  ->  w(l) = F l^3 / (3 EI), w'''(l) = -F / EI.
   const double F = 37.0, l = 1.0;
-  for (int method = 0; method < 2; ++method) {
-    SpatialOperator<double> op = method == 0 ? SpatialOperator<double>(ChebyshevOperator<double>(l, 16))
-                                             : SpatialOperator<double>(FiniteDifferenceOperator<double>(l, 64));
+  const double exact = F * l * l * l / (3 * kEI);
+  auto tip = [&](const SpatialOperator<double>& op, double* w3) {
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(op.dofs());
     rhs(op.dofs() - 1) = F;
     const Eigen::VectorXd w = (kEI * op.stiffness).fullPivLu().solve(rhs);
-    const double exact = F * l * l * l / (3 * kEI);
-    // the cubic cantilever lies in both discrete spaces: exact for Chebyshev and FD alike
-    EXPECT_NEAR(w(op.dofs() - 1) / exact, 1.0, method == 0 ? 1e-10 : 1e-10) << op.method;
-    EXPECT_NEAR(op.tip_third_derivative(w) * kEI / F, -1.0, 1e-9) << op.method;
-  }
+    if (w3) *w3 = op.tip_third_derivative(w);
+    return w(op.dofs() - 1);
+  };
+  // The cubic cantilever lies in the Chebyshev space: exact to round-off.
+  double w3 = 0;
+  EXPECT_NEAR(tip(ChebyshevOperator<double>(l, 20), &w3) / exact, 1.0, 1e-10);
+  EXPECT_NEAR(w3 * kEI / F, -1.0, 1e-9);
+  // FD: second order (the ghost-node clamp is O(h^2)); the consistent tip shear is exact.
+  const double e32 = tip(FiniteDifferenceOperator<double>(l, 32), &w3) / exact - 1;
+  EXPECT_NEAR(w3 * kEI / F, -1.0, 1e-9);
+  const double e64 = tip(FiniteDifferenceOperator<double>(l, 64), nullptr) / exact - 1;
+  EXPECT_LT(std::abs(e64), 2e-4);
+  EXPECT_NEAR(std::log2(e32 / e64), 2.0, 0.05);
 }
