@@ -126,9 +126,9 @@ TEST(SpatialOperators, StaticTipLoadMatchesCantilever) {
     if (w3) *w3 = op.tip_third_derivative(w);
     return w(op.dofs() - 1);
   };
-  // The cubic cantilever lies in the Chebyshev space: exact to round-off.
+  // The cubic cantilever lies in the Chebyshev space: exact up to the round-off of cond(S).
   double w3 = 0;
-  EXPECT_NEAR(tip(ChebyshevOperator<double>(l, 20), &w3) / exact, 1.0, 1e-10);
+  EXPECT_NEAR(tip(ChebyshevOperator<double>(l, 20), &w3) / exact, 1.0, 5e-9);  // cond(S) ~ N^8
   EXPECT_NEAR(w3 * kEI / F, -1.0, 1e-9);
   // FD: second order (the ghost-node clamp is O(h^2)); the consistent tip shear is exact.
   const double e32 = tip(FiniteDifferenceOperator<double>(l, 32), &w3) / exact - 1;
