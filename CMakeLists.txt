@@ -1,24 +1,178 @@
 cmake_minimum_required(VERSION 3.25)
-project(flexarm VERSION 0.1.0 LANGUAGES CXX)
+project(flexarm VERSION 0.1.0
+        DESCRIPTION "Simulation of a single-link flexible manipulator (beam PDE plant, boundary control)"
+        LANGUAGES CXX)
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  set_property(CACHE CMAKE_BUILD_TYPE PROPERTY STRINGS Debug Release RelWithDebInfo MinSizeRel)
 endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(FLEXARM_BUILD_TESTS "Build the flexarm unit tests" ON)
+option(FLEXARM_BUILD_APPS "Build the flexarm-sim command line tool" ON)
+option(FLEXARM_BUILD_BENCH "Build the benchmarks (if bench/*.cpp exist)" ON)
+
+# ---------------------------------------------------------------------------------------------
+# Dependencies (Debian 12 packages, see Makefile `deps`)
+# ---------------------------------------------------------------------------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS REQUIRED)
-find_package(yaml-cpp REQUIRED)
-find_package(CLI11 QUIET)
-find_package(GTest REQUIRED)
-file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS src/*.cpp)
-add_library(flexarm ${FLEXARM_SOURCES})
+find_package(SUNDIALS REQUIRED)                 # SUNDIALS::ida_shared, ...
+find_package(yaml-cpp REQUIRED)                 # target yaml-cpp
+find_package(CLI11 CONFIG QUIET PATHS /usr/share/cmake/CLI11)   # CLI11::CLI11
+# Ceres is not used yet; its config prints many STATUS lines even with QUIET.
+set(_flexarm_log_level "${CMAKE_MESSAGE_LOG_LEVEL}")
+set(CMAKE_MESSAGE_LOG_LEVEL WARNING)
+find_package(Ceres QUIET)
+set(CMAKE_MESSAGE_LOG_LEVEL "${_flexarm_log_level}")
+unset(_flexarm_log_level)
+if(FLEXARM_BUILD_TESTS)
+  find_package(GTest REQUIRED)                  # GTest::gtest_main
+endif()
+if(FLEXARM_BUILD_BENCH)
+  find_package(benchmark QUIET)                 # benchmark::benchmark
+endif()
+
+# Strict warnings on our own targets only (not -Werror).
+set(FLEXARM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
+
+# ---------------------------------------------------------------------------------------------
+# Library
+# ---------------------------------------------------------------------------------------------
+file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE FLEXARM_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/flexarm/*.hpp)
+add_library(flexarm ${FLEXARM_SOURCES} ${FLEXARM_HEADERS})
 add_library(flexarm::flexarm ALIAS flexarm)
-target_include_directories(flexarm PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(flexarm PUBLIC Eigen3::Eigen SUNDIALS::ida_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared SUNDIALS::sunmatrixdense_shared PRIVATE yaml-cpp)
-target_compile_options(flexarm PRIVATE -Wall -Wextra -Wpedantic)
-enable_testing()
-file(GLOB FLEXARM_TESTS CONFIGURE_DEPENDS tests/test_*.cpp)
-add_executable(flexarm_tests ${FLEXARM_TESTS})
-target_link_libraries(flexarm_tests PRIVATE flexarm GTest::gtest_main)
-include(GoogleTest)
-gtest_discover_tests(flexarm_tests DISCOVERY_TIMEOUT 60)
+set_target_properties(flexarm PROPERTIES
+  EXPORT_NAME flexarm
+  POSITION_INDEPENDENT_CODE ON
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR})
+target_compile_features(flexarm PUBLIC cxx_std_17)
+target_include_directories(flexarm PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(flexarm
+  PUBLIC
+    Eigen3::Eigen
+    SUNDIALS::ida_shared
+    SUNDIALS::nvecserial_shared
+    SUNDIALS::sunlinsoldense_shared
+    SUNDIALS::sunmatrixdense_shared
+  PRIVATE
+    yaml-cpp)
+target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
+
+# ---------------------------------------------------------------------------------------------
+# Command line tool: build/flexarm-sim
+# ---------------------------------------------------------------------------------------------
+file(GLOB FLEXARM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/flexarm-sim/*.cpp)
+if(FLEXARM_BUILD_APPS AND FLEXARM_SIM_SOURCES)
+  if(NOT TARGET CLI11::CLI11)
+    message(FATAL_ERROR "flexarm-sim needs CLI11 (Debian: libcli11-dev); run `make deps`.")
+  endif()
+  add_executable(flexarm-sim ${FLEXARM_SIM_SOURCES})
+  target_link_libraries(flexarm-sim PRIVATE flexarm CLI11::CLI11 yaml-cpp)
+  target_compile_definitions(flexarm-sim PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")
+  target_compile_options(flexarm-sim PRIVATE ${FLEXARM_WARNINGS})
+  set_target_properties(flexarm-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+elseif(FLEXARM_BUILD_APPS)
+  message(STATUS "flexarm: no apps/flexarm-sim/*.cpp yet, skipping the flexarm-sim target")
+endif()
+
+# ---------------------------------------------------------------------------------------------
+# Benchmarks
+# ---------------------------------------------------------------------------------------------
+file(GLOB FLEXARM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+if(FLEXARM_BUILD_BENCH AND FLEXARM_BENCH_SOURCES)
+  add_executable(flexarm-bench-sim ${FLEXARM_BENCH_SOURCES})
+  target_link_libraries(flexarm-bench-sim PRIVATE flexarm yaml-cpp)
+  if(TARGET benchmark::benchmark)
+    target_link_libraries(flexarm-bench-sim PRIVATE benchmark::benchmark)
+  endif()
+  target_compile_options(flexarm-bench-sim PRIVATE ${FLEXARM_WARNINGS})
+  set_target_properties(flexarm-bench-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()
+
+# ---------------------------------------------------------------------------------------------
+# Install + package config: find_package(flexarm) -> flexarm::flexarm
+# ---------------------------------------------------------------------------------------------
+set(FLEXARM_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/flexarm)
+install(TARGETS flexarm EXPORT flexarmTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+if(TARGET flexarm-sim)
+  install(TARGETS flexarm-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(EXPORT flexarmTargets
+  FILE flexarmTargets.cmake
+  NAMESPACE flexarm::
+  DESTINATION ${FLEXARM_CMAKE_INSTALL_DIR})
+
+get_target_property(FLEXARM_LIBRARY_TYPE flexarm TYPE)
+configure_package_config_file(
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmake/flexarmConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/flexarmConfig.cmake
+  INSTALL_DESTINATION ${FLEXARM_CMAKE_INSTALL_DIR})
+write_basic_package_version_file(
+  ${CMAKE_CURRENT_BINARY_DIR}/flexarmConfigVersion.cmake
+  VERSION ${PROJECT_VERSION}
+  COMPATIBILITY SameMinorVersion)   # 0.x: minor bumps may break the API
+install(FILES
+  ${CMAKE_CURRENT_BINARY_DIR}/flexarmConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/flexarmConfigVersion.cmake
+  DESTINATION ${FLEXARM_CMAKE_INSTALL_DIR})
+
+# ---------------------------------------------------------------------------------------------
+# Tests: label `unit` (default run, `make test`) and `long` (`make test-long`)
+# ---------------------------------------------------------------------------------------------
+if(FLEXARM_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+
+  file(GLOB FLEXARM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
+  if(FLEXARM_TEST_SOURCES)
+    add_executable(flexarm_tests ${FLEXARM_TEST_SOURCES})
+    target_link_libraries(flexarm_tests PRIVATE flexarm yaml-cpp GTest::gtest_main)
+    target_compile_options(flexarm_tests PRIVATE ${FLEXARM_WARNINGS})
+    target_compile_definitions(flexarm_tests PRIVATE FLEXARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    if(TARGET flexarm-sim)
+      target_compile_definitions(flexarm_tests PRIVATE FLEXARM_SIM_PATH="$<TARGET_FILE:flexarm-sim>")
+      add_dependencies(flexarm_tests flexarm-sim)
+    endif()
+
+    # A test is "long" when its suite or its own name starts with `Long`
+    # (also under a parameterised-instantiation prefix, e.g. Inst/LongSuite.Case/0).
+    set(FLEXARM_LONG_FILTER "Long*:*/Long*:*.Long*")
+    gtest_discover_tests(flexarm_tests
+      TEST_FILTER "-${FLEXARM_LONG_FILTER}"
+      DISCOVERY_TIMEOUT 120
+      PROPERTIES LABELS unit)
+    gtest_discover_tests(flexarm_tests
+      TEST_FILTER "${FLEXARM_LONG_FILTER}"
+      DISCOVERY_TIMEOUT 120
+      PROPERTIES LABELS long)
+  endif()
+
+  # Install this build into a temporary prefix and build/run examples/embed against it.
+  add_test(NAME install_and_consume
+    COMMAND ${CMAKE_COMMAND}
+      -DFLEXARM_BUILD_DIR=${CMAKE_BINARY_DIR}
+      -DFLEXARM_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+      -DFLEXARM_WORK_DIR=${CMAKE_BINARY_DIR}/install_and_consume
+      -DFLEXARM_CONFIG=$<CONFIG>
+      -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_install.cmake)
+  set_tests_properties(install_and_consume PROPERTIES LABELS unit TIMEOUT 120)
+endif()

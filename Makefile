@@ -1,0 +1,81 @@
+# flexarm -- convenience targets for a Debian 12 machine.
+#
+#   make demo       install missing packages, build, run configs/default.yaml (+ plot)
+#   make test       install missing packages, build, run the unit tests (ctest label `unit`)
+#   make test-long  build, run the long tests (ctest label `long`)
+#   make deps       only install missing Debian packages
+#   make build      deps + configure + build into ./build
+#   make clean      remove ./build and ./out
+
+SHELL      := /bin/bash
+BUILD_DIR  ?= build
+BUILD_TYPE ?= Release
+JOBS       ?= 2
+PYTHON     ?= /usr/bin/python3
+DEMO_CONFIG ?= configs/default.yaml
+
+DEB_PACKAGES := libeigen3-dev libsundials-dev libceres-dev libcli11-dev libyaml-cpp-dev \
+                libgtest-dev libbenchmark-dev cmake g++ make python3-numpy python3-matplotlib
+
+export DEBIAN_FRONTEND := noninteractive
+
+.PHONY: all deps build test test-long demo clean
+
+all: build
+
+deps:
+	@missing=""; \
+	for p in $(DEB_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' "$$p" 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -z "$$missing" ]; then \
+	  echo "deps: all required Debian packages are installed"; \
+	  exit 0; \
+	fi; \
+	echo "deps: missing Debian packages:$$missing"; \
+	if [ "$$(id -u)" -eq 0 ]; then \
+	  apt-get update && apt-get install -y --no-install-recommends $$missing; \
+	elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then \
+	  sudo env DEBIAN_FRONTEND=noninteractive apt-get update && \
+	  sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
+	else \
+	  echo "deps: not root and no password-less sudo; please run as root:"; \
+	  echo "  apt-get update && apt-get install -y --no-install-recommends$$missing"; \
+	  exit 1; \
+	fi
+
+build: deps
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
+	cmake --build $(BUILD_DIR) -j$(JOBS)
+
+test: build
+	@if ctest --test-dir $(BUILD_DIR) --output-on-failure -L unit -j$(JOBS); then \
+	  echo "==> make test: PASSED (all ctest tests labelled 'unit'; long tests: make test-long)"; \
+	else \
+	  echo "==> make test: FAILED (see the ctest output above)"; exit 1; \
+	fi
+
+test-long: build
+	@if ctest --test-dir $(BUILD_DIR) --output-on-failure -L long -j$(JOBS); then \
+	  echo "==> make test-long: PASSED (all ctest tests labelled 'long')"; \
+	else \
+	  echo "==> make test-long: FAILED (see the ctest output above)"; exit 1; \
+	fi
+
+demo: build
+	@test -x $(BUILD_DIR)/flexarm-sim || { echo "demo: $(BUILD_DIR)/flexarm-sim was not built (apps/flexarm-sim missing?)"; exit 1; }
+	@test -f $(DEMO_CONFIG) || { echo "demo: $(DEMO_CONFIG) not found"; exit 1; }
+	mkdir -p out
+	./$(BUILD_DIR)/flexarm-sim run $(DEMO_CONFIG) -o out/nominal.csv --profile out/nominal_profile.csv
+	@if [ ! -f tools/plot_run.py ]; then \
+	  echo "demo: tools/plot_run.py not found, skipping the plot"; \
+	elif [ -x $(PYTHON) ] && $(PYTHON) -c 'import numpy, matplotlib' >/dev/null 2>&1; then \
+	  echo "$(PYTHON) tools/plot_run.py out/nominal.csv -o out/nominal.png"; \
+	  $(PYTHON) tools/plot_run.py out/nominal.csv -o out/nominal.png; \
+	else \
+	  echo "demo: $(PYTHON) with numpy + matplotlib not available, skipping the plot"; \
+	fi
+	@echo "==> make demo: wrote out/nominal.csv, out/nominal_profile.csv$$( [ -f out/nominal.png ] && echo ', out/nominal.png')"
+
+clean:
+	rm -rf $(BUILD_DIR) out
