@@ -144,7 +144,26 @@ void Plant::reinit() {
     if (!I.mem) throw IntegrationError("IDACreate failed");
     check_flag(IDAInit(I.mem, res_trampoline, t_, I.y, I.yp), "IDAInit");
     check_flag(IDASetUserData(I.mem, this), "IDASetUserData");
-    check_flag(IDASStolerances(I.mem, settings_.rtol, settings_.atol), "IDASStolerances");
+    {
+      N_Vector av = N_VNew_Serial(size_, I.ctx);
+      double* a = N_VGetArrayPointer(av);
+      for (int i = 0; i < size_; ++i) a[i] = settings_.atol;
+      for (int j = 0; j < n_; ++j) a[n_ + 2 + j] = settings_.atol * settings_.velocity_atol_scale;
+      const int fl = IDASVtolerances(I.mem, settings_.rtol, av);
+      N_VDestroy(av);
+      check_flag(fl, "IDASVtolerances");
+    }
+    if (settings_.error_test_positions_only) {
+      // Mark the rates as excluded from the local error test (IDASetId + IDASetSuppressAlg).
+      N_Vector id = N_VNew_Serial(size_, I.ctx);
+      double* a = N_VGetArrayPointer(id);
+      for (int i = 0; i < size_; ++i) a[i] = 1.0;
+      for (int i = n_ + 1; i < 2 * n_ + 2; ++i) a[i] = 0.0;
+      int fl = IDASetId(I.mem, id);
+      N_VDestroy(id);
+      check_flag(fl, "IDASetId");
+      check_flag(IDASetSuppressAlg(I.mem, SUNTRUE), "IDASetSuppressAlg");
+    }
     I.A = SUNDenseMatrix(size_, size_, I.ctx);
     I.LS = SUNLinSol_Dense(I.y, I.A, I.ctx);
     if (!I.A || !I.LS) throw IntegrationError("dense linear solver creation failed");
@@ -165,7 +184,9 @@ void Plant::advance(double dt) {
   if (need_reinit_ || !ida_->initialised) reinit();
   Ida& I = *ida_;
   const double tout = t_ + dt;
-  check_flag(IDASetStopTime(I.mem, tout), "IDASetStopTime");  // re-armed every sample
+  // Held (sampled) inputs may change at tout: stop exactly there (re-armed every sample).
+  // A continuous feedback law has no jumps: IDA steps freely and interpolates the output.
+  if (!law_) check_flag(IDASetStopTime(I.mem, tout), "IDASetStopTime");
   double tret = t_;
   long nst0 = 0, nre0 = 0, nje0 = 0;
   IDAGetNumSteps(I.mem, &nst0);
@@ -177,6 +198,7 @@ void Plant::advance(double dt) {
     if (flag < 0) break;
     if (flag == IDA_TSTOP_RETURN) break;
   }
+  if (flag >= 0 && law_) tret = tout;  // IDA_NORMAL returned the interpolated y(tout)
   long nst = 0, nre = 0, nje = 0;
   IDAGetNumSteps(I.mem, &nst);
   IDAGetNumResEvals(I.mem, &nre);
@@ -193,6 +215,7 @@ void Plant::advance(double dt) {
     throw IntegrationError(os.str());
   }
   t_ = tout;
+  if (y_.allFinite()) consistent_yp();  // outputs: the model's accelerations at y(tout), not IDA's interpolant
   if (!y_.allFinite()) {
     std::ostringstream os;
     os << "plant state became non-finite at t = " << t_ << " s";

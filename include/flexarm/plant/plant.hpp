@@ -24,8 +24,15 @@ namespace flexarm {
 struct IntegratorSettings {
   double rtol = 1e-8;
   double atol = 1e-10;
-  int max_order = 5;
+  int max_order = 2;  // BDF <= 2 is A-stable: undamped high modes stay bounded (notes section 6)
   long max_steps = 200000;  ///< per advance() call
+  /// absolute tolerance of the nodal velocities = atol * velocity_atol_scale [1/s]
+  double velocity_atol_scale = 1.0;
+  /// Local error test on the positions (theta, w) only ("positions"), or on every state
+  /// ("all"). Position-only control, as in multibody DAE codes, lets BDF take steps longer
+  /// than the period of unresolved, undamped high beam modes and damp them numerically,
+  /// while the positions (and through them the velocities) stay accurate.
+  bool error_test_positions_only = true;
 };
 
 /// Raised when IDA fails; what() gives the simulated time and IDA's cause.

@@ -1,0 +1,83 @@
+// The PDS baseline: continuous-time stability, the sampled-law instability predicted by the
+// linear analysis (notes section 7), and the nonlinear closed loop showing both.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "flexarm/control/pds.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/linear_analysis.hpp"
+
+using namespace flexarm;
+
+TEST(PdsLinearAnalysis, ContinuousStableSampledUnstableAboveTenMicroseconds) {
+  SimulationConfig cfg;
+  const Model model(cfg.plant);
+  const LinearArm lin = linearize_at_rest(model, make_operator(cfg));
+  const double abscissa = pds_continuous_abscissa(lin, cfg.pds);
+  const double r1ms = pds_sampled_spectral_radius(lin, cfg.pds, 1e-3);
+  const double r100us = pds_sampled_spectral_radius(lin, cfg.pds, 1e-4);
+  const double r5us = pds_sampled_spectral_radius(lin, cfg.pds, 5e-6);
+  // bisection for the stability limit
+  double lo = 1e-6, hi = 1e-4;
+  for (int i = 0; i < 40; ++i) {
+    const double m = std::sqrt(lo * hi);
+    (pds_sampled_spectral_radius(lin, cfg.pds, m) <= 1.0 + 1e-6 ? lo : hi) = m;  // undamped beam modes sit on |z| = 1
+  }
+  std::printf("PDS: continuous abscissa %.3e 1/s; rho(1 ms) = %.2f, rho(100 us) = %.2f, rho(5 us) = %.4f; limit T* = %.3e s\n",
+              abscissa, r1ms, r100us, r5us, lo);
+  EXPECT_LT(abscissa, 0.0);
+  EXPECT_GT(r1ms, 10.0);
+  EXPECT_GT(r100us, 2.0);
+  EXPECT_LE(r5us, 1.0 + 1e-6);
+  EXPECT_GT(lo, 5e-6);
+  EXPECT_LT(lo, 2e-5);
+}
+
+TEST(PdsClosedLoop, ContinuousModeStaysBoundedOverTenSeconds) {
+  SimulationConfig cfg;  // paper gains and reference, continuous PDS
+  cfg.t_end = 10.0;
+  double max_e_late = 0, max_tau = 0, max_F = 0, max_w = 0, max_w_late = 0;
+  long rows = 0;
+  run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+    ++rows;
+    max_tau = std::max(max_tau, std::abs(r.tau));
+    max_F = std::max(max_F, std::abs(r.F_b));
+    max_w = std::max(max_w, std::abs(r.w_tip));
+    if (r.t >= 3.0) {
+      max_e_late = std::max(max_e_late, std::abs(r.theta - r.theta_r));
+      max_w_late = std::max(max_w_late, std::abs(r.w_tip));
+    }
+    ASSERT_TRUE(std::isfinite(r.theta) && std::isfinite(r.w_tip));
+  });
+  std::printf("PDS continuous, 10 s: max|e| on [3,10] s = %.3e rad, max|w(l)| = %.3e m (on [3,10] s: %.3e), max|tau| = %.1f N m, max|F_b| = %.1f N\n",
+              max_e_late, max_w, max_w_late, max_tau, max_F);
+  EXPECT_EQ(rows, 10001);
+  EXPECT_LT(max_e_late, 1e-2);   // tracks the 0.62 rad cosine
+  EXPECT_LT(max_w_late, 1e-2);   // tip deflection stays small
+  EXPECT_NEAR(max_tau, 50000 * 0.62, 1.0);  // the initial kick kp * |theta_r(0) - theta(0)|
+}
+
+TEST(PdsClosedLoop, SampledAtOneMillisecondDiverges) {
+  // rho = 80 per sample: within ten samples the commands grow far beyond the initial kick of
+  // kp * 0.62 = 31 kN m and the tip deflection leaves the beam model's range (|w(l)| > 0.1 l),
+  // where the continuous loop keeps |w(l)| below 2 cm.
+  SimulationConfig cfg;
+  cfg.pds.continuous = false;
+  cfg.sampling_period = 1e-3;
+  cfg.t_end = 0.01;
+  double max_tau = 0, max_w = 0;
+  bool failed = false;
+  try {
+    run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+      max_tau = std::max(max_tau, std::abs(r.tau));
+      max_w = std::max(max_w, std::abs(r.w_tip));
+    });
+  } catch (const std::exception& e) {
+    failed = true;
+    std::printf("sampled PDS at 1 ms: integration stopped: %s\n", e.what());
+  }
+  std::printf("sampled PDS at 1 ms, 10 ms: max|tau| = %.3e N m, max|w(l)| = %.3e m (failed = %d)\n", max_tau, max_w, failed);
+  EXPECT_TRUE(failed || (max_tau > 10 * 31000.0 && max_w > 0.1 * cfg.plant.length));
+}
