@@ -1,0 +1,178 @@
+// flexarm-sim: command line front end of the flexarm library (docs/config.md).
+//
+//   flexarm-sim run CONFIG.yaml -o OUT.csv [--set key=value]... [--profile FILE.csv]
+//   flexarm-sim modes CONFIG.yaml [--count K] [-o FILE.csv] [--set key=value]...
+//   flexarm-sim --version | --help
+//
+// Exit codes: 0 success, 1 command line error, 2 configuration error, 3 run-time error
+// (integration failure, I/O). On failure no output file is created (CsvWriter writes to
+// <file>.tmp and renames only after the run completed).
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/io/csv_writer.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/model/parameters.hpp"
+#include "flexarm/plant/plant.hpp"
+
+#ifndef FLEXARM_VERSION
+#define FLEXARM_VERSION "0.1.0"
+#endif
+
+namespace {
+
+constexpr int kExitUsage = 1;
+constexpr int kExitConfig = 2;
+constexpr int kExitRuntime = 3;
+
+struct RunOptions {
+  std::string config, output, profile;
+  std::vector<std::string> overrides;
+};
+
+struct ModesOptions {
+  std::string config, output;
+  int count = 6;
+  std::vector<std::string> overrides;
+};
+
+const std::vector<std::string> kSampleHeader = {"t",   "theta", "theta_d", "theta_r", "w_tip",   "w_tip_d",
+                                                "tau", "F_b",   "energy",  "w3_tip",  "w2_root", "input_power"};
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+int cmd_run(const RunOptions& o) {
+  const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
+  // open the outputs before the (possibly long) run, so that a bad path fails at once
+  flexarm::CsvWriter out(o.output, kSampleHeader);
+  std::unique_ptr<flexarm::CsvWriter> profile;
+  if (!o.profile.empty()) profile = std::make_unique<flexarm::CsvWriter>(o.profile, std::vector<std::string>{"t", "xi", "w"});
+
+  long calls = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  double t_last = 0;
+  flexarm::run_closed_loop(cfg, [&](const flexarm::SampleRecord& s, const flexarm::Plant& plant) {
+    out.row({s.t, s.theta, s.theta_d, s.theta_r, s.w_tip, s.w_tip_d, s.tau, s.F_b, s.energy, s.w3_tip, s.w2_root,
+             s.input_power});
+    t_last = s.t;
+    if (profile && calls % cfg.profile_every == 0) {
+      const auto& xi = plant.beam().op().xi_all;
+      const auto w = plant.w();
+      // xi_all[0] = 0 is the clamped root (w = 0, not an unknown), xi_all[j] carries w[j-1]
+      for (Eigen::Index j = 0; j < xi.size(); ++j) profile->row({s.t, xi(j), j == 0 ? 0.0 : w(j - 1)});
+    }
+    ++calls;
+  });
+  out.commit();
+  if (profile) profile->commit();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  std::cout << "flexarm-sim: wrote " << out.rows() << " rows to " << o.output;
+  if (profile) std::cout << " and " << profile->rows() << " profile rows to " << o.profile;
+  std::cout << " (simulated " << fmt("%.6g", t_last) << " s in " << fmt("%.3f", wall) << " s wall time)\n";
+  return 0;
+}
+
+int cmd_modes(const ModesOptions& o) {
+  const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
+  const std::vector<flexarm::ModeFrequency> modes = flexarm::compute_modes(cfg, o.count);
+  std::unique_ptr<flexarm::CsvWriter> csv;
+  if (!o.output.empty())
+    csv = std::make_unique<flexarm::CsvWriter>(o.output, std::vector<std::string>{"mode", "clamped_rad_s", "free_hub_rad_s"});
+  const double two_pi = 6.283185307179586;
+  std::printf("Natural frequencies at rest (%s, N = %d)\n", cfg.discretization.method.c_str(), cfg.discretization.nodes);
+  std::printf("%4s  %18s  %14s  %18s  %14s\n", "mode", "clamped [rad/s]", "clamped [Hz]", "free hub [rad/s]", "free hub [Hz]");
+  for (std::size_t k = 0; k < modes.size(); ++k) {
+    const auto& m = modes[k];
+    std::printf("%4zu  %18.10g  %14.8g  %18.10g  %14.8g\n", k + 1, m.clamped, m.clamped / two_pi, m.free_hub,
+                m.free_hub / two_pi);
+    if (csv) csv->row({static_cast<double>(k + 1), m.clamped, m.free_hub});
+  }
+  if (csv) {
+    csv->commit();
+    std::printf("flexarm-sim: wrote %zu modes to %s\n", modes.size(), o.output.c_str());
+  }
+  return 0;
+}
+
+int report(const char* what, int code) {
+  std::cerr << "flexarm-sim: error: " << what << "\n";
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"flexarm-sim: closed-loop simulation of a single-link flexible arm (see docs/config.md)", "flexarm-sim"};
+  app.set_version_flag("--version", std::string("flexarm-sim ") + FLEXARM_VERSION);
+  app.require_subcommand(1);
+  app.footer(
+      "Exit codes: 0 ok, 1 command line error, 2 configuration error, 3 run-time error (integration, I/O).\n"
+      "Configuration keys: docs/config.md; --set takes a full key path, e.g. --set plant.EI=4500.");
+
+  RunOptions ro;
+  CLI::App* run = app.add_subcommand("run", "Simulate the closed loop and write the sampled outputs as CSV");
+  run->add_option("config", ro.config, "YAML configuration file")->required();
+  run->add_option("-o,--output", ro.output,
+                  "output CSV (t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power)")
+      ->required();
+  run->add_option("--set", ro.overrides, "override a configuration key: --set key=value (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->take_all();
+  run->add_option("--profile", ro.profile,
+                  "also write deflection profiles (long format t,xi,w over all grid nodes) every "
+                  "simulation.profile_every-th output sample");
+
+  ModesOptions mo;
+  CLI::App* modes = app.add_subcommand("modes", "Natural frequencies of the arm linearised at rest (hub clamped / hub free)");
+  modes->add_option("config", mo.config, "YAML configuration file")->required();
+  modes->add_option("-c,--count", mo.count, "number of modes (default 6)")->check(CLI::PositiveNumber);
+  modes->add_option("-o,--output", mo.output, "write CSV mode,clamped_rad_s,free_hub_rad_s");
+  modes->add_option("--set", mo.overrides, "override a configuration key: --set key=value (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->take_all();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "flexarm-sim: error: " << e.what() << "\n\n";
+    const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : &app;
+    std::cerr << which->help();
+    return kExitUsage;
+  }
+
+  try {
+    if (run->parsed()) return cmd_run(ro);
+    if (modes->parsed()) return cmd_modes(mo);
+    return report("no subcommand (use run or modes; see --help)", kExitUsage);
+  } catch (const flexarm::ConfigError& e) {
+    return report(e.what(), kExitConfig);
+  } catch (const flexarm::ParameterError& e) {
+    return report(e.what(), kExitConfig);
+  } catch (const std::invalid_argument& e) {
+    return report(e.what(), kExitConfig);
+  } catch (const flexarm::IntegrationError& e) {
+    return report(e.what(), kExitRuntime);
+  } catch (const std::exception& e) {
+    return report(e.what(), kExitRuntime);
+  }
+}

@@ -1,0 +1,65 @@
+# flexarm-sim: the paper's nominal scenario (Table 3 parameters, Section 5 reference and PDS
+# gains). Every key is written out with its default; every key is optional. See docs/config.md.
+#   flexarm-sim run configs/default.yaml -o out.csv
+
+plant:                      # physical parameters, paper Table 3 (SI units)
+  rho_A: 2.34               # linear density rho*A [kg/m], > 0
+  EI: 4500                  # bending stiffness [N m^2], > 0
+  length: 1.0               # beam length l [m], > 0
+  tip_mass: 2.0             # payload M at the tip [kg], > 0
+  hub_inertia: 0.01         # hub inertia I_h [kg m^2], > 0
+  gravity: 9.81             # gravitational acceleration g [m/s^2], >= 0 (0 = no gravity)
+
+discretization:
+  method: chebyshev         # chebyshev (spectral collocation) | fd (finite differences)
+  nodes: 20                 # unknown grid nodes N (grid has N+1 points incl. the clamped root); chebyshev 4..64, fd 4..4096
+
+integrator:                 # SUNDIALS IDA (variable-order BDF)
+  rtol: 1.0e-8              # relative tolerance, 0 < rtol < 1
+  atol: 1.0e-10             # absolute tolerance, > 0
+  max_order: 2              # maximum BDF order, 1..5 (<= 2: A-stable, undamped high modes stay bounded)
+  max_steps: 200000         # maximum internal steps per sample period, >= 1
+  velocity_atol_scale: 1.0  # absolute tolerance of the nodal velocities = atol * this [1/s], > 0
+  error_test_positions_only: true   # local error test on theta, w only (true) or on every state (false)
+
+sampling:
+  period: 1.0e-3            # sample period T [s] of the loop (outputs, sampled controller), 0 < T <= t_end
+
+simulation:
+  t_end: 5.0                # simulated time [s], > 0 (round(t_end / T) samples)
+  output_every: 1           # write every k-th sample to the output CSV (the last sample is always written), >= 1
+  profile_every: 10         # with --profile: write the deflection profile every k-th output row, >= 1
+
+initial:                    # initial state; the beam starts at rest and undeformed
+  theta: 0.0                # hub angle theta(0) [rad]
+  theta_d: 0.0              # hub angular velocity [rad/s]
+
+reference:                  # joint-angle reference theta_r(t)
+  type: cosine              # cosine | constant | quintic
+  amplitude: 0.62           # cosine: a_r [rad] in theta_r = a_r cos(omega t)
+  omega: 2.827433388230814  # cosine: omega_r [rad/s] (0.9 pi)
+  value: 0.0                # constant: theta_r [rad]
+  start: 0.0                # quintic: start angle theta_0 [rad]
+  target: 0.5               # quintic: final angle theta_1 [rad]
+  t0: 0.0                   # quintic: start time of the move [s]
+  duration: 1.0             # quintic: length of the move [s], > 0
+
+controller:
+  type: pds                 # none (open loop, see inputs) | pds (the paper's PDS boundary controller)
+  pds:                      # PDS gains (paper Section 5)
+    kp: 50000               # hub proportional gain k_p [N m/rad]
+    kd: 2000                # hub derivative gain k_d [N m s/rad]
+    ki: 0                   # hub integral gain k_i [N m/(rad s)] (not in the paper)
+    kpw: 50000              # tip proportional gain k_pw
+    kdw: 2000               # tip derivative gain k_dw
+    ksw: 5                  # tip shear gain k_sw
+    continuous: true        # evaluate the law inside the plant residual (true) or sample it every T (false)
+
+inputs:                     # open-loop inputs, used with controller.type none
+  tau: 0.0                  # constant hub torque tau [N m]
+  F_b: 0.0                  # constant tip force F_b [N]
+  file: ""                  # CSV table t,tau,F_b (overrides tau and F_b); relative to this file's directory
+
+disturbance:                # constant disturbances (both controllers)
+  d1: 0.0                   # added to the hub equation [N m]
+  d2: 0.0                   # added to the tip equation [m/s^2]

@@ -1,0 +1,50 @@
+#pragma once
+/// @file csv_writer.hpp
+/// CSV output that appears only when complete: rows go to `<path>.tmp`, commit() renames it to
+/// `<path>`; destroying the writer without commit() removes the temporary file, so a failed run
+/// leaves no (partial) output file behind. Numbers are printed with 17 significant digits
+/// (they read back bit-identically).
+#include <cstdio>
+#include <initializer_list>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace flexarm {
+
+class CsvWriter {
+ public:
+  /// Opens `<path>.tmp` and writes the header line. Throws std::runtime_error naming the file.
+  CsvWriter(std::string path, const std::vector<std::string>& header);
+  ~CsvWriter();
+  CsvWriter(const CsvWriter&) = delete;
+  CsvWriter& operator=(const CsvWriter&) = delete;
+
+  /// One row; must have as many values as the header has columns (std::invalid_argument).
+  void row(const double* values, std::size_t count);
+  void row(std::initializer_list<double> values) { row(values.begin(), values.size()); }
+  void row(const std::vector<double>& values) { row(values.data(), values.size()); }
+
+  /// Flush, close and rename the temporary file to path(). Throws std::runtime_error on an I/O
+  /// error (the temporary file is then removed). Rows cannot be added afterwards.
+  void commit();
+
+  const std::string& path() const noexcept { return path_; }
+  std::string temp_path() const { return path_ + ".tmp"; }
+  std::size_t rows() const noexcept { return rows_; }
+  std::size_t columns() const noexcept { return columns_; }
+  bool committed() const noexcept { return committed_; }
+
+ private:
+  void discard() noexcept;
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::size_t columns_ = 0, rows_ = 0;
+  bool committed_ = false;
+  std::string line_;
+};
+
+/// %.17g formatting of one number (what CsvWriter writes).
+std::string csv_number(double v);
+
+}  // namespace flexarm

@@ -1,0 +1,571 @@
+#include "flexarm/io/config_loader.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "flexarm/io/input_table.hpp"
+#include "flexarm/model/parameters.hpp"
+
+namespace flexarm {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Schema: every leaf key, its type and where it lives in SimulationConfig.
+
+enum class Kind { Real, Int, Long, Bool, String, Path };
+
+struct Field {
+  const char* path;
+  Kind kind;
+  void* (*get)(SimulationConfig&);
+};
+
+#define FLEXARM_FIELD(PATH, KIND, MEMBER) \
+  Field { PATH, Kind::KIND, [](SimulationConfig& c) -> void* { return &(c.MEMBER); } }
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> f = {
+      FLEXARM_FIELD("plant.rho_A", Real, plant.rho_A),
+      FLEXARM_FIELD("plant.EI", Real, plant.EI),
+      FLEXARM_FIELD("plant.length", Real, plant.length),
+      FLEXARM_FIELD("plant.tip_mass", Real, plant.tip_mass),
+      FLEXARM_FIELD("plant.hub_inertia", Real, plant.hub_inertia),
+      FLEXARM_FIELD("plant.gravity", Real, plant.gravity),
+      FLEXARM_FIELD("discretization.method", String, discretization.method),
+      FLEXARM_FIELD("discretization.nodes", Int, discretization.nodes),
+      FLEXARM_FIELD("integrator.rtol", Real, integrator.rtol),
+      FLEXARM_FIELD("integrator.atol", Real, integrator.atol),
+      FLEXARM_FIELD("integrator.max_order", Int, integrator.max_order),
+      FLEXARM_FIELD("integrator.max_steps", Long, integrator.max_steps),
+      FLEXARM_FIELD("integrator.velocity_atol_scale", Real, integrator.velocity_atol_scale),
+      FLEXARM_FIELD("integrator.error_test_positions_only", Bool, integrator.error_test_positions_only),
+      FLEXARM_FIELD("sampling.period", Real, sampling_period),
+      FLEXARM_FIELD("simulation.t_end", Real, t_end),
+      FLEXARM_FIELD("simulation.output_every", Int, output_every),
+      FLEXARM_FIELD("simulation.profile_every", Int, profile_every),
+      FLEXARM_FIELD("initial.theta", Real, theta0),
+      FLEXARM_FIELD("initial.theta_d", Real, theta_d0),
+      FLEXARM_FIELD("reference.type", String, reference.type),
+      FLEXARM_FIELD("reference.amplitude", Real, reference.amplitude),
+      FLEXARM_FIELD("reference.omega", Real, reference.omega),
+      FLEXARM_FIELD("reference.value", Real, reference.value),
+      FLEXARM_FIELD("reference.start", Real, reference.start),
+      FLEXARM_FIELD("reference.target", Real, reference.target),
+      FLEXARM_FIELD("reference.t0", Real, reference.t0),
+      FLEXARM_FIELD("reference.duration", Real, reference.duration),
+      FLEXARM_FIELD("controller.type", String, controller),
+      FLEXARM_FIELD("controller.pds.kp", Real, pds.kp),
+      FLEXARM_FIELD("controller.pds.kd", Real, pds.kd),
+      FLEXARM_FIELD("controller.pds.ki", Real, pds.ki),
+      FLEXARM_FIELD("controller.pds.kpw", Real, pds.kpw),
+      FLEXARM_FIELD("controller.pds.kdw", Real, pds.kdw),
+      FLEXARM_FIELD("controller.pds.ksw", Real, pds.ksw),
+      FLEXARM_FIELD("controller.pds.continuous", Bool, pds.continuous),
+      FLEXARM_FIELD("inputs.tau", Real, inputs.tau),
+      FLEXARM_FIELD("inputs.F_b", Real, inputs.F_b),
+      FLEXARM_FIELD("inputs.file", Path, inputs.file),
+      FLEXARM_FIELD("disturbance.d1", Real, disturbance.d1),
+      FLEXARM_FIELD("disturbance.d2", Real, disturbance.d2),
+  };
+  return f;
+}
+#undef FLEXARM_FIELD
+
+const Field* find_field(const std::string& path) {
+  for (const Field& f : fields())
+    if (path == f.path) return &f;
+  return nullptr;
+}
+
+// Maps (sections): every proper prefix of a leaf path.
+const std::set<std::string>& sections() {
+  static const std::set<std::string> s = [] {
+    std::set<std::string> out;
+    for (const Field& f : fields()) {
+      const std::string p = f.path;
+      for (std::size_t i = p.find('.'); i != std::string::npos; i = p.find('.', i + 1)) out.insert(p.substr(0, i));
+    }
+    return out;
+  }();
+  return s;
+}
+
+std::size_t levenshtein(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string last_component(const std::string& p) {
+  const auto i = p.rfind('.');
+  return i == std::string::npos ? p : p.substr(i + 1);
+}
+
+/// " (did you mean 'plant.EI'?)" or "".
+std::string suggestion(const std::string& unknown) {
+  std::vector<std::string> known;
+  for (const Field& f : fields()) known.emplace_back(f.path);
+  for (const std::string& s : sections()) known.push_back(s);
+  std::string best;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const std::string& k : known) {
+    const std::size_t d = std::min(levenshtein(unknown, k), levenshtein(lower(unknown), lower(k)));
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  if (best_d <= 3) return " (did you mean '" + best + "'?)";
+  // e.g. a top-level "EI:" -> plant.EI
+  const std::string tail = lower(last_component(unknown));
+  for (const Field& f : fields())
+    if (lower(last_component(f.path)) == tail) return " (did you mean '" + std::string(f.path) + "'?)";
+  return "";
+}
+
+std::string format_number(double v) {
+  char buf[64];
+  if (v == std::floor(v) && std::fabs(v) < 1e15) {  // integral values as integers: 4500, not 4.5e+03
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int p = 1; p <= 17; ++p) {
+    std::snprintf(buf, sizeof buf, "%.*g", p, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+std::string yaml_quote(const std::string& s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Locations and errors.
+
+struct Location {
+  std::string text;  ///< "file:line:col", "file" or "--set 'k=v'"
+  int line = 0, column = 0;
+};
+
+[[noreturn]] void fail(const Location& loc, const std::string& key, const std::string& msg) {
+  std::string m = loc.text;
+  if (!m.empty()) m += ": ";
+  if (!key.empty()) m += key + ": ";
+  m += msg;
+  throw ConfigError(m, key, loc.line, loc.column);
+}
+
+Location at_mark(const std::string& source, const YAML::Mark& mark) {
+  Location l;
+  if (mark.is_null() || mark.line < 0) {
+    l.text = source;
+    return l;
+  }
+  l.line = mark.line + 1;
+  l.column = mark.column + 1;
+  l.text = source + ":" + std::to_string(l.line) + ":" + std::to_string(l.column);
+  return l;
+}
+
+std::string describe(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null:
+      return "an empty value";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Scalar:
+      return (n.Tag() == "!" ? "string '" : "'") + n.Scalar() + "'";
+    default:
+      return "an undefined value";
+  }
+}
+
+bool is_quoted(const YAML::Node& n) { return n.Tag() == "!"; }
+
+// ---------------------------------------------------------------------------------------------
+// Loader.
+
+class Loader {
+ public:
+  Loader(std::string source, std::string base_dir) : source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+
+  void load_yaml(const std::string& text) {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::ParserException& e) {
+      fail(at_mark(source_, e.mark), "", "invalid YAML: " + e.msg);
+    } catch (const YAML::Exception& e) {
+      fail(at_mark(source_, e.mark), "", "invalid YAML: " + e.msg);
+    }
+    if (root.IsNull()) return;  // empty file: all defaults
+    if (!root.IsMap()) fail(at_mark(source_, root.Mark()), "", "the top level must be a map of sections, got " + describe(root));
+    walk(root, "");
+  }
+
+  void apply_override(const std::string& spec) {
+    Location loc;
+    loc.text = "--set '" + spec + "'";
+    const auto eq = spec.find('=');
+    if (eq == std::string::npos) fail(loc, "", "expected key=value (e.g. --set plant.EI=4500)");
+    std::string key = spec.substr(0, eq);
+    key.erase(0, key.find_first_not_of(" \t"));
+    key.erase(key.find_last_not_of(" \t") + 1);
+    if (key.empty()) fail(loc, "", "expected key=value (e.g. --set plant.EI=4500)");
+    const Field* f = find_field(key);
+    if (!f) {
+      if (sections().count(key)) fail(loc, key, "is a section; --set needs a full key path such as '" + first_leaf(key) + "'");
+      fail(loc, "", "unknown key '" + key + "'" + suggestion(key));
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(spec.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      fail(loc, key, "invalid value: " + e.msg);
+    }
+    set(*f, value, loc, /*from_file=*/false);
+  }
+
+  SimulationConfig& config() { return cfg_; }
+  const std::map<std::string, Location>& where() const { return where_; }
+  const std::string& source() const { return source_; }
+
+ private:
+  static std::string first_leaf(const std::string& section) {
+    for (const Field& f : fields())
+      if (std::string(f.path).rfind(section + ".", 0) == 0) return f.path;
+    return section;
+  }
+
+  void walk(const YAML::Node& map, const std::string& prefix) {
+    std::set<std::string> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const YAML::Node key = it->first;
+      const YAML::Node value = it->second;
+      const Location kloc = at_mark(source_, key.Mark());
+      if (!key.IsScalar()) fail(kloc, prefix, "keys must be plain names, got " + describe(key));
+      const std::string name = key.Scalar();
+      const std::string full = prefix.empty() ? name : prefix + "." + name;
+      if (!seen.insert(name).second) fail(kloc, full, "duplicate key");
+      if (sections().count(full)) {
+        if (value.IsNull()) continue;
+        if (!value.IsMap()) fail(value_location(key, value), full, "expected a map, got " + describe(value));
+        walk(value, full);
+      } else if (const Field* f = find_field(full)) {
+        set(*f, value, value_location(key, value), /*from_file=*/true);
+      } else {
+        fail(kloc, "", "unknown key '" + full + "'" + suggestion(full));
+      }
+    }
+  }
+
+  Location value_location(const YAML::Node& key, const YAML::Node& value) const {
+    // an empty value has no position of its own (its mark is where the next token starts):
+    // point at the key
+    const YAML::Mark m = value.Mark();
+    return at_mark(source_, (value.IsNull() || m.is_null() || m.line < 0) ? key.Mark() : m);
+  }
+
+  void set(const Field& f, const YAML::Node& v, const Location& loc, bool from_file) {
+    const std::string key = f.path;
+    void* p = f.get(cfg_);
+    const bool scalar = v.IsScalar();
+    switch (f.kind) {
+      case Kind::Real: {
+        if (!scalar || is_quoted(v)) fail(loc, key, "expected a number, got " + describe(v));
+        const std::string s = v.Scalar();
+        const std::string ls = lower(s);
+        if (ls == ".inf" || ls == "+.inf" || ls == "-.inf" || ls == ".nan")
+          fail(loc, key, "must be a finite number, got '" + s + "'");
+        char* end = nullptr;
+        errno = 0;
+        const double d = std::strtod(s.c_str(), &end);
+        if (s.empty() || end != s.c_str() + s.size()) fail(loc, key, "expected a number, got '" + s + "'");
+        if (!std::isfinite(d) || errno == ERANGE) fail(loc, key, "must be a finite number, got '" + s + "'");
+        *static_cast<double*>(p) = d;
+        break;
+      }
+      case Kind::Int:
+      case Kind::Long: {
+        if (!scalar || is_quoted(v)) fail(loc, key, "expected an integer, got " + describe(v));
+        const std::string s = v.Scalar();
+        char* end = nullptr;
+        errno = 0;
+        const long long i = std::strtoll(s.c_str(), &end, 10);
+        if (s.empty() || end != s.c_str() + s.size()) fail(loc, key, "expected an integer, got '" + s + "'");
+        const long long lim = f.kind == Kind::Int ? std::numeric_limits<int>::max() : std::numeric_limits<long>::max();
+        if (errno == ERANGE || i > lim || i < -lim) fail(loc, key, "integer out of range: '" + s + "'");
+        if (f.kind == Kind::Int)
+          *static_cast<int*>(p) = static_cast<int>(i);
+        else
+          *static_cast<long*>(p) = static_cast<long>(i);
+        break;
+      }
+      case Kind::Bool: {
+        if (!scalar || is_quoted(v)) fail(loc, key, "expected a bool (true or false), got " + describe(v));
+        const std::string s = lower(v.Scalar());
+        bool b;
+        if (s == "true" || s == "yes" || s == "on")
+          b = true;
+        else if (s == "false" || s == "no" || s == "off")
+          b = false;
+        else
+          fail(loc, key, "expected a bool (true or false), got '" + v.Scalar() + "'");
+        *static_cast<bool*>(p) = b;
+        break;
+      }
+      case Kind::String: {
+        if (!scalar) fail(loc, key, "expected a string, got " + describe(v));
+        *static_cast<std::string*>(p) = v.Scalar();
+        break;
+      }
+      case Kind::Path: {
+        std::string s;
+        if (v.IsNull() || (scalar && !is_quoted(v) && (v.Scalar() == "~" || lower(v.Scalar()) == "null"))) {
+          s.clear();
+        } else if (!scalar) {
+          fail(loc, key, "expected a file name, got " + describe(v));
+        } else {
+          s = v.Scalar();
+        }
+        if (from_file && !s.empty() && !base_dir_.empty()) {
+          namespace fs = std::filesystem;
+          fs::path fp(s);
+          if (fp.is_relative()) s = fs::absolute(fs::path(base_dir_) / fp).lexically_normal().string();
+        }
+        *static_cast<std::string*>(p) = s;
+        break;
+      }
+    }
+    where_[key] = loc;
+  }
+
+  std::string source_, base_dir_;
+  SimulationConfig cfg_;
+  std::map<std::string, Location> where_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Validation.
+
+class Validator {
+ public:
+  Validator(const SimulationConfig& c, const std::map<std::string, Location>* where, std::string source)
+      : c_(c), where_(where), source_(std::move(source)) {}
+
+  void run() {
+    // finite numbers (programmatic configs; the loader already rejects non-finite text)
+    SimulationConfig copy = c_;
+    for (const Field& f : fields())
+      if (f.kind == Kind::Real) {
+        const double v = *static_cast<const double*>(f.get(copy));
+        require(std::isfinite(v), f.path, "must be a finite number (got " + format_number(v) + ")");
+      }
+
+    // plant: reuse the model's checks
+    try {
+      const Model model(c_.plant);
+      (void)model;
+    } catch (const ParameterError& e) {
+      std::string msg = e.what();
+      std::string key = msg.substr(0, msg.find(' '));
+      if (key.rfind("plant.", 0) == 0) {
+        msg = msg.substr(key.size() + 1);
+      } else {
+        key = "plant";
+      }
+      bad(key, msg);
+    }
+
+    const auto& d = c_.discretization;
+    require(d.method == "chebyshev" || d.method == "fd", "discretization.method",
+            "must be 'chebyshev' or 'fd' (got '" + d.method + "')");
+    const int nmax = d.method == "chebyshev" ? 64 : 4096;
+    require(d.nodes >= 4 && d.nodes <= nmax, "discretization.nodes",
+            "must be in [4, " + std::to_string(nmax) + "] for method " + d.method + " (got " + std::to_string(d.nodes) + ")");
+
+    const auto& in = c_.integrator;
+    require(in.rtol > 0 && in.rtol < 1, "integrator.rtol", "must be > 0 and < 1 (got " + format_number(in.rtol) + ")");
+    require(in.atol > 0, "integrator.atol", "must be > 0 (got " + format_number(in.atol) + ")");
+    require(in.max_order >= 1 && in.max_order <= 5, "integrator.max_order",
+            "must be in [1, 5] (got " + std::to_string(in.max_order) + ")");
+    require(in.max_steps >= 1, "integrator.max_steps", "must be >= 1 (got " + std::to_string(in.max_steps) + ")");
+    require(in.velocity_atol_scale > 0, "integrator.velocity_atol_scale",
+            "must be > 0 (got " + format_number(in.velocity_atol_scale) + ")");
+
+    require(c_.sampling_period > 0, "sampling.period", "must be > 0 (got " + format_number(c_.sampling_period) + ")");
+    require(c_.t_end > 0, "simulation.t_end", "must be > 0 (got " + format_number(c_.t_end) + ")");
+    if (!(c_.sampling_period <= c_.t_end)) {
+      const std::string msg = "must be <= simulation.t_end (got " + format_number(c_.sampling_period) + " > " +
+                              format_number(c_.t_end) + ")";
+      if (!location("sampling.period").line && location("simulation.t_end").line)
+        fail(location("simulation.t_end"), "sampling.period", msg);
+      bad("sampling.period", msg);
+    }
+    require(c_.output_every >= 1, "simulation.output_every", "must be >= 1 (got " + std::to_string(c_.output_every) + ")");
+    require(c_.profile_every >= 1, "simulation.profile_every", "must be >= 1 (got " + std::to_string(c_.profile_every) + ")");
+
+    const auto& r = c_.reference;
+    require(r.type == "cosine" || r.type == "constant" || r.type == "quintic", "reference.type",
+            "must be 'cosine', 'constant' or 'quintic' (got '" + r.type + "')");
+    require(r.duration > 0, "reference.duration", "must be > 0 (got " + format_number(r.duration) + ")");
+
+    if (c_.controller == "mpoc")
+      bad("controller.type", "'mpoc' is not available yet (the MPOC controller comes in a later version); use 'none' or 'pds'");
+    require(c_.controller == "none" || c_.controller == "pds", "controller.type",
+            "must be 'none' or 'pds' (got '" + c_.controller + "')");
+  }
+
+  Location location(const std::string& key) const {
+    if (where_) {
+      const auto it = where_->find(key);
+      if (it != where_->end()) return it->second;
+    }
+    Location l;
+    l.text = source_;
+    return l;
+  }
+  [[noreturn]] void bad(const std::string& key, const std::string& msg) const { fail(location(key), key, msg); }
+  void require(bool ok, const std::string& key, const std::string& msg) const {
+    if (!ok) bad(key, msg);
+  }
+
+ private:
+  const SimulationConfig& c_;
+  const std::map<std::string, Location>* where_;
+  std::string source_;
+};
+
+SimulationConfig finish(Loader& loader, const std::vector<std::string>& overrides) {
+  for (const std::string& o : overrides) loader.apply_override(o);
+  SimulationConfig& cfg = loader.config();
+  Validator v(cfg, &loader.where(), loader.source());
+  v.run();
+  // the open-loop input table is used only without a controller: check it now so that a bad
+  // table is a configuration error, not a failure in the middle of a run
+  if (cfg.controller == "none" && !cfg.inputs.file.empty()) {
+    try {
+      (void)InputTable::read(cfg.inputs.file);
+    } catch (const std::exception& e) {
+      std::string msg = e.what();
+      if (msg.rfind("inputs.file: ", 0) == 0) msg = msg.substr(13);
+      v.bad("inputs.file", msg);
+    }
+  }
+  return cfg;
+}
+
+}  // namespace
+
+SimulationConfig load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open configuration file (" + std::strerror(errno) + ")");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw ConfigError(path + ": cannot read configuration file");
+  std::string dir = std::filesystem::path(path).parent_path().string();
+  if (dir.empty()) dir = ".";
+  Loader loader(path, dir);
+  loader.load_yaml(ss.str());
+  return finish(loader, overrides);
+}
+
+SimulationConfig load_config_string(const std::string& yaml, const std::vector<std::string>& overrides,
+                                    const std::string& source_name) {
+  Loader loader(source_name, "");
+  loader.load_yaml(yaml);
+  return finish(loader, overrides);
+}
+
+void validate_config(const SimulationConfig& cfg) { Validator(cfg, nullptr, "config").run(); }
+
+std::vector<std::string> config_keys() {
+  std::vector<std::string> out;
+  for (const Field& f : fields()) out.emplace_back(f.path);
+  return out;
+}
+
+std::string dump_config(const SimulationConfig& cfg_in) {
+  SimulationConfig cfg = cfg_in;
+  std::ostringstream out;
+  out << "# flexarm-sim configuration, fully resolved (docs/config.md)\n";
+  std::vector<std::string> open;  // currently open sections
+  for (const Field& f : fields()) {
+    std::vector<std::string> parts;
+    {
+      std::string p = f.path;
+      for (std::size_t i; (i = p.find('.')) != std::string::npos; p = p.substr(i + 1)) parts.push_back(p.substr(0, i));
+      parts.push_back(p);
+    }
+    const std::vector<std::string> secs(parts.begin(), parts.end() - 1);
+    std::size_t common = 0;
+    while (common < open.size() && common < secs.size() && open[common] == secs[common]) ++common;
+    for (std::size_t i = common; i < secs.size(); ++i) out << std::string(2 * i, ' ') << secs[i] << ":\n";
+    open = secs;
+    out << std::string(2 * secs.size(), ' ') << parts.back() << ": ";
+    void* p = f.get(cfg);
+    switch (f.kind) {
+      case Kind::Real:
+        out << format_number(*static_cast<double*>(p));
+        break;
+      case Kind::Int:
+        out << *static_cast<int*>(p);
+        break;
+      case Kind::Long:
+        out << *static_cast<long*>(p);
+        break;
+      case Kind::Bool:
+        out << (*static_cast<bool*>(p) ? "true" : "false");
+        break;
+      case Kind::String:
+      case Kind::Path:
+        out << yaml_quote(*static_cast<std::string*>(p));
+        break;
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace flexarm

@@ -1,0 +1,82 @@
+#include "flexarm/io/csv_writer.hpp"
+
+#include <cerrno>
+#include <cstring>
+
+namespace flexarm {
+
+std::string csv_number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+CsvWriter::CsvWriter(std::string path, const std::vector<std::string>& header) : path_(std::move(path)) {
+  if (header.empty()) throw std::invalid_argument("CsvWriter: empty header");
+  columns_ = header.size();
+  const std::string tmp = temp_path();
+  file_ = std::fopen(tmp.c_str(), "wb");
+  if (!file_) throw std::runtime_error(tmp + ": cannot open for writing (" + std::strerror(errno) + ")");
+  std::string h;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (i) h += ',';
+    h += header[i];
+  }
+  h += '\n';
+  if (std::fwrite(h.data(), 1, h.size(), file_) != h.size()) {
+    const std::string err = std::strerror(errno);
+    discard();
+    throw std::runtime_error(tmp + ": write error (" + err + ")");
+  }
+}
+
+CsvWriter::~CsvWriter() {
+  if (!committed_) discard();
+}
+
+void CsvWriter::discard() noexcept {
+  if (file_) {
+    std::fclose(file_);
+    file_ = nullptr;
+  }
+  std::remove(temp_path().c_str());
+}
+
+void CsvWriter::row(const double* values, std::size_t count) {
+  if (!file_) throw std::logic_error("CsvWriter::row on a closed writer (" + path_ + ")");
+  if (count != columns_)
+    throw std::invalid_argument("CsvWriter: row with " + std::to_string(count) + " values, header has " +
+                                std::to_string(columns_) + " columns (" + path_ + ")");
+  line_.clear();
+  char buf[40];
+  for (std::size_t i = 0; i < count; ++i) {
+    const int n = std::snprintf(buf, sizeof buf, i ? ",%.17g" : "%.17g", values[i]);
+    line_.append(buf, static_cast<std::size_t>(n));
+  }
+  line_ += '\n';
+  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size())
+    throw std::runtime_error(temp_path() + ": write error (" + std::strerror(errno) + ")");
+  ++rows_;
+}
+
+void CsvWriter::commit() {
+  if (committed_) return;
+  if (!file_) throw std::logic_error("CsvWriter::commit on a closed writer (" + path_ + ")");
+  const bool flush_ok = std::fflush(file_) == 0 && !std::ferror(file_);
+  const int err_flush = errno;
+  const bool close_ok = std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (!flush_ok || !close_ok) {
+    const std::string err = std::strerror(flush_ok ? errno : err_flush);
+    discard();
+    throw std::runtime_error(temp_path() + ": write error (" + err + ")");
+  }
+  if (std::rename(temp_path().c_str(), path_.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    discard();
+    throw std::runtime_error("cannot rename " + temp_path() + " to " + path_ + " (" + err + ")");
+  }
+  committed_ = true;
+}
+
+}  // namespace flexarm

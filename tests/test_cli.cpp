@@ -1,0 +1,277 @@
+// flexarm-sim end to end (the real binary, FLEXARM_SIM_PATH) and the CSV writer it uses.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "analytic.hpp"
+#include "flexarm/io/csv_writer.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path make_temp_dir(const char* tag) {
+  std::string tmpl = (fs::path(::testing::TempDir()) / (std::string("flexarm_") + tag + "_XXXXXX")).string();
+  char* d = ::mkdtemp(tmpl.data());
+  if (!d) throw std::runtime_error("mkdtemp failed");
+  return fs::path(d);
+}
+
+void write_file(const fs::path& p, const std::string& text) {
+  std::ofstream o(p);
+  o << text;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string l; std::getline(ss, l);) out.push_back(l);
+  return out;
+}
+
+std::vector<double> cells(const std::string& line) {
+  std::vector<double> out;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) out.push_back(std::stod(c));
+  return out;
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+const char* kHeader = "t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power";
+
+// The short open-loop scenario: 50 samples, N = 8, constant hub torque.
+const char* kShortConfig =
+    "discretization:\n  method: chebyshev\n  nodes: 8\n"
+    "sampling:\n  period: 1.0e-3\n"
+    "simulation:\n  t_end: 0.05\n  profile_every: 10\n"
+    "controller:\n  type: none\n"
+    "inputs:\n  tau: 1.0\n";
+
+#ifdef FLEXARM_SIM_PATH
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = make_temp_dir("cli"); }
+  void TearDown() override { fs::remove_all(dir_); }
+  /// runs `flexarm-sim ARGS` in the temp dir
+  Result sim(const std::string& args) {
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    const std::string cmd = "cd " + quote(dir_.string()) + " && " + quote(FLEXARM_SIM_PATH) + " " + args + " >" +
+                            quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null";
+    const int st = std::system(cmd.c_str());
+    Result r;
+    r.code = (st != -1 && WIFEXITED(st)) ? WEXITSTATUS(st) : -1;
+    r.out = read_file(out);
+    r.err = read_file(err);
+    fs::remove(out);
+    fs::remove(err);
+    return r;
+  }
+  fs::path dir_;
+};
+#define FLEXARM_REQUIRE_SIM()
+#else
+class Cli : public ::testing::Test {};
+#define FLEXARM_REQUIRE_SIM() GTEST_SKIP() << "FLEXARM_SIM_PATH not defined (flexarm-sim not built)"
+#endif
+
+}  // namespace
+
+#ifdef FLEXARM_SIM_PATH
+TEST_F(Cli, RunWritesTheDocumentedHeaderAndOneRowPerSample) {
+  write_file(dir_ / "short.yaml", kShortConfig);
+  const Result r = sim("run short.yaml -o out.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("51 rows"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv.tmp"));
+  const auto l = lines(read_file(dir_ / "out.csv"));
+  ASSERT_EQ(l.size(), 52u);  // header + t = 0 + 50 samples
+  EXPECT_EQ(l[0], kHeader);
+  for (std::size_t i = 1; i < l.size(); ++i) {
+    const auto v = cells(l[i]);
+    ASSERT_EQ(v.size(), 12u) << l[i];
+    EXPECT_NEAR(v[0], (i - 1) * 1e-3, 1e-12) << l[i];  // t
+    EXPECT_EQ(v[6], 1.0) << l[i];                       // tau = inputs.tau
+    EXPECT_EQ(v[7], 0.0) << l[i];                       // F_b
+    for (double x : v) EXPECT_TRUE(std::isfinite(x)) << l[i];
+  }
+  EXPECT_EQ(cells(l[1])[1], 0.0);  // initial.theta
+}
+
+TEST_F(Cli, RunOverridesAndOutputDecimation) {
+  write_file(dir_ / "short.yaml", kShortConfig);
+  const Result r = sim("run short.yaml --set simulation.t_end=0.02 -o out.csv --set simulation.output_every=5 --set inputs.tau=-2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto l = lines(read_file(dir_ / "out.csv"));
+  ASSERT_EQ(l.size(), 1u + 1u + 4u);  // header, t = 0, samples 5, 10, 15, 20
+  EXPECT_NEAR(cells(l.back())[0], 0.02, 1e-12);
+  EXPECT_EQ(cells(l.back())[6], -2.0);
+}
+
+TEST_F(Cli, RunProfileWritesLongFormatOverAllNodes) {
+  write_file(dir_ / "short.yaml", kShortConfig);
+  const Result r = sim("run short.yaml -o out.csv --profile prof.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto l = lines(read_file(dir_ / "prof.csv"));
+  ASSERT_FALSE(l.empty());
+  EXPECT_EQ(l[0], "t,xi,w");
+  // 51 samples, every 10th (0, 10, ..., 50): 6 profiles of N + 1 = 9 nodes
+  ASSERT_EQ(l.size(), 1u + 6u * 9u);
+  for (int p = 0; p < 6; ++p) {
+    const auto root = cells(l[1 + 9 * p]);
+    const auto tip = cells(l[9 + 9 * p]);
+    ASSERT_EQ(root.size(), 3u);
+    EXPECT_NEAR(root[0], p * 10e-3, 1e-12);
+    EXPECT_EQ(root[1], 0.0);  // the clamped root is included
+    EXPECT_EQ(root[2], 0.0);
+    EXPECT_NEAR(tip[1], 1.0, 1e-14);  // xi_N = l
+    EXPECT_EQ(tip[0], root[0]);
+  }
+  // the tip deflection of the last profile equals w_tip of the last sample
+  const auto out = lines(read_file(dir_ / "out.csv"));
+  EXPECT_EQ(cells(l.back())[2], cells(out.back())[4]);
+}
+
+TEST_F(Cli, BadConfigExitsWithCode2AndLeavesNoOutput) {
+  write_file(dir_ / "bad.yaml", "plant:\n  EI: -1\n");
+  const Result r = sim("run bad.yaml -o out.csv --profile prof.csv");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("flexarm-sim: error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("plant.EI"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bad.yaml:2:"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv.tmp"));
+  EXPECT_FALSE(fs::exists(dir_ / "prof.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "prof.csv.tmp"));
+}
+
+TEST_F(Cli, BadOverrideKeyExitsWithCode2) {
+  write_file(dir_ / "short.yaml", kShortConfig);
+  const Result r = sim("run short.yaml -o out.csv --set plant.EJ=1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--set"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("plant.EJ"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("did you mean 'plant.EI'?"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv"));
+}
+
+TEST_F(Cli, IntegrationFailureExitsWithCode3AndLeavesNoOutput) {
+  // one internal step per sample period is not enough: IDA fails during the first period,
+  // after the t = 0 row was written to the temporary file
+  write_file(dir_ / "short.yaml", kShortConfig);
+  const Result r = sim("run short.yaml -o out.csv --profile prof.csv --set integrator.max_steps=1");
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("flexarm-sim: error: "), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv.tmp"));
+  EXPECT_FALSE(fs::exists(dir_ / "prof.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "prof.csv.tmp"));
+}
+
+TEST_F(Cli, UsageErrorsExitWithCode1) {
+  write_file(dir_ / "short.yaml", kShortConfig);
+  EXPECT_EQ(sim("run short.yaml").code, 1);  // -o missing
+  EXPECT_EQ(sim("").code, 1);                // no subcommand
+  EXPECT_EQ(sim("simulate short.yaml").code, 1);
+  EXPECT_EQ(sim("modes short.yaml --count 0").code, 1);
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv"));
+}
+
+#ifdef FLEXARM_SOURCE_DIR
+TEST_F(Cli, ModesMatchTheCharacteristicEquation) {
+  const std::string cfg = quote(std::string(FLEXARM_SOURCE_DIR) + "/configs/default.yaml");
+  const Result r = sim("modes " + cfg + " -o modes.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("clamped"), std::string::npos) << r.out;
+  const auto l = lines(read_file(dir_ / "modes.csv"));
+  ASSERT_EQ(l.size(), 1u + 6u);  // default --count 6
+  EXPECT_EQ(l[0], "mode,clamped_rad_s,free_hub_rad_s");
+  const auto truth = flexarm::truth::clamped_tip_mass_frequencies(2.34, 4.5e3, 1.0, 2.0, 3);
+  for (int k = 0; k < 3; ++k) {
+    const auto v = cells(l[1 + k]);
+    ASSERT_EQ(v.size(), 3u);
+    EXPECT_EQ(v[0], k + 1);
+    EXPECT_NEAR(v[1] / truth[k], 1.0, 1e-8) << "mode " << k + 1;
+    EXPECT_GT(v[2], v[1]);  // freeing the hub stiffens the flexible modes
+  }
+  // --count and --set
+  const Result r2 = sim("modes " + cfg + " --count 3 --set plant.EI=18000 -o m3.csv");
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  const auto l3 = lines(read_file(dir_ / "m3.csv"));
+  ASSERT_EQ(l3.size(), 1u + 3u);
+  EXPECT_NEAR(cells(l3[1])[1] / (2 * truth[0]), 1.0, 1e-8);  // omega ~ sqrt(EI)
+}
+#endif
+
+TEST_F(Cli, VersionAndHelp) {
+  const Result v = sim("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_TRUE(std::regex_search(v.out, std::regex("^flexarm-sim [0-9]+\\.[0-9]+\\.[0-9]+"))) << v.out;
+  const Result h = sim("--help");
+  EXPECT_EQ(h.code, 0);
+  EXPECT_NE(h.out.find("run"), std::string::npos);
+  EXPECT_NE(h.out.find("modes"), std::string::npos);
+}
+#else
+TEST_F(Cli, Binary) { FLEXARM_REQUIRE_SIM(); }
+#endif
+
+TEST(CliCsvWriter, CommitRenamesTheTemporaryFile) {
+  const fs::path dir = make_temp_dir("csv");
+  const fs::path p = dir / "a.csv";
+  {
+    flexarm::CsvWriter w(p.string(), {"x", "y"});
+    EXPECT_TRUE(fs::exists(dir / "a.csv.tmp"));
+    EXPECT_FALSE(fs::exists(p));
+    w.row({0.1, 1.0 / 3.0});
+    w.row({-0.0, 1e300});
+    EXPECT_THROW(w.row({1.0}), std::invalid_argument);
+    w.commit();
+    EXPECT_EQ(w.rows(), 2u);
+  }
+  EXPECT_FALSE(fs::exists(dir / "a.csv.tmp"));
+  const auto l = lines(read_file(p));
+  ASSERT_EQ(l.size(), 3u);
+  EXPECT_EQ(l[0], "x,y");
+  EXPECT_EQ(l[1], "0.10000000000000001,0.33333333333333331");  // 17 significant digits
+  EXPECT_EQ(std::stod(l[1].substr(l[1].find(',') + 1)), 1.0 / 3.0);
+  EXPECT_EQ(l[2], "-0,1.0000000000000001e+300");
+  fs::remove_all(dir);
+}
+
+TEST(CliCsvWriter, DestructorWithoutCommitRemovesTheTemporaryFile) {
+  const fs::path dir = make_temp_dir("csv");
+  {
+    flexarm::CsvWriter w((dir / "b.csv").string(), {"x"});
+    w.row({1.0});
+  }
+  EXPECT_FALSE(fs::exists(dir / "b.csv"));
+  EXPECT_FALSE(fs::exists(dir / "b.csv.tmp"));
+  EXPECT_THROW(flexarm::CsvWriter((dir / "no" / "c.csv").string(), {"x"}), std::runtime_error);
+  fs::remove_all(dir);
+}
