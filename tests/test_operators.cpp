@@ -137,3 +137,18 @@ TEST(SpatialOperators, StaticTipLoadMatchesCantilever) {
   EXPECT_LT(std::abs(e64), 2e-4);
   EXPECT_NEAR(std::log2(e32 / e64), 2.0, 0.05);
 }
+
+TEST(Modes, ClampedAndFreeHubColumnsMatchAnalyticCharacteristicEquations) {
+  SimulationConfig cfg;  // paper's Table 3, Chebyshev at the default N
+  const auto m = compute_modes(cfg, 4);
+  const auto clamped = truth::clamped_tip_mass_frequencies(kRhoA, kEI, kL, 2.0, 4);
+  const auto freehub = truth::free_hub_frequencies(kRhoA, kEI, kL, 2.0, 0.01, 4);
+  ASSERT_EQ(m.size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(m[k].clamped / clamped[k], 1.0, 1e-8) << "mode " << k + 1;
+    EXPECT_NEAR(m[k].free_hub / freehub[k], 1.0, 1e-7) << "mode " << k + 1;
+  }
+  // a very heavy hub recovers the clamped beam
+  const auto heavy = truth::free_hub_frequencies(kRhoA, kEI, kL, 2.0, 1e9, 2);
+  EXPECT_NEAR(heavy[0] / clamped[0], 1.0, 1e-6);
+}
