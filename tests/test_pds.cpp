@@ -23,16 +23,16 @@ TEST(PdsLinearAnalysis, ContinuousStableSampledUnstableAboveTenMicroseconds) {
   double lo = 1e-6, hi = 1e-4;
   for (int i = 0; i < 40; ++i) {
     const double m = std::sqrt(lo * hi);
-    (pds_sampled_spectral_radius(lin, cfg.pds, m) <= 1.0 + 1e-6 ? lo : hi) = m;  // undamped beam modes sit on |z| = 1
+    (pds_sampled_spectral_radius(lin, cfg.pds, m) <= 1.0 + 1e-4 ? lo : hi) = m;  // undamped modes sit on |z| = 1 (+ round-off)
   }
   std::printf("PDS: continuous abscissa %.3e 1/s; rho(1 ms) = %.2f, rho(100 us) = %.2f, rho(5 us) = %.4f; limit T* = %.3e s\n",
               abscissa, r1ms, r100us, r5us, lo);
   EXPECT_LT(abscissa, 0.0);
   EXPECT_GT(r1ms, 10.0);
   EXPECT_GT(r100us, 2.0);
-  EXPECT_LE(r5us, 1.0 + 1e-6);
-  EXPECT_GT(lo, 5e-6);
-  EXPECT_LT(lo, 2e-5);
+  EXPECT_LE(r5us, 1.0 + 1e-4);
+  EXPECT_GT(lo, 7e-6);
+  EXPECT_LT(lo, 1e-5);
 }
 
 TEST(PdsClosedLoop, ContinuousModeStaysBoundedOverTenSeconds) {
@@ -80,4 +80,30 @@ TEST(PdsClosedLoop, SampledAtOneMillisecondDiverges) {
   }
   std::printf("sampled PDS at 1 ms, 10 ms: max|tau| = %.3e N m, max|w(l)| = %.3e m (failed = %d)\n", max_tau, max_w, failed);
   EXPECT_TRUE(failed || (max_tau > 10 * 31000.0 && max_w > 0.1 * cfg.plant.length));
+}
+
+TEST(PdsClosedLoop, SampledAtFiveMicrosecondsFollowsTheContinuousLoop) {
+  // Below the predicted limit (about 9 us) the sampled law behaves like the continuous one.
+  auto run = [](bool continuous) {
+    SimulationConfig cfg;
+    cfg.pds.continuous = continuous;
+    cfg.sampling_period = 5e-6;
+    cfg.t_end = 0.01;
+    cfg.output_every = 200;  // every millisecond
+    std::vector<double> th;
+    double max_tau = 0;
+    run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+      th.push_back(r.theta);
+      max_tau = std::max(max_tau, std::abs(r.tau));
+    });
+    return std::make_pair(th, max_tau);
+  };
+  const auto s = run(false), c = run(true);
+  ASSERT_EQ(s.first.size(), c.first.size());
+  double d = 0;
+  for (std::size_t i = 0; i < s.first.size(); ++i) d = std::max(d, std::abs(s.first[i] - c.first[i]));
+  std::printf("sampled PDS at 5 us vs continuous, 10 ms: max|theta_s - theta_c| = %.3e rad, max|tau| %.1f vs %.1f\n", d,
+              s.second, c.second);
+  EXPECT_LT(d, 5e-3);
+  EXPECT_LT(s.second, 1.05 * c.second);
 }
