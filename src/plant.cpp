@@ -18,6 +18,7 @@ struct Plant::Ida {
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   bool initialised = false;
+  std::string last_error;
   ~Ida() {
     if (mem) IDAFree(&mem);
     if (LS) SUNLinSolFree(LS);
@@ -36,6 +37,11 @@ int jac_trampoline(realtype t, realtype cj, N_Vector y, N_Vector yp, N_Vector /*
                    N_Vector, N_Vector, N_Vector) {
   return static_cast<Plant*>(user)->jacobian(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                               SUNDenseMatrix_Data(J));
+}
+// SUNDIALS prints its own errors to stderr by default; keep the last one for our exception instead.
+void quiet_error_handler(int /*code*/, const char* /*module*/, const char* function, char* msg, void* data) {
+  auto* last = static_cast<std::string*>(data);
+  *last = std::string(function ? function : "IDA") + ": " + (msg ? msg : "");
 }
 void check_flag(int flag, const char* what) {
   if (flag < 0) throw IntegrationError(std::string("SUNDIALS call failed: ") + what + " (flag " + std::to_string(flag) + ")");
@@ -144,6 +150,7 @@ void Plant::reinit() {
     if (!I.mem) throw IntegrationError("IDACreate failed");
     check_flag(IDAInit(I.mem, res_trampoline, t_, I.y, I.yp), "IDAInit");
     check_flag(IDASetUserData(I.mem, this), "IDASetUserData");
+    check_flag(IDASetErrHandlerFn(I.mem, quiet_error_handler, &I.last_error), "IDASetErrHandlerFn");
     {
       N_Vector av = N_VNew_Serial(size_, I.ctx);
       double* a = N_VGetArrayPointer(av);
@@ -211,6 +218,7 @@ void Plant::advance(double dt) {
   if (flag < 0) {
     std::ostringstream os;
     os << "IDA failed at t = " << tret << " s: " << IDAGetReturnFlagName(flag) << " (flag " << flag << ")";
+    if (!I.last_error.empty()) os << ": " << I.last_error;
     need_reinit_ = true;
     throw IntegrationError(os.str());
   }

@@ -2,6 +2,7 @@
 /// @file parameters.hpp
 /// Physical parameters of the single-link flexible arm (paper Table 3) and their validation.
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -36,7 +37,7 @@ class Model {
     check(p.tip_mass, "plant.tip_mass", allow_zero_tip_mass);
     check(p.hub_inertia, "plant.hub_inertia", false);
     if (!std::isfinite(p.gravity) || p.gravity < 0.0)
-      throw ParameterError("plant.gravity must be finite and >= 0 (got " + std::to_string(p.gravity) + ")");
+      throw ParameterError("plant.gravity must be finite and >= 0 (got " + fmt(p.gravity) + ")");
   }
   const Parameters& parameters() const noexcept { return p_; }
   double rho_A() const noexcept { return p_.rho_A; }
@@ -60,10 +61,15 @@ class Model {
   }
 
  private:
+  static std::string fmt(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+  }
   static void check(double v, const char* name, bool allow_zero) {
     if (!std::isfinite(v) || v < 0.0 || (!allow_zero && v == 0.0))
       throw ParameterError(std::string(name) + (allow_zero ? " must be finite and >= 0" : " must be finite and > 0") +
-                           " (got " + std::to_string(v) + ")");
+                           " (got " + fmt(v) + ")");
   }
   Parameters p_;
 };

@@ -76,12 +76,12 @@ class ChebyshevOperator : public SpatialOperator<Scalar, N> {
 
   /// @param length beam length (> 0); @param n unknown nodes (must equal N when N is fixed).
   /// Throws std::invalid_argument on a bad size or length.
-  explicit ChebyshevOperator(double length, int n = (N == Eigen::Dynamic ? 16 : N)) {
+  explicit ChebyshevOperator(double beam_length, int n = (N == Eigen::Dynamic ? 16 : N)) {
     if (N != Eigen::Dynamic && n != N) throw std::invalid_argument("ChebyshevOperator: n must equal the compile-time size");
     if (n < kMinNodes || n > kMaxNodes)
       throw std::invalid_argument("discretization.nodes must be in [4, 64] for chebyshev (got " + std::to_string(n) + ")");
-    if (!(length > 0) || !std::isfinite(length)) throw std::invalid_argument("beam length must be > 0");
-    static_cast<Base&>(*this) = build(static_cast<detail::LD>(length), n).template cast<Scalar, N>();
+    if (!(beam_length > 0) || !std::isfinite(beam_length)) throw std::invalid_argument("beam length must be > 0");
+    static_cast<Base&>(*this) = build(static_cast<detail::LD>(beam_length), n).template cast<Scalar, N>();
     cc_weights_ = cc_.template cast<Scalar>();
   }
 

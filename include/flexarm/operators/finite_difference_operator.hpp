@@ -26,17 +26,17 @@ class FiniteDifferenceOperator : public SpatialOperator<Scalar, N> {
   static constexpr int kMinNodes = 4;
   static constexpr int kMaxNodes = 4096;
 
-  explicit FiniteDifferenceOperator(double length, int n = (N == Eigen::Dynamic ? 64 : N)) {
+  explicit FiniteDifferenceOperator(double beam_length, int n = (N == Eigen::Dynamic ? 64 : N)) {
     if (N != Eigen::Dynamic && n != N) throw std::invalid_argument("FiniteDifferenceOperator: n must equal the compile-time size");
     if (n < kMinNodes || n > kMaxNodes)
       throw std::invalid_argument("discretization.nodes must be in [4, 4096] for fd (got " + std::to_string(n) + ")");
-    if (!(length > 0) || !std::isfinite(length)) throw std::invalid_argument("beam length must be > 0");
+    if (!(beam_length > 0) || !std::isfinite(beam_length)) throw std::invalid_argument("beam length must be > 0");
     using LD = long double;
     using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
     using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
     SpatialOperator<LD, Eigen::Dynamic> o;
     o.method = "fd";
-    const LD l = length, h = l / n;
+    const LD l = beam_length, h = l / n;
     o.length = l;
     o.xi_all = VecLD::LinSpaced(n + 1, 0, l);
     o.xi_all(n) = l;
