@@ -70,8 +70,8 @@ demo: build
 	@if [ ! -f tools/plot_run.py ]; then \
 	  echo "demo: tools/plot_run.py not found, skipping the plot"; \
 	elif [ -x $(PYTHON) ] && $(PYTHON) -c 'import numpy, matplotlib' >/dev/null 2>&1; then \
-	  echo "$(PYTHON) tools/plot_run.py out/nominal.csv -o out/nominal.png"; \
-	  $(PYTHON) tools/plot_run.py out/nominal.csv -o out/nominal.png; \
+	  echo "$(PYTHON) tools/plot_run.py out/nominal.csv --profile out/nominal_profile.csv -o out/nominal.png"; \
+	  $(PYTHON) tools/plot_run.py out/nominal.csv --profile out/nominal_profile.csv -o out/nominal.png; \
 	else \
 	  echo "demo: $(PYTHON) with numpy + matplotlib not available, skipping the plot"; \
 	fi
