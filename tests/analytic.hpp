@@ -5,17 +5,11 @@
 
 namespace flexarm::truth {
 
-/// Roots L = beta l of the clamped-free beam with tip mass ratio mu (notes section 1):
-/// 1 + cos L cosh L + mu L (cos L sinh L - sin L cosh L) = 0, found by bisection after
-/// scaling the equation by 1/cosh L (well conditioned for large L).
-inline std::vector<double> clamped_tip_mass_roots(double mu, int count) {
-  auto f = [mu](double L) {
-    const double ch = std::cosh(L);
-    return 1.0 / ch + std::cos(L) + mu * L * (std::cos(L) * std::tanh(L) - std::sin(L));
-  };
+/// The first `count` sign changes of f on (x0, inf), scanned with `step` and refined by bisection.
+template <typename F>
+std::vector<double> sign_change_roots(F f, double x0, double step, int count) {
   std::vector<double> roots;
-  const double step = 1e-3;
-  double a = 1e-3, fa = f(a);
+  double a = x0, fa = f(a);
   while ((int)roots.size() < count) {
     const double b = a + step, fb = f(b);
     if (fa == 0 || fa * fb < 0) {
@@ -35,6 +29,17 @@ inline std::vector<double> clamped_tip_mass_roots(double mu, int count) {
     fa = fb;
   }
   return roots;
+}
+
+/// Roots L = beta l of the clamped-free beam with tip mass ratio mu (notes section 1):
+/// 1 + cos L cosh L + mu L (cos L sinh L - sin L cosh L) = 0, found by bisection after
+/// scaling the equation by 1/cosh L (well conditioned for large L).
+inline std::vector<double> clamped_tip_mass_roots(double mu, int count) {
+  auto f = [mu](double L) {
+    const double ch = std::cosh(L);
+    return 1.0 / ch + std::cos(L) + mu * L * (std::cos(L) * std::tanh(L) - std::sin(L));
+  };
+  return sign_change_roots(f, 1e-3, 1e-3, count);
 }
 
 /// omega_k = L_k^2 sqrt(EI / (rho A l^4))
@@ -67,28 +72,8 @@ inline std::vector<double> free_hub_frequencies(double rhoA, double EI, double l
     const double d2 = det3(a[1][0], a[1][1], a[1][3], a[2][0], a[2][1], a[2][3], a[3][0], a[3][1], a[3][3]);
     return a[0][0] * d0 + a[0][2] * d2;  // a[0][1] = a[0][3] = 0
   };
-  std::vector<double> om;
-  const double step = 1e-3 / l;
-  double x = step, fx = det(x);
-  while ((int)om.size() < count) {
-    const double y = x + step, fy = det(y);
-    if (fx * fy < 0) {
-      double lo = x, hi = y, flo = fx;
-      for (int i = 0; i < 200; ++i) {
-        const double mid = 0.5 * (lo + hi), fm = det(mid);
-        if ((flo < 0) == (fm < 0)) {
-          lo = mid;
-          flo = fm;
-        } else {
-          hi = mid;
-        }
-      }
-      const double b = 0.5 * (lo + hi);
-      om.push_back(b * b * std::sqrt(EI / rhoA));
-    }
-    x = y;
-    fx = fy;
-  }
+  std::vector<double> om = sign_change_roots(det, 1e-3 / l, 1e-3 / l, count);
+  for (double& b : om) b = b * b * std::sqrt(EI / rhoA);
   return om;
 }
 

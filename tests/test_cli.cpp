@@ -13,30 +13,16 @@
 #include <vector>
 
 #include "analytic.hpp"
+#include "test_support.hpp"
 #include "flexarm/io/csv_writer.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path make_temp_dir(const char* tag) {
-  std::string tmpl = (fs::path(::testing::TempDir()) / (std::string("flexarm_") + tag + "_XXXXXX")).string();
-  char* d = ::mkdtemp(tmpl.data());
-  if (!d) throw std::runtime_error("mkdtemp failed");
-  return fs::path(d);
-}
-
-void write_file(const fs::path& p, const std::string& text) {
-  std::ofstream o(p);
-  o << text;
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using flexarm::test_support::make_temp_dir;
+using flexarm::test_support::read_file;
+using flexarm::test_support::write_file;
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "test_support.hpp"
 #include "flexarm/io/config_loader.hpp"
 
 using namespace flexarm;
@@ -17,17 +18,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path make_temp_dir() {
-  std::string tmpl = (fs::path(::testing::TempDir()) / "flexarm_config_XXXXXX").string();
-  char* d = ::mkdtemp(tmpl.data());
-  if (!d) throw std::runtime_error("mkdtemp failed");
-  return fs::path(d);
-}
-
-void write_file(const fs::path& p, const std::string& text) {
-  std::ofstream o(p);
-  o << text;
-}
+fs::path make_temp_dir() { return test_support::make_temp_dir("config"); }
+using test_support::write_file;
 
 ConfigError expect_error(const std::string& yaml, const std::vector<std::string>& overrides = {}) {
   try {

@@ -9,6 +9,7 @@
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "flexarm/plant/plant.hpp"
+#include "test_support.hpp"
 
 using namespace flexarm;
 
@@ -45,15 +46,7 @@ TEST(Plant, EnergyConservedInFreeMotionWithGravity) {
   }
 }
 
-namespace {
-// Smooth inputs evaluated inside the residual, so that the power is a smooth function of time.
-struct DrivenInputs : ContinuousFeedback {
-  void inputs(double t, const Eigen::Ref<const Eigen::VectorXd>&, double& tau, double& F, double*, double*) override {
-    tau = 3.0 * std::sin(7.0 * t) + 0.5;
-    F = 2.0 * std::cos(11.0 * t);
-  }
-};
-}  // namespace
+using test_support::SmoothInputs;
 
 // Both inputs driven: E(t1) - E(t0) = Int (tau thd + F_b (l thd + w_t(l))) dt (notes section 1).
 TEST(Plant, PowerBalanceWithBothInputsDriven) {
@@ -66,7 +59,7 @@ TEST(Plant, PowerBalanceWithBothInputsDriven) {
     s.rtol = 1e-10;  // BDF2 damps the unresolved hub-root rattle: keep that dissipation below 1e-7
     s.atol = 1e-12;
     Plant plant(model, make_operator(cfg), s);
-    DrivenInputs law;
+    SmoothInputs law(0.5, 3.0, 7.0, 2.0, 11.0);
     plant.set_feedback(&law);
     plant.set_state(0.0, 0.1, 0.0);
     const double E0 = plant.energy();
@@ -95,7 +88,7 @@ TEST(Plant, ChebyshevAndFiniteDifferencesAgreeAsFdIsRefined) {
     cfg.discretization.nodes = nodes;
     const Model model(cfg.plant);
     Plant plant(model, make_operator(cfg), tight());
-    DrivenInputs law;
+    SmoothInputs law(0.5, 3.0, 7.0, 2.0, 11.0);
     plant.set_feedback(&law);
     plant.set_state(0.0, 0.2, 0.0);
     for (int k = 0; k < 25; ++k) {

@@ -6,18 +6,10 @@
 #include "flexarm/beam/reduced_model.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/plant/plant.hpp"
+#include "test_support.hpp"
 
 using namespace flexarm;
 
-namespace {
-// Smooth open-loop excitation inside the residual (no ZOH restarts).
-struct SineInputs : ContinuousFeedback {
-  void inputs(double t, const Eigen::Ref<const Eigen::VectorXd>&, double& tau, double& F, double*, double*) override {
-    tau = 4.0 * std::sin(9.0 * t) + 1.0;
-    F = -3.0 * std::cos(13.0 * t);
-  }
-};
-}  // namespace
 
 TEST(ReducedModel, EqualsPlantAccelerationsOnPlantStates) {
   for (const char* method : {"chebyshev", "fd"}) {
@@ -26,7 +18,7 @@ TEST(ReducedModel, EqualsPlantAccelerationsOnPlantStates) {
     cfg.discretization.nodes = std::string(method) == "fd" ? 24 : 20;
     const Model model(cfg.plant);
     Plant plant(model, make_operator(cfg));
-    SineInputs law;
+    test_support::SmoothInputs law(1.0, 4.0, 9.0, -3.0, 13.0);
     plant.set_feedback(&law);
     plant.set_state(0.0, 0.3, 0.0);
     int checked = 0;

@@ -1,0 +1,48 @@
+#pragma once
+// Small helpers shared by the tests.
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "flexarm/plant/plant.hpp"
+
+namespace flexarm::test_support {
+
+/// A fresh directory under the gtest temp dir.
+inline std::filesystem::path make_temp_dir(const std::string& tag) {
+  std::string tmpl = (std::filesystem::path(::testing::TempDir()) / ("flexarm_" + tag + "_XXXXXX")).string();
+  char* d = ::mkdtemp(tmpl.data());
+  if (!d) throw std::runtime_error("mkdtemp failed");
+  return std::filesystem::path(d);
+}
+
+inline void write_file(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream o(p);
+  o << text;
+}
+
+inline std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Smooth open-loop inputs evaluated inside the plant residual (no ZOH restarts):
+/// tau = a0 + a sin(wa t), F_b = b cos(wb t).
+struct SmoothInputs : ContinuousFeedback {
+  SmoothInputs(double a0_, double a_, double wa_, double b_, double wb_) : a0(a0_), a(a_), wa(wa_), b(b_), wb(wb_) {}
+  void inputs(double t, const Eigen::Ref<const Eigen::VectorXd>&, double& tau, double& F, double*, double*) override {
+    tau = a0 + a * std::sin(wa * t);
+    F = b * std::cos(wb * t);
+  }
+  double a0, a, wa, b, wb;
+};
+
+}  // namespace flexarm::test_support
