@@ -165,6 +165,17 @@ if(FLEXARM_BUILD_TESTS)
       PROPERTIES LABELS long)
   endif()
 
+  # Real-time checks: a separate executable whose global operator new/delete count every heap
+  # allocation (replacing them in the main test binary would affect every test).
+  file(GLOB FLEXARM_RT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime/*.cpp)
+  if(FLEXARM_RT_TEST_SOURCES)
+    add_executable(flexarm_realtime_tests ${FLEXARM_RT_TEST_SOURCES})
+    target_link_libraries(flexarm_realtime_tests PRIVATE flexarm GTest::gtest_main)
+    target_include_directories(flexarm_realtime_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    target_compile_options(flexarm_realtime_tests PRIVATE ${FLEXARM_WARNINGS})
+    gtest_discover_tests(flexarm_realtime_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS unit)
+  endif()
+
   # Install this build into a temporary prefix and build/run examples/embed against it.
   add_test(NAME install_and_consume
     COMMAND ${CMAKE_COMMAND}

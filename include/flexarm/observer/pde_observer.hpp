@@ -1,0 +1,243 @@
+#pragma once
+/// @file pde_observer.hpp
+/// The PDE partial-state observer (21)-(26) as a fixed-rate, real-time block.
+///
+/// Block (Drake style)
+///  - inputs : measured theta, thd, w(l), w_t(l) (and thdd when measured), the applied inputs
+///             (tau, F_b) held over the sample;
+///  - state  : estimated nodal deflections w_hat, rates v_hat, and the last accelerations
+///             [thdd_hat, vd_hat] (generalised-alpha history);
+///  - outputs: w_hat(xi), w_t_hat(xi), the observer input u_ob, the joint acceleration used.
+///
+/// The observer is a copy of the beam equations (beam/beam_dynamics.hpp, the same class the
+/// plant uses) driven by the measured theta, thd, with the observer input u_ob at the tip
+/// as in (23): w_hat_tt(l) - w_hat(l) thd^2 + l thdd + g cos(theta) - s2 w_hat'''(l) + u_ob = F_b / M.
+/// The tip error then obeys z_tt(l) = thd^2 z(l) + s2 z'''(l) + u_ob + d2 (28): u_ob must oppose
+/// z_t(l) (notes section 5; the sign printed in (32) would feed the error).
+/// Injection: u_ob = -kp z(l) - kd z_t(l), z = w - w_hat (docs/observer.md for the paper's variant).
+///
+/// Time stepping: generalised-alpha (Chung and Hulbert 1993), second order, unconditionally
+/// stable, with spectral radius rho_inf at infinite frequency, so the unresolved stiff beam modes
+/// (eigenvalues ~ N^8) are damped instead of ringing. The stiff linear part (EI S and the tip
+/// injection) is implicit with a matrix factorised once in configure(); the hub coupling row (21)
+/// is solved with it through a Schur complement, so thdd from the model is implicit too.
+/// The small time-varying terms (thd^2 w, Coriolis, w^2 in the hub inertia) are explicit.
+///
+/// configure() allocates, validates and may throw. step() is noexcept, does not allocate (fixed
+/// or dynamic size, once configured), costs one LU solve of size N plus O(N) work.
+#include <Eigen/Dense>
+#include <cmath>
+#include <stdexcept>
+#include "flexarm/beam/beam_dynamics.hpp"
+#include "flexarm/sensors/measurement.hpp"
+
+namespace flexarm {
+
+/// Observer settings (config keys observer.*).
+struct ObserverSettings {
+  double kp = 2500.0;            ///< observer.kp [1/s^2]: tip position injection gain
+  double kd = 100.0;             ///< observer.kd [1/s]: tip velocity injection gain
+  bool thdd_from_model = true;   ///< observer.joint_acceleration: model (eq. 21, Table 2 ix) | measured
+  double rho_inf = 0.5;          ///< observer.rho_inf: generalised-alpha high-frequency damping in [0, 1]
+  int substeps = 1;              ///< observer.substeps: integration steps per sample period (inputs held)
+};
+
+/// Outcome of one observer step.
+enum class ObserverStatus { Ok = 0, RejectedMeasurement = 1, Diverged = 2 };
+
+template <typename Scalar = double, int N = Eigen::Dynamic>
+class PdeObserver {
+ public:
+  using Beam = BeamDynamics<Scalar, N>;
+  using Op = typename Beam::Op;
+  using DofVector = typename Beam::DofVector;
+  using DofMatrix = typename Beam::DofMatrix;
+  EIGEN_MAKE_ALIGNED_OPERATOR_NEW
+
+  PdeObserver(const Model& model, const Op& op) : beam_(model, op) {}
+
+  /// Validate and prefactorise for the sample period T. May throw std::invalid_argument. Not RT.
+  void configure(const ObserverSettings& s, Scalar T) {
+    if (!(T > 0) || !std::isfinite(double(T))) throw std::invalid_argument("sampling.period must be > 0");
+    if (!(s.kp >= 0) || !std::isfinite(s.kp)) throw std::invalid_argument("observer.kp must be finite and >= 0");
+    if (!(s.kd >= 0) || !std::isfinite(s.kd)) throw std::invalid_argument("observer.kd must be finite and >= 0");
+    if (!(s.rho_inf >= 0 && s.rho_inf <= 1)) throw std::invalid_argument("observer.rho_inf must be in [0, 1]");
+    if (s.substeps < 1 || s.substeps > 1000) throw std::invalid_argument("observer.substeps must be in [1, 1000]");
+    s_ = s;
+    T_ = T / Scalar(s.substeps);
+    const Scalar r = Scalar(s.rho_inf);
+    am_ = (Scalar(2) * r - Scalar(1)) / (r + Scalar(1));
+    af_ = r / (r + Scalar(1));
+    gamma_ = Scalar(0.5) - am_ + af_;
+    beta_ = Scalar(0.25) * (Scalar(1) - am_ + af_) * (Scalar(1) - am_ + af_);
+    const int n = beam_.dofs();
+    const Model& md = beam_.model();
+    const Scalar M = Scalar(md.tip_mass());
+    K_ = Scalar(md.EI()) * beam_.op().stiffness;
+    K_(n - 1, n - 1) += M * Scalar(s.kp);
+    cd_ = M * Scalar(s.kd);  // damping only on the tip rate
+    DofMatrix D = (Scalar(1) - af_) * beta_ * T * T * K_;
+    for (int j = 0; j < n; ++j) D(j, j) += (Scalar(1) - am_) * beam_.node_masses()(j);
+    D(n - 1, n - 1) += (Scalar(1) - af_) * gamma_ * T * cd_;
+    lu_.compute(D);
+    mu_xi_ = beam_.node_masses().cwiseProduct(beam_.op().xi);
+    y_ = lu_.solve(mu_xi_);
+    w_.setZero(n);
+    v_.setZero(n);
+    a_.setZero(n);
+    r_.setZero(n);
+    tmp_.setZero(n);
+    thdd_ = 0;
+    start_ = true;
+    configured_ = true;
+  }
+
+  /// Set the estimate (e.g. the faulty initial profile). Accelerations restart at zero. RT-safe.
+  template <typename V1, typename V2>
+  void reset(const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v) noexcept {
+    w_ = w;
+    v_ = v;
+    a_.setZero();
+    thdd_ = 0;
+    u_ob_ = 0;
+    start_ = true;  // the first step computes consistent accelerations
+  }
+
+  /// Advance the estimate by one sample period T with the measurement taken at the start of the
+  /// period and the inputs applied over it. RT-safe: noexcept, no allocation. A non-finite
+  /// measurement or input is rejected (state unchanged); a non-finite result restores the state.
+  ObserverStatus step(const Measurement& m, Scalar tau, Scalar F_b) noexcept {
+    if (!configured_) return ObserverStatus::RejectedMeasurement;
+    if (!std::isfinite(double(m.theta)) || !std::isfinite(double(m.theta_d)) || !std::isfinite(double(m.w_tip)) ||
+        !std::isfinite(double(m.w_tip_d)) || !std::isfinite(double(tau)) || !std::isfinite(double(F_b)) ||
+        (!s_.thdd_from_model && !std::isfinite(double(m.theta_dd))))
+      return ObserverStatus::RejectedMeasurement;
+    for (int k = 0; k < s_.substeps; ++k)
+      if (!substep(m, tau, F_b)) return ObserverStatus::Diverged;
+    return ObserverStatus::Ok;
+  }
+
+ private:
+  // One generalised-alpha step of length T_ with the measurement and inputs held. On a
+  // non-finite result the state is left as it was and false is returned.
+  bool substep(const Measurement& m, Scalar tau, Scalar F_b) noexcept {
+    using std::cos;
+    using std::sin;
+    const int n = beam_.dofs();
+    const Model& md = beam_.model();
+    const Scalar M = Scalar(md.tip_mass()), g = Scalar(md.gravity()), l = Scalar(md.length());
+    const Scalar th = Scalar(m.theta), thd = Scalar(m.theta_d);
+    const auto& mu = beam_.node_masses();
+    const Scalar T = T_;
+    u_ob_ = Scalar(s_.kp) * (w_(n - 1) - Scalar(m.w_tip)) + Scalar(s_.kd) * (v_(n - 1) - Scalar(m.w_tip_d));
+    if (start_) {  // generalised-alpha needs the accelerations of the initial state
+      thdd_ = rhs(m, tau, F_b, w_, v_, a_);
+      if (!s_.thdd_from_model) {
+        thdd_ = Scalar(m.theta_dd);
+        ArmInputs<Scalar> u;
+        u.tau = tau;
+        u.F_b = F_b;
+        u.d2 = -u_ob_;
+        Scalar dummy = 0;
+        beam_.accelerations(th, thd, w_, v_, u, dummy, a_);
+        a_ += (dummy - thdd_) * beam_.op().xi;  // same node forces, measured hub acceleration
+      }
+      if (!a_.allFinite()) return false;
+      start_ = false;
+    }
+    // explicit forces f (node rows) and f0 (hub row (21)) at the start of the sample
+    r_ = thd * thd * mu.cwiseProduct(w_);
+    r_(n - 1) += F_b - M * g * cos(th) + M * (Scalar(s_.kp) * Scalar(m.w_tip) + Scalar(s_.kd) * Scalar(m.w_tip_d));
+    const Scalar mthth = Scalar(md.hub_inertia()) + mu_xi_.dot(beam_.op().xi) + mu.dot(w_.cwiseAbs2());
+    Scalar f0 = tau + F_b * l - Scalar(2) * thd * mu.cwiseProduct(w_).dot(v_) -
+                (Scalar(0.5) * Scalar(md.beam_mass()) + M) * g * l * cos(th) + M * g * w_(n - 1) * sin(th);
+    // generalised-alpha right-hand side: r = f - am M a_n - C v_pred - K w_pred
+    r_ -= am_ * (mu.cwiseProduct(a_) + mu_xi_ * thdd_);
+    tmp_ = (Scalar(1) - af_) * (w_ + T * v_ + T * T * (Scalar(0.5) - beta_) * a_) + af_ * w_;  // w predictor
+    r_.noalias() -= K_ * tmp_;
+    r_(n - 1) -= cd_ * ((Scalar(1) - af_) * (v_(n - 1) + T * (Scalar(1) - gamma_) * a_(n - 1)) + af_ * v_(n - 1));
+    f0 -= am_ * (mthth * thdd_ + mu_xi_.dot(a_));
+    // solve [(1-am) [mthth, mu_xi^T; mu_xi, .] + D] [thdd; a] = [f0; r] by the Schur complement
+    tmp_ = lu_.solve(r_);
+    Scalar thdd_new;
+    if (s_.thdd_from_model) {
+      const Scalar om = Scalar(1) - am_;
+      thdd_new = (f0 / om - mu_xi_.dot(tmp_)) / (mthth - om * mu_xi_.dot(y_));
+    } else {
+      thdd_new = Scalar(m.theta_dd);
+    }
+    tmp_ -= (Scalar(1) - am_) * thdd_new * y_;  // a_{n+1}
+    // Newmark updates
+    const bool ok = tmp_.allFinite() && std::isfinite(double(thdd_new));
+    if (!ok) return false;
+    w_ += T * v_ + T * T * ((Scalar(0.5) - beta_) * a_ + beta_ * tmp_);
+    v_ += T * ((Scalar(1) - gamma_) * a_ + gamma_ * tmp_);
+    a_ = tmp_;
+    thdd_ = thdd_new;
+    return true;
+  }
+
+ public:
+
+  /// Continuous-time observer dynamics (for a later continuous closed-loop mode): the
+  /// accelerations of the estimate for given measured theta, thd and applied inputs, with the
+  /// injection u_ob from the measured tip. Same equations as the plant. RT-safe.
+  template <typename V1, typename V2, typename V3>
+  Scalar rhs(const Measurement& m, Scalar tau, Scalar F_b, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v,
+             const Eigen::MatrixBase<V3>& vd_out) noexcept {
+    const int n = beam_.dofs();
+    ArmInputs<Scalar> u;
+    u.tau = tau;
+    u.F_b = F_b;
+    u.d2 = -(Scalar(s_.kp) * (w(n - 1) - Scalar(m.w_tip)) + Scalar(s_.kd) * (v(n - 1) - Scalar(m.w_tip_d)));
+    Scalar thdd = 0;
+    beam_.accelerations(Scalar(m.theta), Scalar(m.theta_d), w, v, u, thdd, vd_out);
+    return thdd;
+  }
+
+  const DofVector& w_hat() const noexcept { return w_; }
+  const DofVector& v_hat() const noexcept { return v_; }
+  Scalar w_tip_hat() const noexcept { return w_(beam_.dofs() - 1); }
+  Scalar w_tip_hat_d() const noexcept { return v_(beam_.dofs() - 1); }
+  /// observer input u_ob of the last step (an acceleration, as in (23)) [m/s^2]
+  Scalar u_ob() const noexcept { return u_ob_; }
+  /// joint acceleration used in the last step (model or measured)
+  Scalar theta_dd() const noexcept { return thdd_; }
+  const Beam& beam() const noexcept { return beam_; }
+  const ObserverSettings& settings() const noexcept { return s_; }
+
+ private:
+  Beam beam_;
+  ObserverSettings s_;
+  Scalar T_{0}, am_{0}, af_{0}, gamma_{0}, beta_{0}, cd_{0};
+  DofMatrix K_;
+  Eigen::PartialPivLU<DofMatrix> lu_;
+  DofVector mu_xi_, y_, w_, v_, a_, r_, tmp_;
+  Scalar thdd_{0}, u_ob_{0};
+  bool configured_ = false, start_ = true;
+};
+
+/// Error energy of the estimate (simulation only: needs the true state). With the PD
+/// injection this is the observer's Lyapunov function:
+///   V_ob = 1/2 rho A int z_t^2 + 1/2 M z_t(l)^2 + 1/2 EI int z''^2 + 1/2 M kp z(l)^2
+/// and dV_ob/dt = thd^2 (rho A int z z_t + M z(l) z_t(l)) - M kd z_t(l)^2 (+ M d2 z_t(l)).
+template <typename Scalar, int N, typename V1, typename V2, typename V3, typename V4>
+Scalar observer_error_energy(const BeamDynamics<Scalar, N>& beam, double kp, const Eigen::MatrixBase<V1>& w,
+                             const Eigen::MatrixBase<V2>& v, const Eigen::MatrixBase<V3>& w_hat,
+                             const Eigen::MatrixBase<V4>& v_hat) {
+  const int n = beam.dofs();
+  const auto z = (w - w_hat).eval();
+  const auto zt = (v - v_hat).eval();
+  const Scalar M = Scalar(beam.model().tip_mass());
+  return Scalar(0.5) * beam.node_masses().dot(zt.cwiseAbs2()) + Scalar(0.5) * Scalar(beam.model().EI()) * beam.op().bending_integral(z) +
+         Scalar(0.5) * M * Scalar(kp) * z(n - 1) * z(n - 1);
+}
+
+/// L2 norm of a grid function with the model quadrature: sqrt(int f^2). RT-safe.
+template <typename Scalar, int N, typename V>
+Scalar l2_norm(const SpatialOperator<Scalar, N>& op, const Eigen::MatrixBase<V>& f) noexcept {
+  using std::sqrt;
+  return sqrt(op.mass_weights.dot(f.cwiseAbs2()));
+}
+
+}  // namespace flexarm

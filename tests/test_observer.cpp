@@ -1,0 +1,190 @@
+// The PDE observer against the plant it estimates (the truth is known in simulation).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "flexarm/control/pds.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/observer/pde_observer.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
+
+using namespace flexarm;
+
+namespace {
+
+struct Trace {
+  std::vector<double> t, z_l2, w_l2, V, coupling_bound;
+};
+
+// Static tip-load shape scaled to the given tip value: satisfies w(0) = w'(0) = 0, w''(l) = 0.
+Eigen::VectorXd tip_load_shape(const SpatialOperator<double>& op, double w_tip) {
+  Eigen::VectorXd w(op.dofs());
+  const double l = op.length;
+  for (int j = 0; j < op.dofs(); ++j) {
+    const double x = op.xi(j);
+    w(j) = w_tip * (3 * l * x * x - x * x * x) / (2 * l * l * l);
+  }
+  return w;
+}
+
+// The PDS loop (continuous, paper gains and reference, started on the reference) with the
+// observer sampling at T. The observer starts at t_start: at the true state, or at the faulty
+// tip-load profile with w_hat(l) = w_tip_hat0.
+Trace run_pds(double T, const ObserverSettings& os, double t_start, double duration, bool at_truth, double w_tip_hat0) {
+  SimulationConfig cfg;
+  cfg.theta0 = cfg.reference.amplitude;
+  const Model model(cfg.plant);
+  const auto op = make_operator(cfg);
+  Plant plant(model, op, cfg.integrator);
+  const Reference ref = make_reference(cfg.reference);
+  ContinuousPds law(cfg.pds, ref, plant);
+  plant.set_feedback(&law);
+  plant.set_state(0.0, cfg.theta0, 0.0);
+  if (t_start > 0) plant.advance(t_start);
+  PdeObserver<double> obs(model, op);
+  obs.configure(os, T);
+  if (at_truth)
+    obs.reset(plant.w(), plant.w_t());
+  else
+    obs.reset(tip_load_shape(op, w_tip_hat0), Eigen::VectorXd::Zero(op.dofs()));
+  Trace tr;
+  const long K = std::lround(duration / T);
+  for (long k = 0; k <= K; ++k) {
+    const ArmInputs<double> u = plant.current_inputs();
+    const Measurement m = ExactSensor::measure(plant);
+    const Eigen::VectorXd z = plant.w() - obs.w_hat(), zt = plant.w_t() - obs.v_hat();
+    tr.t.push_back(plant.time());
+    tr.z_l2.push_back(l2_norm(op, z));
+    tr.w_l2.push_back(l2_norm(op, plant.w()));
+    tr.V.push_back(observer_error_energy(plant.beam(), os.kp, plant.w(), plant.w_t(), obs.w_hat(), obs.v_hat()));
+    // the only term of dV/dt that can be positive: thd^2 (rho A int z z_t + M z(l) z_t(l))
+    tr.coupling_bound.push_back(m.theta_d * m.theta_d * std::abs(plant.beam().node_masses().dot(z.cwiseProduct(zt))));
+    if (k == K) break;
+    EXPECT_EQ(obs.step(m, u.tau, u.F_b), ObserverStatus::Ok);
+    plant.advance(T);
+  }
+  return tr;
+}
+
+}  // namespace
+
+TEST(PdeObserver, StartedAtTheTruthTracksThePlant) {
+  // After the loop's start-up (0.5 s), 5 s of the nominal motion. The remaining error comes
+  // from holding the measurements and inputs over the sample: it is first order in T.
+  ObserverSettings os;
+  double ratio_prev = 0;
+  for (double T : {1e-3, 5e-4}) {
+    const Trace tr = run_pds(T, os, 0.5, 5.0, true, 0.0);
+    double zmax = 0, wmax = 0;
+    for (std::size_t i = 0; i < tr.t.size(); ++i) {
+      zmax = std::max(zmax, tr.z_l2[i]);
+      wmax = std::max(wmax, tr.w_l2[i]);
+    }
+    std::printf("observer consistency (PDS loop, 5 s, T = %.1e s): max z_l2 = %.3e m, max |w|_L2 = %.3e m, ratio %.2e\n", T,
+                zmax, wmax, zmax / wmax);
+    EXPECT_GT(wmax, 1e-4);
+    if (T == 5e-4) {
+      EXPECT_LE(zmax, 1e-3 * wmax);
+      EXPECT_NEAR(ratio_prev / (zmax / wmax), 2.0, 0.4);  // first order in T
+    }
+    ratio_prev = zmax / wmax;
+  }
+}
+
+TEST(PdeObserver, ConvergesFromTheFaultyInitialEstimate) {
+  // Section 5: the plant starts undeformed, the estimate at w_hat(l) = 0.10 m (tip-load shape).
+  ObserverSettings os;
+  const Trace tr = run_pds(1e-3, os, 0.0, 10.0, false, 0.10);
+  const double z0 = tr.z_l2.front();
+  double t_first = -1, t_last_above = 0, worst_late = 0;
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    if (t_first < 0 && tr.z_l2[i] < 0.01 * z0) t_first = tr.t[i];
+    if (tr.z_l2[i] >= 0.01 * z0) t_last_above = tr.t[i];
+    if (tr.t[i] >= 1.0) worst_late = std::max(worst_late, tr.z_l2[i] / z0);
+  }
+  std::printf("observer convergence: z_l2(0) = %.4e m; below 1%% first at %.3f s, for good after %.3f s; max z/z0 on [1, 10] s = %.2e\n",
+              z0, t_first, t_last_above, worst_late);
+  EXPECT_GT(z0, 0.01);
+  EXPECT_LE(t_last_above, 1.0);
+  EXPECT_LT(worst_late, 0.01);
+}
+
+TEST(PdeObserver, ErrorEnergyDecreasesExceptThroughTheRotationCoupling) {
+  // dV_ob/dt = thd^2 (rho A int z z_t + M z(l) z_t(l)) - M kd z_t(l)^2 + (sampling error):
+  // V may grow only by the thd^2 coupling. Checked on the convergence phase, where V is far
+  // above the floor set by holding the measurements over a sample. The theory's error
+  // dynamics (27)-(28) assume the observer uses the true thdd (the xi thdd terms of (12) and
+  // (22) cancel), so this is the `measured` joint-acceleration option with an exact sensor.
+  ObserverSettings os;
+  os.thdd_from_model = false;
+  const Trace tr = run_pds(1e-3, os, 0.5, 0.3, false, 0.10);  // after the loop's start-up
+  const double T = 1e-3;
+  double worst = 0;
+  int violations = 0;
+  for (std::size_t i = 0; i + 1 < tr.t.size(); ++i) {
+    const double allowed = T * std::max(tr.coupling_bound[i], tr.coupling_bound[i + 1]);
+    const double excess = (tr.V[i + 1] - tr.V[i]) - allowed;
+    if (tr.V[i] < 1e-6 * tr.V.front()) break;  // reached the floor
+    worst = std::max(worst, excess / tr.V.front());
+    if (excess > 1e-6 * tr.V.front()) ++violations;
+  }
+  std::printf("V_ob: V(0) = %.4e J, V(0.3 s) = %.4e J, worst unexplained increase per sample = %.2e V(0)\n", tr.V.front(),
+              tr.V.back(), worst);
+  EXPECT_LT(tr.V.back(), 1e-3 * tr.V.front());
+  EXPECT_EQ(violations, 0);
+}
+
+TEST(PdeObserver, RejectsNonFiniteMeasurementsWithoutCorruptingTheState) {
+  SimulationConfig cfg;
+  const Model model(cfg.plant);
+  const auto op = make_operator(cfg);
+  PdeObserver<double> obs(model, op);
+  obs.configure(ObserverSettings{}, 1e-3);
+  const Eigen::VectorXd w0 = tip_load_shape(op, 0.01);
+  obs.reset(w0, Eigen::VectorXd::Zero(op.dofs()));
+  Measurement m;
+  m.theta = 0.1;
+  m.w_tip = std::nan("");
+  EXPECT_EQ(obs.step(m, 0.0, 0.0), ObserverStatus::RejectedMeasurement);
+  EXPECT_EQ((obs.w_hat() - w0).norm(), 0.0);
+  m.w_tip = 0.0;
+  EXPECT_EQ(obs.step(m, std::numeric_limits<double>::infinity(), 0.0), ObserverStatus::RejectedMeasurement);
+  EXPECT_EQ((obs.w_hat() - w0).norm(), 0.0);
+  EXPECT_EQ(obs.step(m, 0.0, 0.0), ObserverStatus::Ok);
+  EXPECT_TRUE(obs.w_hat().allFinite());
+  ObserverSettings measured;
+  measured.thdd_from_model = false;  // needs theta_dd in the measurement
+  obs.configure(measured, 1e-3);
+  EXPECT_EQ(obs.step(m, 0.0, 0.0), ObserverStatus::RejectedMeasurement);
+  m.theta_dd = 0.0;
+  EXPECT_EQ(obs.step(m, 0.0, 0.0), ObserverStatus::Ok);
+  EXPECT_THROW(obs.configure(ObserverSettings{-1.0}, 1e-3), std::invalid_argument);
+  EXPECT_THROW(obs.configure(ObserverSettings{}, 0.0), std::invalid_argument);
+  static_assert(noexcept(obs.step(m, 0.0, 0.0)), "step() must be noexcept");
+}
+
+TEST(PdeObserver, ContinuousRightHandSideIsThePlantsBeamEquation) {
+  // rhs() with zero injection error equals the plant's accelerations (same BeamDynamics).
+  SimulationConfig cfg;
+  const Model model(cfg.plant);
+  const auto op = make_operator(cfg);
+  PdeObserver<double> obs(model, op);
+  obs.configure(ObserverSettings{}, 1e-3);
+  BeamDynamics<double> beam(model, op);
+  Eigen::VectorXd w = tip_load_shape(op, 0.02), v = 0.3 * tip_load_shape(op, 1.0), vd1(op.dofs()), vd2(op.dofs());
+  Measurement m;
+  m.theta = 0.4;
+  m.theta_d = 1.2;
+  m.w_tip = w(op.dofs() - 1);
+  m.w_tip_d = v(op.dofs() - 1);
+  const double thdd1 = obs.rhs(m, 5.0, -2.0, w, v, vd1);
+  ArmInputs<double> u;
+  u.tau = 5.0;
+  u.F_b = -2.0;
+  double thdd2 = 0;
+  beam.accelerations(0.4, 1.2, w, v, u, thdd2, vd2);
+  EXPECT_NEAR(thdd1, thdd2, 1e-12 * std::abs(thdd2));
+  EXPECT_LE((vd1 - vd2).cwiseAbs().maxCoeff(), 1e-12 * vd2.cwiseAbs().maxCoeff());
+}
