@@ -33,6 +33,15 @@ simulation:
 initial:                    # initial state; the beam starts at rest and undeformed
   theta: 0.0                # hub angle theta(0) [rad]
   theta_d: 0.0              # hub angular velocity [rad/s]
+  w_tip_hat: 0.1            # faulty initial estimate w_hat(l) [m] (Section 5), static tip-load shape
+
+observer:                   # PDE partial-state observer (21)-(26), docs/observer.md
+  type: pde                 # pde | none
+  kp: 2500.0                # tip position injection gain [1/s^2]: u_ob = -kp z(l) - kd z_t(l)
+  kd: 100.0                 # tip velocity injection gain [1/s]
+  joint_acceleration: model # model: thdd from (21) with the observer's states | measured
+  rho_inf: 0.5              # generalised-alpha damping at infinite frequency, [0, 1]
+  substeps: 1               # integration steps per sample period
 
 reference:                  # joint-angle reference theta_r(t)
   type: cosine              # cosine | constant | quintic

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/io/input_table.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
@@ -48,6 +49,11 @@ SampleRecord record(const Plant& p, const Reference& ref) {
 }  // namespace
 
 void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample) {
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const LoopView&)>(
+                           [&](const SampleRecord& r, const LoopView& v) { on_sample(r, v.plant); }));
+}
+
+void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const LoopView&)>& on_sample) {
   const Model model(cfg.plant);
   const SpatialOperator<double> op = make_operator(cfg);
   const Reference ref = make_reference(cfg.reference);
@@ -67,6 +73,34 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   }
   if (use_pds) sampled.configure(cfg.pds, cfg.sampling_period);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
+  // Observer: the same beam equations, driven by the measurements (faulty initial estimate).
+  std::unique_ptr<PdeObserver<double>> observer;
+  if (cfg.observer.type == "pde") {
+    observer = std::make_unique<PdeObserver<double>>(model, op);
+    ObserverSettings os = cfg.observer.settings;
+    os.thdd_from_model = cfg.observer.joint_acceleration == "model";
+    observer->configure(os, cfg.sampling_period);
+    observer->reset(tip_load_shape(op, cfg.w_tip_hat0), Eigen::VectorXd::Zero(op.dofs()));
+  } else if (cfg.observer.type != "none") {
+    throw std::invalid_argument("observer.type must be 'pde' or 'none' (got '" + cfg.observer.type + "')");
+  }
+  int obs_status = 0;
+  auto rec = [&]() {
+    SampleRecord r = record(plant, ref);
+    if (observer) {
+      r.w_tip_hat = observer->w_tip_hat();
+      r.w_tip_hat_d = observer->w_tip_hat_d();
+      r.u_ob = observer->u_ob();
+      r.V_ob = observer_error_energy(plant.beam(), cfg.observer.settings.kp, plant.w(), plant.w_t(), observer->w_hat(),
+                                     observer->v_hat());
+      r.z_l2 = l2_norm(op, (plant.w() - observer->w_hat()).eval());
+      r.observer_status = obs_status;
+    } else {
+      r.w_tip_hat = r.w_tip_hat_d = r.u_ob = r.V_ob = r.z_l2 = std::nan("");
+    }
+    return r;
+  };
+  const LoopView view{plant, observer.get()};
   const long steps = std::max(1L, std::lround(cfg.t_end / cfg.sampling_period));
   const double T = cfg.sampling_period;
   ArmInputs<double> u;
@@ -87,13 +121,20 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     }
     plant.set_inputs(u);
   };
+  // Table 2 at t = nT: measure, command, step the observer over [nT, (n+1)T], advance the plant.
+  auto estimate = [&]() {
+    if (!observer) return;
+    const ArmInputs<double> a = plant.current_inputs();
+    obs_status = static_cast<int>(observer->step(ExactSensor::measure(plant), a.tau, a.F_b));
+  };
   command(0.0);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
-  on_sample(record(plant, ref), plant);
+  on_sample(rec(), view);
   for (long k = 1; k <= steps; ++k) {
+    estimate();
     plant.advance(T);
     command(plant.time());
-    if (k % std::max(1, cfg.output_every) == 0 || k == steps) on_sample(record(plant, ref), plant);
+    if (k % std::max(1, cfg.output_every) == 0 || k == steps) on_sample(rec(), view);
   }
 }
 

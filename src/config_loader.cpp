@@ -59,6 +59,13 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("simulation.profile_every", Int, profile_every),
       FLEXARM_FIELD("initial.theta", Real, theta0),
       FLEXARM_FIELD("initial.theta_d", Real, theta_d0),
+      FLEXARM_FIELD("initial.w_tip_hat", Real, w_tip_hat0),
+      FLEXARM_FIELD("observer.type", String, observer.type),
+      FLEXARM_FIELD("observer.kp", Real, observer.settings.kp),
+      FLEXARM_FIELD("observer.kd", Real, observer.settings.kd),
+      FLEXARM_FIELD("observer.rho_inf", Real, observer.settings.rho_inf),
+      FLEXARM_FIELD("observer.substeps", Int, observer.settings.substeps),
+      FLEXARM_FIELD("observer.joint_acceleration", String, observer.joint_acceleration),
       FLEXARM_FIELD("reference.type", String, reference.type),
       FLEXARM_FIELD("reference.amplitude", Real, reference.amplitude),
       FLEXARM_FIELD("reference.omega", Real, reference.omega),
@@ -450,6 +457,19 @@ class Validator {
     require(r.type == "cosine" || r.type == "constant" || r.type == "quintic", "reference.type",
             "must be 'cosine', 'constant' or 'quintic' (got '" + r.type + "')");
     require(r.duration > 0, "reference.duration", "must be > 0 (got " + format_number(r.duration) + ")");
+
+    const auto& ob = c_.observer;
+    require(ob.type == "pde" || ob.type == "none", "observer.type", "must be 'pde' or 'none' (got '" + ob.type + "')");
+    require(ob.settings.kp >= 0, "observer.kp", "must be >= 0 (got " + format_number(ob.settings.kp) + ")");
+    require(ob.settings.kd >= 0, "observer.kd", "must be >= 0 (got " + format_number(ob.settings.kd) + ")");
+    require(ob.settings.rho_inf >= 0 && ob.settings.rho_inf <= 1, "observer.rho_inf",
+            "must be in [0, 1] (got " + format_number(ob.settings.rho_inf) + ")");
+    require(ob.settings.substeps >= 1 && ob.settings.substeps <= 1000, "observer.substeps",
+            "must be in [1, 1000] (got " + std::to_string(ob.settings.substeps) + ")");
+    require(ob.joint_acceleration == "model" || ob.joint_acceleration == "measured", "observer.joint_acceleration",
+            "must be 'model' or 'measured' (got '" + ob.joint_acceleration + "')");
+    require(std::abs(c_.w_tip_hat0) < c_.plant.length, "initial.w_tip_hat",
+            "must be smaller than plant.length in magnitude (got " + format_number(c_.w_tip_hat0) + ")");
 
     if (c_.controller == "mpoc")
       bad("controller.type", "'mpoc' is not available yet (the MPOC controller comes in a later version); use 'none' or 'pds'");

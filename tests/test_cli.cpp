@@ -44,7 +44,8 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
-const char* kHeader = "t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power";
+const char* kHeader =
+    "t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power,w_tip_hat,w_tip_hat_d,u_ob,V_ob,z_l2";
 
 // The short open-loop scenario: 50 samples, N = 8, constant hub torque.
 const char* kShortConfig =
@@ -100,7 +101,7 @@ TEST_F(Cli, RunWritesTheDocumentedHeaderAndOneRowPerSample) {
   EXPECT_EQ(l[0], kHeader);
   for (std::size_t i = 1; i < l.size(); ++i) {
     const auto v = cells(l[i]);
-    ASSERT_EQ(v.size(), 12u) << l[i];
+    ASSERT_EQ(v.size(), 17u) << l[i];
     EXPECT_NEAR(v[0], (i - 1) * 1e-3, 1e-12) << l[i];  // t
     EXPECT_EQ(v[6], 1.0) << l[i];                       // tau = inputs.tau
     EXPECT_EQ(v[7], 0.0) << l[i];                       // F_b
@@ -125,16 +126,17 @@ TEST_F(Cli, RunProfileWritesLongFormatOverAllNodes) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto l = lines(read_file(dir_ / "prof.csv"));
   ASSERT_FALSE(l.empty());
-  EXPECT_EQ(l[0], "t,xi,w");
+  EXPECT_EQ(l[0], "t,xi,w,w_hat");
   // 51 samples, every 10th (0, 10, ..., 50): 6 profiles of N + 1 = 9 nodes
   ASSERT_EQ(l.size(), 1u + 6u * 9u);
   for (int p = 0; p < 6; ++p) {
     const auto root = cells(l[1 + 9 * p]);
     const auto tip = cells(l[9 + 9 * p]);
-    ASSERT_EQ(root.size(), 3u);
+    ASSERT_EQ(root.size(), 4u);
     EXPECT_NEAR(root[0], p * 10e-3, 1e-12);
     EXPECT_EQ(root[1], 0.0);  // the clamped root is included
     EXPECT_EQ(root[2], 0.0);
+    EXPECT_EQ(root[3], 0.0);  // w_hat at the root
     EXPECT_NEAR(tip[1], 1.0, 1e-14);  // xi_N = l
     EXPECT_EQ(tip[0], root[0]);
   }

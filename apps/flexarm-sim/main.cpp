@@ -10,6 +10,8 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <cmath>
+#include <functional>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -45,7 +47,8 @@ struct ModesOptions {
 };
 
 const std::vector<std::string> kSampleHeader = {"t",   "theta", "theta_d", "theta_r", "w_tip",   "w_tip_d",
-                                                "tau", "F_b",   "energy",  "w3_tip",  "w2_root", "input_power"};
+                                                "tau", "F_b",   "energy",  "w3_tip",  "w2_root", "input_power",
+                                                "w_tip_hat", "w_tip_hat_d", "u_ob", "V_ob", "z_l2"};
 
 std::string fmt(const char* f, double v) {
   char buf[64];
@@ -58,23 +61,29 @@ int cmd_run(const RunOptions& o) {
   // open the outputs before the (possibly long) run, so that a bad path fails at once
   flexarm::CsvWriter out(o.output, kSampleHeader);
   std::unique_ptr<flexarm::CsvWriter> profile;
-  if (!o.profile.empty()) profile = std::make_unique<flexarm::CsvWriter>(o.profile, std::vector<std::string>{"t", "xi", "w"});
+  if (!o.profile.empty()) profile = std::make_unique<flexarm::CsvWriter>(o.profile, std::vector<std::string>{"t", "xi", "w", "w_hat"});
 
   long calls = 0;
   const auto wall0 = std::chrono::steady_clock::now();
   double t_last = 0;
-  flexarm::run_closed_loop(cfg, [&](const flexarm::SampleRecord& s, const flexarm::Plant& plant) {
+  const std::function<void(const flexarm::SampleRecord&, const flexarm::LoopView&)> on_sample =
+      [&](const flexarm::SampleRecord& s, const flexarm::LoopView& view) {
+    const flexarm::Plant& plant = view.plant;
     out.row({s.t, s.theta, s.theta_d, s.theta_r, s.w_tip, s.w_tip_d, s.tau, s.F_b, s.energy, s.w3_tip, s.w2_root,
-             s.input_power});
+             s.input_power, s.w_tip_hat, s.w_tip_hat_d, s.u_ob, s.V_ob, s.z_l2});
     t_last = s.t;
     if (profile && calls % cfg.profile_every == 0) {
       const auto& xi = plant.beam().op().xi_all;
       const auto w = plant.w();
       // xi_all[0] = 0 is the clamped root (w = 0, not an unknown), xi_all[j] carries w[j-1]
-      for (Eigen::Index j = 0; j < xi.size(); ++j) profile->row({s.t, xi(j), j == 0 ? 0.0 : w(j - 1)});
+      for (Eigen::Index j = 0; j < xi.size(); ++j) {
+        const double w_hat = view.observer ? (j == 0 ? 0.0 : view.observer->w_hat()(j - 1)) : std::nan("");
+        profile->row({s.t, xi(j), j == 0 ? 0.0 : w(j - 1), w_hat});
+      }
     }
     ++calls;
-  });
+  };
+  flexarm::run_closed_loop(cfg, on_sample);
   out.commit();
   if (profile) profile->commit();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

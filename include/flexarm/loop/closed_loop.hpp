@@ -8,6 +8,7 @@
 #include "flexarm/control/reference.hpp"
 #include "flexarm/loop/simulation_config.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
+#include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
 
 namespace flexarm {
@@ -16,6 +17,17 @@ namespace flexarm {
 struct SampleRecord {
   double t = 0, theta = 0, theta_d = 0, theta_r = 0, w_tip = 0, w_tip_d = 0, tau = 0, F_b = 0, energy = 0;
   double w3_tip = 0, w2_root = 0, input_power = 0;
+  // observer (NaN when observer.type is none)
+  double w_tip_hat = 0, w_tip_hat_d = 0, u_ob = 0;
+  double V_ob = 0;  ///< error energy of the estimate (observer_error_energy; simulation only)
+  double z_l2 = 0;  ///< L2 norm of w - w_hat (simulation only)
+  int observer_status = 0;  ///< ObserverStatus of the last step (0 ok)
+};
+
+/// What a sample callback can look at besides the record.
+struct LoopView {
+  const Plant& plant;
+  const PdeObserver<double>* observer;  ///< nullptr when observer.type is none
 };
 
 /// Build the spatial operator named by the config (throws std::invalid_argument naming the key).
@@ -25,6 +37,8 @@ Reference make_reference(const ReferenceConfig& cfg);
 
 /// Runs the closed loop of the config. on_sample is called at t = 0 and after every sample
 /// with the record and the plant (for profile output). Throws on bad config or solver failure.
+void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const LoopView&)>& on_sample);
+/// Same, for callbacks that need only the plant.
 void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample);
 
 /// Natural frequencies of the arm linearised at rest (gravity does not enter the linear

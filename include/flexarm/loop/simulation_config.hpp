@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 #include "flexarm/model/parameters.hpp"
+#include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
 
 namespace flexarm {
@@ -43,6 +44,13 @@ struct DisturbanceConfig {
   double d2 = 0.0;  ///< disturbance.d2 [m/s^2], added to the tip equation (13)
 };
 
+/// Observer selection and gains (observer.*).
+struct ObserverConfig {
+  std::string type = "pde";            ///< observer.type: pde | none (none: no estimator runs)
+  ObserverSettings settings;            ///< observer.kp, observer.kd, observer.rho_inf, observer.substeps
+  std::string joint_acceleration = "model";  ///< observer.joint_acceleration: model | measured
+};
+
 struct SimulationConfig {
   Parameters plant;                ///< plant.rho_A, plant.EI, plant.length, plant.tip_mass, plant.hub_inertia, plant.gravity
   DiscretizationConfig discretization;
@@ -53,6 +61,8 @@ struct SimulationConfig {
   int profile_every = 10;          ///< simulation.profile_every: profile CSV decimation (samples)
   double theta0 = 0.0;             ///< initial.theta [rad]
   double theta_d0 = 0.0;           ///< initial.theta_d [rad/s]
+  double w_tip_hat0 = 0.10;        ///< initial.w_tip_hat [m]: faulty initial estimate (Section 5), tip-load shape
+  ObserverConfig observer;
   ReferenceConfig reference;
   std::string controller = "pds";  ///< controller.type: none | pds
   PdsConfig pds;
