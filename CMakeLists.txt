@@ -89,6 +89,14 @@ endif()
 # ---------------------------------------------------------------------------------------------
 # Benchmarks
 # ---------------------------------------------------------------------------------------------
+# Observer step latency (bench/observer/): a separate program.
+file(GLOB FLEXARM_OBS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/observer/*.cpp)
+if(FLEXARM_OBS_BENCH_SOURCES)
+  add_executable(flexarm-bench-observer ${FLEXARM_OBS_BENCH_SOURCES})
+  target_link_libraries(flexarm-bench-observer PRIVATE flexarm)
+  target_compile_options(flexarm-bench-observer PRIVATE ${FLEXARM_WARNINGS})
+endif()
+
 file(GLOB FLEXARM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
 if(FLEXARM_BUILD_BENCH AND FLEXARM_BENCH_SOURCES)
   add_executable(flexarm-bench-sim ${FLEXARM_BENCH_SOURCES})
