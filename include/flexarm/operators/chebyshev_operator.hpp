@@ -88,6 +88,28 @@ class ChebyshevOperator : public SpatialOperator<Scalar, N> {
   /// Clenshaw-Curtis weights on all N + 1 nodes (exact for polynomials of degree N).
   const typename Base::NodeVector& clenshaw_curtis_weights() const noexcept { return cc_weights_; }
 
+  /// Row vector r with r * w = w^(k)(x) for the degree-(N + 2) reconstruction of the nodal
+  /// values w = (w_1..w_N), at any point xi in [0, l] (on or off the grid), k = 0..4.
+  /// Exact for every polynomial of degree <= N + 2 that satisfies the boundary conditions.
+  /// Evaluated in long double and rounded to Scalar. For sensors at arbitrary positions
+  /// (sensors/sensor_model.hpp precomputes the rows once).
+  /// Not real-time: allocates. Throws std::invalid_argument for xi outside [0, l] or k outside 0..4.
+  Eigen::Matrix<Scalar, 1, Eigen::Dynamic> evaluation_row(double x, int k) const {
+    using namespace detail;
+    const double l = static_cast<double>(this->length);
+    if (!(x >= 0.0 && x <= l))
+      throw std::invalid_argument("ChebyshevOperator::evaluation_row: xi must be in [0, l] (got " + std::to_string(x) + ")");
+    if (k < 0 || k > 4)
+      throw std::invalid_argument("ChebyshevOperator::evaluation_row: derivative order k must be in 0..4 (got " + std::to_string(k) + ")");
+    const int deg = static_cast<int>(coeff_.rows()) - 1;
+    const LD ll = static_cast<LD>(l);
+    LD t = 2 * static_cast<LD>(x) / ll - 1;
+    t = t < -1 ? LD(-1) : (t > 1 ? LD(1) : t);
+    const LD sk = std::pow(2 / ll, static_cast<LD>(k));
+    const Eigen::Matrix<LD, 1, Eigen::Dynamic> r = chebyshev_derivatives(deg, t, k).transpose() * coeff_ * sk;
+    return r.template cast<Scalar>();
+  }
+
  private:
   SpatialOperator<detail::LD, Eigen::Dynamic> build(detail::LD l, int n) {
     using namespace detail;
@@ -111,6 +133,7 @@ class ChebyshevOperator : public SpatialOperator<Scalar, N> {
     A.row(n + 2) = chebyshev_derivatives(deg, 1, 2).transpose() * (sc * sc);
     const MatLD Ainv = A.fullPivLu().inverse();
     const MatLD C = Ainv.leftCols(n);  // coefficients from nodal values
+    coeff_ = C;
     for (int k = 0; k <= 4; ++k) {
       MatLD E(n + 1, deg + 1);
       for (int j = 0; j <= n; ++j) E.row(j) = chebyshev_derivatives(deg, t(j), k).transpose() * std::pow(sc, (LD)k);
@@ -134,6 +157,7 @@ class ChebyshevOperator : public SpatialOperator<Scalar, N> {
     return o;
   }
   detail::VecLD cc_;
+  detail::MatLD coeff_;  ///< Chebyshev coefficients (T_0..T_{N+2}) from the nodal values w_1..w_N
   typename Base::NodeVector cc_weights_;
 };
 

@@ -73,6 +73,29 @@ class FiniteDifferenceOperator : public SpatialOperator<Scalar, N> {
     o.D[4] = D4;
     static_cast<Base&>(*this) = o.template cast<Scalar, N>();
   }
+
+  /// Row vector r with r * w ~ w^(k)(xi) at any xi in [0, l], k = 0..4: piecewise-linear
+  /// interpolation, between the two neighbouring nodes, of the node-wise derivative rows D[k]
+  /// (exact on the nodes). Only about second-order accurate (linear interpolation error
+  /// O(h^2) plus the O(h^2) or, at the ends, O(h) error of the stencils); meant for sensors,
+  /// not for the dynamics. Not real-time: allocates. Throws std::invalid_argument for xi
+  /// outside [0, l] or k outside 0..4.
+  Eigen::Matrix<Scalar, 1, Eigen::Dynamic> evaluation_row(double x, int k) const {
+    const double l = static_cast<double>(this->length);
+    if (!(x >= 0.0 && x <= l))
+      throw std::invalid_argument("FiniteDifferenceOperator::evaluation_row: xi must be in [0, l] (got " + std::to_string(x) + ")");
+    if (k < 0 || k > 4)
+      throw std::invalid_argument("FiniteDifferenceOperator::evaluation_row: derivative order k must be in 0..4 (got " + std::to_string(k) + ")");
+    const int n = this->dofs();
+    const double h = l / n;
+    int i = static_cast<int>(std::floor(x / h));
+    i = i < 0 ? 0 : (i > n - 1 ? n - 1 : i);
+    double s = (x - static_cast<double>(this->xi_all(i))) / h;
+    s = s < 0 ? 0.0 : (s > 1 ? 1.0 : s);
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> r =
+        Scalar(1 - s) * this->D[k].row(i) + Scalar(s) * this->D[k].row(i + 1);
+    return r;
+  }
 };
 
 }  // namespace flexarm

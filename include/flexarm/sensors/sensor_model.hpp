@@ -1,0 +1,246 @@
+#pragma once
+/// @file sensor_model.hpp
+/// Sensor model for the five measured quantities of the paper's Remark 10: theta, thd, w(l),
+/// w_t(l), w'''(l) (docs/sensors.md).
+///
+///  - w'''(l) ("w3"): exact (the plant's consistent tip shear / EI, op.tip_third_derivative(w)),
+///    or estimated as in Remark 3, either from two strain gauges,
+///        w'''(l) ~ [w''(l) - w''(l - dl)] / dl
+///    (the paper prints "/ l"; the difference quotient divides by the gauge spacing dl), or from
+///    a backward difference of four positions,
+///        w'''(l) ~ [w(l) - 3 w(l - d) + 3 w(l - 2d) - w(l - 3d)] / d^3.
+///    The beam quantities at l - dl, l - d, ... are read from the operator's reconstruction
+///    (evaluation_row of ChebyshevOperator / FiniteDifferenceOperator).
+///  - noise (Section 5): q_hat = (bias + sigma n) q with n ~ N(0, 1), one draw per quantity and
+///    sample, in the fixed order theta, theta_d, w_tip, w_tip_d, w3, from a std::mt19937_64
+///    seeded with `seed` (runs are reproducible). Applied after the w''' estimate.
+///
+/// Block: input = plant state (theta, thd, w, v), output = Measurement; state = the generator.
+///
+/// Real-time: configure() allocates and may throw (not real-time). measure(theta, ...) is
+/// noexcept and allocation-free after configure() (tests/test_sensors.cpp checks it with
+/// EIGEN_RUNTIME_NO_MALLOC). Pass contiguous vectors (VectorXd, Plant::w(), segments) so that
+/// the Eigen::Ref arguments bind without a temporary copy.
+///
+/// The operator argument is the plain SpatialOperator<double> the plant runs on (the type
+/// make_operator returns). Evaluation off the grid needs the operator class, so configure()
+/// rebuilds ChebyshevOperator / FiniteDifferenceOperator from op.method, op.length and
+/// op.dofs() and checks that the rebuilt operator is the one given (same nodes and S).
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "flexarm/operators/chebyshev_operator.hpp"
+#include "flexarm/operators/finite_difference_operator.hpp"
+#include "flexarm/operators/spatial_operator.hpp"
+#include "flexarm/plant/plant.hpp"
+#include "flexarm/sensors/measurement.hpp"
+
+namespace flexarm {
+
+/// Sensor settings (config keys sensors.*, docs/sensors.md).
+struct SensorSettings {
+  std::string type = "exact";      ///< sensors.type: exact | noisy
+  std::uint64_t seed = 1;          ///< sensors.seed: seed of the std::mt19937_64 noise generator
+  double bias = 0.95;              ///< sensors.bias: multiplicative bias (noisy)
+  double sigma = 0.1;              ///< sensors.sigma: std of the multiplicative Gaussian noise (noisy), >= 0
+  std::string w3 = "exact";        ///< sensors.w3: exact | strain_gauge | backward_difference
+  double gauge_spacing = 0.05;     ///< sensors.gauge_spacing: strain-gauge spacing dl [m], in (0, l)
+  double difference_spacing = 0.05;///< sensors.difference_spacing: backward-difference spacing d [m], in (0, l/3)
+};
+
+class SensorModel {
+ public:
+  using RowVector = Eigen::Matrix<double, 1, Eigen::Dynamic>;
+
+  SensorModel() = default;
+  SensorModel(const SpatialOperator<double>& op, const SensorSettings& s) { configure(op, s); }
+
+  /// Validates the settings, precomputes the evaluation rows and seeds the generator.
+  /// Throws std::invalid_argument naming the offending key (e.g. "sensors.gauge_spacing must
+  /// be in (0, l) = (0, 1) m (got 2)"). On a throw the previous configuration is kept.
+  /// Not real-time (allocates).
+  void configure(const SpatialOperator<double>& op, const SensorSettings& s) {
+    const double l = op.length;
+    const int n = op.dofs();
+    if (n < 1 || !(l > 0)) throw std::invalid_argument("SensorModel: the spatial operator is empty");
+    bool noisy = false;
+    if (s.type == "noisy")
+      noisy = true;
+    else if (s.type != "exact")
+      throw std::invalid_argument("sensors.type must be 'exact' or 'noisy' (got '" + s.type + "')");
+    W3 mode;
+    if (s.w3 == "exact")
+      mode = W3::exact;
+    else if (s.w3 == "strain_gauge")
+      mode = W3::strain_gauge;
+    else if (s.w3 == "backward_difference")
+      mode = W3::backward_difference;
+    else
+      throw std::invalid_argument("sensors.w3 must be 'exact', 'strain_gauge' or 'backward_difference' (got '" + s.w3 + "')");
+    if (!std::isfinite(s.bias)) throw std::invalid_argument("sensors.bias must be finite (got " + fmt(s.bias) + ")");
+    if (!std::isfinite(s.sigma) || s.sigma < 0)
+      throw std::invalid_argument("sensors.sigma must be finite and >= 0 (got " + fmt(s.sigma) + ")");
+    // The spacings must be positive whether used or not; the bound in terms of l applies only
+    // to the estimator in use (a short beam with w3 = exact must not trip on the other one).
+    const double lmax_g = mode == W3::strain_gauge ? l : std::numeric_limits<double>::infinity();
+    if (!std::isfinite(s.gauge_spacing) || !(s.gauge_spacing > 0) || !(s.gauge_spacing < lmax_g))
+      throw std::invalid_argument("sensors.gauge_spacing must be in (0, l) = (0, " + fmt(l) + ") m (got " +
+                                  fmt(s.gauge_spacing) + ")");
+    const double lmax_d = mode == W3::backward_difference ? l / 3 : std::numeric_limits<double>::infinity();
+    if (!std::isfinite(s.difference_spacing) || !(s.difference_spacing > 0) || !(s.difference_spacing < lmax_d))
+      throw std::invalid_argument("sensors.difference_spacing must be in (0, l/3) = (0, " + fmt(l / 3) + ") m (got " +
+                                  fmt(s.difference_spacing) + ")");
+
+    // Evaluation rows of the operator's reconstruction.
+    RowVector g_tip, g_in, b0, b1, b2, b3;
+    if (mode != W3::exact) {
+      auto rows = [&](const auto& built) {
+        if (built.dofs() != n || !same(built.xi_all, op.xi_all) || !same(built.stiffness, op.stiffness))
+          throw std::invalid_argument("SensorModel: the spatial operator is not a standard '" + op.method +
+                                      "' operator (cannot evaluate it off the grid)");
+        if (mode == W3::strain_gauge) {
+          g_tip = built.evaluation_row(l, 2);
+          g_in = built.evaluation_row(l - s.gauge_spacing, 2);
+        } else {
+          const double d = s.difference_spacing;
+          b0 = built.evaluation_row(l, 0);
+          b1 = built.evaluation_row(l - d, 0);
+          b2 = built.evaluation_row(l - 2 * d, 0);
+          b3 = built.evaluation_row(std::max(0.0, l - 3 * d), 0);
+        }
+      };
+      if (op.method == "chebyshev")
+        rows(ChebyshevOperator<double>(l, n));
+      else if (op.method == "fd")
+        rows(FiniteDifferenceOperator<double>(l, n));
+      else
+        throw std::invalid_argument("SensorModel: sensors.w3 = " + s.w3 + " needs a 'chebyshev' or 'fd' operator (got '" +
+                                    op.method + "')");
+    }
+
+    // Commit (nothing below throws except allocation).
+    settings_ = s;
+    noisy_ = noisy;
+    mode_ = mode;
+    n_ = n;
+    tip_row_ = op.stiffness.row(n - 1);
+    gauge_tip_ = g_tip;
+    gauge_in_ = g_in;
+    bd_[0] = b0;
+    bd_[1] = b1;
+    bd_[2] = b2;
+    bd_[3] = b3;
+    inv_dl_ = 1.0 / s.gauge_spacing;
+    inv_d3_ = 1.0 / (s.difference_spacing * s.difference_spacing * s.difference_spacing);
+    rng_.seed(s.seed);
+    normal_ = std::normal_distribution<double>(0.0, 1.0);
+    configured_ = true;
+  }
+
+  /// Measurement from the arm state: hub angle and rate, nodal deflections w = (w_1..w_N) and
+  /// rates v (w_N = w(l)). Real-time safe: noexcept, no allocation after configure(). Before
+  /// configure() (or for vectors of the wrong size) every output is NaN. theta_dd is not one
+  /// of the measured quantities and stays NaN.
+  Measurement measure(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
+                      const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
+    Measurement m;
+    if (!configured_ || w.size() != n_ || v.size() != n_) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      m.theta = m.theta_d = m.w_tip = m.w_tip_d = m.w3_tip = nan;
+      return m;
+    }
+    m.theta = theta;
+    m.theta_d = theta_d;
+    m.w_tip = w(n_ - 1);
+    m.w_tip_d = v(n_ - 1);
+    switch (mode_) {
+      case W3::exact:
+        m.w3_tip = tip_third_derivative(w);
+        break;
+      case W3::strain_gauge:
+        m.w3_tip = (gauge_tip_.dot(w) - gauge_in_.dot(w)) * inv_dl_;
+        break;
+      case W3::backward_difference:
+        m.w3_tip = (bd_[0].dot(w) - 3.0 * bd_[1].dot(w) + 3.0 * bd_[2].dot(w) - bd_[3].dot(w)) * inv_d3_;
+        break;
+    }
+    if (noisy_) {
+      m.theta *= factor();
+      m.theta_d *= factor();
+      m.w_tip *= factor();
+      m.w_tip_d *= factor();
+      m.w3_tip *= factor();
+    }
+    return m;
+  }
+
+  /// Convenience: measure the plant's current state. Throws std::invalid_argument if the
+  /// plant has a different number of nodes than the configured operator. Allocation-free.
+  /// Like ExactSensor it also passes the plant's joint acceleration through in theta_dd,
+  /// exactly (no noise, no draw), for the observer's `joint_acceleration: measured` option.
+  Measurement measure(const Plant& p) {
+    if (!configured_) throw std::invalid_argument("SensorModel::measure: configure() was not called");
+    if (p.dofs() != n_)
+      throw std::invalid_argument("SensorModel::measure: plant has " + std::to_string(p.dofs()) +
+                                  " nodes, the sensor was configured for " + std::to_string(n_));
+    Measurement m = measure(p.theta(), p.theta_d(), p.w(), p.w_t());
+    m.theta_dd = p.theta_dd();
+    return m;
+  }
+
+  /// Restart the noise sequence from `seed` (as after configure()). Real-time safe.
+  void reseed(std::uint64_t seed) noexcept {
+    settings_.seed = seed;
+    rng_.seed(seed);
+    normal_.reset();
+  }
+
+  bool configured() const noexcept { return configured_; }
+  const SensorSettings& settings() const noexcept { return settings_; }
+
+ private:
+  enum class W3 { exact, strain_gauge, backward_difference };
+
+  double factor() noexcept { return settings_.bias + settings_.sigma * normal_(rng_); }
+
+  /// Same expression as SpatialOperator::tip_third_derivative (a row block of a dynamic
+  /// column-major matrix dotted with an Eigen::Ref), so the default sensor reproduces the
+  /// plant's w3_tip() / ExactSensor bit for bit (the tip row has large entries of both signs;
+  /// another summation order differs by ~1e-10 relative).
+  double tip_third_derivative(const Eigen::Ref<const Eigen::VectorXd>& w) const noexcept {
+    return -tip_row_.row(0).dot(w);
+  }
+
+  template <typename A, typename B>
+  static bool same(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+    if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
+    const double scale = std::max(1.0, b.cwiseAbs().maxCoeff());
+    return (a - b).cwiseAbs().maxCoeff() <= 1e-12 * scale;
+  }
+  static std::string fmt(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+  }
+
+  SensorSettings settings_;
+  bool configured_ = false;
+  bool noisy_ = false;
+  W3 mode_ = W3::exact;
+  int n_ = 0;
+  Eigen::MatrixXd tip_row_;        ///< 1 x N: S.row(N-1); w'''(l) = -tip_row_ w (op.tip_third_derivative)
+  RowVector gauge_tip_, gauge_in_; ///< w'' rows at l and l - dl
+  RowVector bd_[4];                ///< w rows at l, l - d, l - 2d, l - 3d
+  double inv_dl_ = 0, inv_d3_ = 0;
+  std::mt19937_64 rng_{1};
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace flexarm
