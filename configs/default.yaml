@@ -43,6 +43,15 @@ observer:                   # PDE partial-state observer (21)-(26), docs/observe
   rho_inf: 0.5              # generalised-alpha damping at infinite frequency, [0, 1]
   substeps: 1               # integration steps per sample period
 
+sensors:                    # what the observer and a sampled controller measure (docs/sensors.md)
+  type: exact               # exact | noisy: q_hat = (bias + sigma N(0,1)) q per channel (Section 5)
+  seed: 1                   # seed of the noise generator (std::mt19937_64)
+  bias: 0.95                # multiplicative bias (noisy)
+  sigma: 0.1                # std of the multiplicative noise (noisy)
+  w3: exact                 # w'''(l): exact | strain_gauge | backward_difference (Remark 3)
+  gauge_spacing: 0.05       # strain-gauge spacing dl [m]
+  difference_spacing: 0.05  # backward-difference spacing d [m]
+
 reference:                  # joint-angle reference theta_r(t)
   type: cosine              # cosine | constant | quintic
   amplitude: 0.62           # cosine: a_r [rad] in theta_r = a_r cos(omega t)

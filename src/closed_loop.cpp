@@ -11,6 +11,7 @@
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "flexarm/sensors/measurement.hpp"
+#include "flexarm/sensors/sensor_model.hpp"
 
 namespace flexarm {
 
@@ -72,6 +73,9 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     plant.set_feedback(cont.get());
   }
   if (use_pds) sampled.configure(cfg.pds, cfg.sampling_period);
+  // What the sampled controller and the observer measure (exact, or the paper's noise model and
+  // a w'''(l) estimator). The continuous PDS reads the plant's exact quantities inside the residual.
+  SensorModel sensor(op, cfg.sensors);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
   // Observer: the same beam equations, driven by the measurements (faulty initial estimate).
   std::unique_ptr<PdeObserver<double>> observer;
@@ -106,9 +110,13 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   ArmInputs<double> u;
   u.d1 = cfg.disturbance.d1;
   u.d2 = cfg.disturbance.d2;
+  // Table 2 at t = nT: one measurement, the command, the observer step over [nT, (n+1)T],
+  // then the plant advances.
+  Measurement meas;
   auto command = [&](double t) {
+    meas = sensor.measure(plant);
     if (use_pds && !cfg.pds.continuous) {
-      const PdsCommand c = sampled.step(ExactSensor::measure(plant), ref.evaluate(t));
+      const PdsCommand c = sampled.step(meas, ref.evaluate(t));
       u.tau = c.tau;
       u.F_b = c.F_b;
     } else if (!use_pds) {
@@ -121,11 +129,10 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     }
     plant.set_inputs(u);
   };
-  // Table 2 at t = nT: measure, command, step the observer over [nT, (n+1)T], advance the plant.
   auto estimate = [&]() {
     if (!observer) return;
     const ArmInputs<double> a = plant.current_inputs();
-    obs_status = static_cast<int>(observer->step(ExactSensor::measure(plant), a.tau, a.F_b));
+    obs_status = static_cast<int>(observer->step(meas, a.tau, a.F_b));
   };
   command(0.0);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command

@@ -26,7 +26,7 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Schema: every leaf key, its type and where it lives in SimulationConfig.
 
-enum class Kind { Real, Int, Long, Bool, String, Path };
+enum class Kind { Real, Int, Long, Seed, Bool, String, Path };  // Seed: std::uint64_t >= 0
 
 struct Field {
   const char* path;
@@ -66,6 +66,13 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("observer.rho_inf", Real, observer.settings.rho_inf),
       FLEXARM_FIELD("observer.substeps", Int, observer.settings.substeps),
       FLEXARM_FIELD("observer.joint_acceleration", String, observer.joint_acceleration),
+      FLEXARM_FIELD("sensors.type", String, sensors.type),
+      FLEXARM_FIELD("sensors.seed", Seed, sensors.seed),
+      FLEXARM_FIELD("sensors.bias", Real, sensors.bias),
+      FLEXARM_FIELD("sensors.sigma", Real, sensors.sigma),
+      FLEXARM_FIELD("sensors.w3", String, sensors.w3),
+      FLEXARM_FIELD("sensors.gauge_spacing", Real, sensors.gauge_spacing),
+      FLEXARM_FIELD("sensors.difference_spacing", Real, sensors.difference_spacing),
       FLEXARM_FIELD("reference.type", String, reference.type),
       FLEXARM_FIELD("reference.amplitude", Real, reference.amplitude),
       FLEXARM_FIELD("reference.omega", Real, reference.omega),
@@ -334,7 +341,8 @@ class Loader {
         break;
       }
       case Kind::Int:
-      case Kind::Long: {
+      case Kind::Long:
+      case Kind::Seed: {
         if (!scalar || is_quoted(v)) fail(loc, key, "expected an integer, got " + describe(v));
         const std::string s = v.Scalar();
         char* end = nullptr;
@@ -343,7 +351,10 @@ class Loader {
         if (s.empty() || end != s.c_str() + s.size()) fail(loc, key, "expected an integer, got '" + s + "'");
         const long long lim = f.kind == Kind::Int ? std::numeric_limits<int>::max() : std::numeric_limits<long>::max();
         if (errno == ERANGE || i > lim || i < -lim) fail(loc, key, "integer out of range: '" + s + "'");
-        if (f.kind == Kind::Int)
+        if (f.kind == Kind::Seed && i < 0) fail(loc, key, "must be >= 0 (got " + s + ")");
+        if (f.kind == Kind::Seed)
+          *static_cast<std::uint64_t*>(p) = static_cast<std::uint64_t>(i);
+        else if (f.kind == Kind::Int)
           *static_cast<int*>(p) = static_cast<int>(i);
         else
           *static_cast<long*>(p) = static_cast<long>(i);
@@ -471,6 +482,17 @@ class Validator {
     require(std::abs(c_.w_tip_hat0) < c_.plant.length, "initial.w_tip_hat",
             "must be smaller than plant.length in magnitude (got " + format_number(c_.w_tip_hat0) + ")");
 
+    const auto& se = c_.sensors;
+    require(se.type == "exact" || se.type == "noisy", "sensors.type", "must be 'exact' or 'noisy' (got '" + se.type + "')");
+    require(se.w3 == "exact" || se.w3 == "strain_gauge" || se.w3 == "backward_difference", "sensors.w3",
+            "must be 'exact', 'strain_gauge' or 'backward_difference' (got '" + se.w3 + "')");
+    require(se.sigma >= 0, "sensors.sigma", "must be >= 0 (got " + format_number(se.sigma) + ")");
+    require(se.gauge_spacing > 0 && (se.w3 != "strain_gauge" || se.gauge_spacing < c_.plant.length), "sensors.gauge_spacing",
+            "must be > 0 (and < plant.length for the strain gauge) (got " + format_number(se.gauge_spacing) + ")");
+    require(se.difference_spacing > 0 && (se.w3 != "backward_difference" || 3 * se.difference_spacing < c_.plant.length),
+            "sensors.difference_spacing",
+            "must be > 0 (and < plant.length / 3 for the backward difference) (got " + format_number(se.difference_spacing) + ")");
+
     if (c_.controller == "mpoc")
       bad("controller.type", "'mpoc' is not available yet (the MPOC controller comes in a later version); use 'none' or 'pds'");
     require(c_.controller == "none" || c_.controller == "pds", "controller.type",
@@ -574,6 +596,9 @@ std::string dump_config(const SimulationConfig& cfg_in) {
         break;
       case Kind::Long:
         out << *static_cast<long*>(p);
+        break;
+      case Kind::Seed:
+        out << *static_cast<std::uint64_t*>(p);
         break;
       case Kind::Bool:
         out << (*static_cast<bool*>(p) ? "true" : "false");

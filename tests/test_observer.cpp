@@ -188,3 +188,36 @@ TEST(PdeObserver, ContinuousRightHandSideIsThePlantsBeamEquation) {
   EXPECT_NEAR(thdd1, thdd2, 1e-12 * std::abs(thdd2));
   EXPECT_LE((vd1 - vd2).cwiseAbs().maxCoeff(), 1e-12 * vd2.cwiseAbs().maxCoeff());
 }
+
+TEST(PdeObserver, NoisySensorsKeepTheEstimateBoundedOverTwentySeconds) {
+  // Section 5's noise model on every measured channel: q_hat = (0.95 + 0.1 N(0,1)) q.
+  SimulationConfig cfg;
+  cfg.t_end = 20.0;
+  cfg.output_every = 10;
+  cfg.sensors.type = "noisy";
+  cfg.sensors.seed = 7;
+  double max_z_late = 0, max_hat = 0;
+  bool finite = true;
+  run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+    finite = finite && std::isfinite(r.w_tip_hat) && std::isfinite(r.z_l2) && r.observer_status == 0;
+    if (r.t > 1.0) max_z_late = std::max(max_z_late, r.z_l2);
+    max_hat = std::max(max_hat, std::abs(r.w_tip_hat));
+  });
+  std::printf("noisy sensors, 20 s: max z_l2 on [1, 20] s = %.3e m, max |w_hat(l)| = %.3e m\n", max_z_late, max_hat);
+  EXPECT_TRUE(finite);
+  EXPECT_LT(max_z_late, 2e-4);
+  EXPECT_LE(max_hat, 0.1 + 1e-12);  // never beyond the faulty initial value
+}
+
+TEST(PdeObserver, SameSeedSameRun) {
+  SimulationConfig cfg;
+  cfg.t_end = 0.3;
+  cfg.sensors.type = "noisy";
+  std::vector<double> a, b, c;
+  run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) { a.push_back(r.w_tip_hat); });
+  run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) { b.push_back(r.w_tip_hat); });
+  cfg.sensors.seed = 2;
+  run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) { c.push_back(r.w_tip_hat); });
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}

@@ -8,6 +8,7 @@
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
+#include "flexarm/sensors/sensor_model.hpp"
 
 namespace flexarm {
 
@@ -63,6 +64,7 @@ struct SimulationConfig {
   double theta_d0 = 0.0;           ///< initial.theta_d [rad/s]
   double w_tip_hat0 = 0.10;        ///< initial.w_tip_hat [m]: faulty initial estimate (Section 5), tip-load shape
   ObserverConfig observer;
+  SensorSettings sensors;          ///< sensors.*: what the observer and a sampled controller measure
   ReferenceConfig reference;
   std::string controller = "pds";  ///< controller.type: none | pds
   PdsConfig pds;
