@@ -40,6 +40,8 @@ observer:                   # PDE partial-state observer (21)-(26), docs/observe
   kp: 2500.0                # tip position injection gain [1/s^2]: u_ob = -kp z(l) - kd z_t(l)
   kd: 100.0                 # tip velocity injection gain [1/s]
   joint_acceleration: model # model: thdd from (21) with the observer's states | measured
+  injection: pd             # pd | paper (our reading of (31)-(32), docs/observer.md)
+  epsilon: 0.1              # paper injection: boundary layer of its 1/z_t(l) term [m/s]
   rho_inf: 0.5              # generalised-alpha damping at infinite frequency, [0, 1]
   substeps: 1               # integration steps per sample period
 

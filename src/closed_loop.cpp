@@ -83,6 +83,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     observer = std::make_unique<PdeObserver<double>>(model, op);
     ObserverSettings os = cfg.observer.settings;
     os.thdd_from_model = cfg.observer.joint_acceleration == "model";
+    os.paper_injection = cfg.observer.injection == "paper";
     observer->configure(os, cfg.sampling_period);
     observer->reset(tip_load_shape(op, cfg.w_tip_hat0), Eigen::VectorXd::Zero(op.dofs()));
   } else if (cfg.observer.type != "none") {

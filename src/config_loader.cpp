@@ -66,6 +66,8 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("observer.rho_inf", Real, observer.settings.rho_inf),
       FLEXARM_FIELD("observer.substeps", Int, observer.settings.substeps),
       FLEXARM_FIELD("observer.joint_acceleration", String, observer.joint_acceleration),
+      FLEXARM_FIELD("observer.injection", String, observer.injection),
+      FLEXARM_FIELD("observer.epsilon", Real, observer.settings.epsilon),
       FLEXARM_FIELD("sensors.type", String, sensors.type),
       FLEXARM_FIELD("sensors.seed", Seed, sensors.seed),
       FLEXARM_FIELD("sensors.bias", Real, sensors.bias),
@@ -479,6 +481,9 @@ class Validator {
             "must be in [1, 1000] (got " + std::to_string(ob.settings.substeps) + ")");
     require(ob.joint_acceleration == "model" || ob.joint_acceleration == "measured", "observer.joint_acceleration",
             "must be 'model' or 'measured' (got '" + ob.joint_acceleration + "')");
+    require(ob.injection == "pd" || ob.injection == "paper", "observer.injection",
+            "must be 'pd' or 'paper' (got '" + ob.injection + "')");
+    require(ob.settings.epsilon > 0, "observer.epsilon", "must be > 0 (got " + format_number(ob.settings.epsilon) + ")");
     require(std::abs(c_.w_tip_hat0) < c_.plant.length, "initial.w_tip_hat",
             "must be smaller than plant.length in magnitude (got " + format_number(c_.w_tip_hat0) + ")");
 

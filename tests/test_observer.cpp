@@ -221,3 +221,34 @@ TEST(PdeObserver, SameSeedSameRun) {
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
 }
+
+TEST(PdeObserver, PaperInjectionVariantAgainstThePdInjection) {
+  // Our reading of (31)-(32) (docs/observer.md). With the default boundary layer (0.1 m/s) it
+  // converges like the PD injection; with a sharp one (1e-3 m/s) its 1/z_t(l) term (gain
+  // delta alpha beta s1 ~ 1e3) destabilises the estimate: both are measured here and reported.
+  auto last_above = [](const std::string& injection, double eps, double* worst) {
+    SimulationConfig cfg;
+    cfg.t_end = 3.0;
+    cfg.theta0 = cfg.reference.amplitude;
+    cfg.observer.injection = injection;
+    cfg.observer.settings.epsilon = eps;
+    double z0 = -1, t_last = 0;
+    *worst = 0;
+    run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+      if (z0 < 0) z0 = r.z_l2;
+      if (!(r.z_l2 < 0.01 * z0)) t_last = r.t;
+      if (r.t >= 1.0) *worst = std::max(*worst, r.z_l2 / z0);
+    });
+    return t_last;
+  };
+  double w_pd = 0, w_paper = 0, w_sharp = 0;
+  const double t_pd = last_above("pd", 0.1, &w_pd);
+  const double t_paper = last_above("paper", 0.1, &w_paper);
+  const double t_sharp = last_above("paper", 1e-3, &w_sharp);
+  std::printf("injection pd: 1%% for good after %.3f s (max z/z0 on [1,3] s %.2e); paper eps=0.1: %.3f s (%.2e); paper eps=1e-3: %.3f s (%.2e)\n",
+              t_pd, w_pd, t_paper, w_paper, t_sharp, w_sharp);
+  EXPECT_LE(t_pd, 1.0);
+  EXPECT_LE(t_paper, 1.0);
+  EXPECT_LT(w_paper, 0.01);
+  EXPECT_GT(w_sharp, 1.0);  // the sharp boundary layer does not converge
+}

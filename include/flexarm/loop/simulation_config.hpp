@@ -50,6 +50,7 @@ struct ObserverConfig {
   std::string type = "pde";            ///< observer.type: pde | none (none: no estimator runs)
   ObserverSettings settings;            ///< observer.kp, observer.kd, observer.rho_inf, observer.substeps
   std::string joint_acceleration = "model";  ///< observer.joint_acceleration: model | measured
+  std::string injection = "pd";               ///< observer.injection: pd | paper (observer.epsilon)
 };
 
 struct SimulationConfig {

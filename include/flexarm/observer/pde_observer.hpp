@@ -40,6 +40,10 @@ struct ObserverSettings {
   bool thdd_from_model = true;   ///< observer.joint_acceleration: model (eq. 21, Table 2 ix) | measured
   double rho_inf = 0.5;          ///< observer.rho_inf: generalised-alpha high-frequency damping in [0, 1]
   int substeps = 1;              ///< observer.substeps: integration steps per sample period (inputs held)
+  /// observer.injection: pd (u_ob = -kp z(l) - kd z_t(l), implicit) | paper (our reading of (31)-(32)
+  /// with Section 5's decision variables, explicit; docs/observer.md)
+  bool paper_injection = false;
+  double epsilon = 0.1;          ///< observer.epsilon [m/s]: boundary layer of the paper variant's 1/z_t(l) term
 };
 
 /// Outcome of one observer step.
@@ -74,7 +78,11 @@ class PdeObserver {
     const Model& md = beam_.model();
     const Scalar M = Scalar(md.tip_mass());
     K_ = Scalar(md.EI()) * beam_.op().stiffness;
-    K_(n - 1, n - 1) += M * Scalar(s.kp);
+    if (!(s.epsilon > 0)) throw std::invalid_argument("observer.epsilon must be > 0");
+    // Injection: the tip damper kd is implicit in both variants (explicit damping through the
+    // light hub's coupling is unstable at T = 1 ms); the PD spring kp is implicit too, while the
+    // paper variant's state-dependent terms are explicit, held over the step.
+    if (!s.paper_injection) K_(n - 1, n - 1) += M * Scalar(s.kp);
     cd_ = M * Scalar(s.kd);  // damping only on the tip rate
     DofMatrix D = (Scalar(1) - af_) * beta_ * T * T * K_;
     for (int j = 0; j < n; ++j) D(j, j) += (Scalar(1) - am_) * beam_.node_masses()(j);
@@ -129,25 +137,32 @@ class PdeObserver {
     const Scalar th = Scalar(m.theta), thd = Scalar(m.theta_d);
     const auto& mu = beam_.node_masses();
     const Scalar T = T_;
-    u_ob_ = Scalar(s_.kp) * (w_(n - 1) - Scalar(m.w_tip)) + Scalar(s_.kd) * (v_(n - 1) - Scalar(m.w_tip_d));
+    if (s_.paper_injection) {
+      if (!std::isfinite(double(m.w3_tip))) return false;
+      u_ob_ = paper_u_ob(m);
+    } else {
+      u_ob_ = Scalar(s_.kp) * (w_(n - 1) - Scalar(m.w_tip)) + Scalar(s_.kd) * (v_(n - 1) - Scalar(m.w_tip_d));
+    }
     if (start_) {  // generalised-alpha needs the accelerations of the initial state
-      thdd_ = rhs(m, tau, F_b, w_, v_, a_);
-      if (!s_.thdd_from_model) {
+      ArmInputs<Scalar> u;
+      u.tau = tau;
+      u.F_b = F_b;
+      u.d2 = -u_ob_;  // the injection acts as a tip force -M u_ob
+      beam_.accelerations(th, thd, w_, v_, u, thdd_, a_);
+      if (!s_.thdd_from_model) {  // same node forces, measured hub acceleration
+        a_ += (thdd_ - Scalar(m.theta_dd)) * beam_.op().xi;
         thdd_ = Scalar(m.theta_dd);
-        ArmInputs<Scalar> u;
-        u.tau = tau;
-        u.F_b = F_b;
-        u.d2 = -u_ob_;
-        Scalar dummy = 0;
-        beam_.accelerations(th, thd, w_, v_, u, dummy, a_);
-        a_ += (dummy - thdd_) * beam_.op().xi;  // same node forces, measured hub acceleration
       }
       if (!a_.allFinite()) return false;
       start_ = false;
     }
     // explicit forces f (node rows) and f0 (hub row (21)) at the start of the sample
     r_ = thd * thd * mu.cwiseProduct(w_);
-    r_(n - 1) += F_b - M * g * cos(th) + M * (Scalar(s_.kp) * Scalar(m.w_tip) + Scalar(s_.kd) * Scalar(m.w_tip_d));
+    r_(n - 1) += F_b - M * g * cos(th) + M * Scalar(s_.kd) * Scalar(m.w_tip_d);
+    if (s_.paper_injection)  // explicit part: u_ob without its kd term
+      r_(n - 1) -= M * (u_ob_ + Scalar(s_.kd) * (Scalar(m.w_tip_d) - v_(n - 1)));
+    else
+      r_(n - 1) += M * Scalar(s_.kp) * Scalar(m.w_tip);
     const Scalar mthth = Scalar(md.hub_inertia()) + mu_xi_.dot(beam_.op().xi) + mu.dot(w_.cwiseAbs2());
     Scalar f0 = tau + F_b * l - Scalar(2) * thd * mu.cwiseProduct(w_).dot(v_) -
                 (Scalar(0.5) * Scalar(md.beam_mass()) + M) * g * l * cos(th) + M * g * w_(n - 1) * sin(th);
@@ -177,8 +192,31 @@ class PdeObserver {
     return true;
   }
 
- public:
+  // Our reading of the paper's observer input (31)-(32), Section 5: p = 2.01 max(|thd|, 1),
+  // delta = 1/2, c the midpoint p/2 of the roots of c^2 - p c + thd^2, alpha^2 = s2/s1 (the
+  // weighting that cancels the measured shear cross terms of (32)), beta = alpha c. With the
+  // damping sign of (28), u_ob cancels the measurable terms of (32) and adds kd damping:
+  //   u_ob = -(1 - thd^2) z(l) - kd z_t(l) - delta alpha beta s1 z'''(l) z_t(l) / (z_t(l)^2 + eps^2)
+  // The terms in z'''(0) and z'(l), which no sensor gives, are dropped (the paper bounds them by
+  // xi_ob). RT-safe.
+  Scalar paper_u_ob(const Measurement& m) const noexcept {
+    using std::abs;
+    using std::sqrt;
+    const int n = beam_.dofs();
+    const Model& md = beam_.model();
+    const Scalar thd = Scalar(m.theta_d);
+    const Scalar p = Scalar(2.01) * (abs(thd) > Scalar(1) ? abs(thd) : Scalar(1));
+    const Scalar delta = Scalar(0.5);
+    const Scalar c = p / Scalar(2);
+    const Scalar s1 = Scalar(md.s1()), s2 = Scalar(md.s2());
+    const Scalar alpha = sqrt(s2 / s1), beta = alpha * c;
+    const Scalar z = Scalar(m.w_tip) - w_(n - 1), zt = Scalar(m.w_tip_d) - v_(n - 1);
+    const Scalar z3 = Scalar(m.w3_tip) - beam_.op().tip_third_derivative(w_);
+    const Scalar eps = Scalar(s_.epsilon);
+    return -(Scalar(1) - thd * thd) * z - Scalar(s_.kd) * zt - delta * alpha * beta * s1 * z3 * zt / (zt * zt + eps * eps);
+  }
 
+ public:
   /// Continuous-time observer dynamics (for a later continuous closed-loop mode): the
   /// accelerations of the estimate for given measured theta, thd and applied inputs, with the
   /// injection u_ob from the measured tip. Same equations as the plant. RT-safe.
