@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/observer/pde_observer.hpp"
@@ -18,16 +19,7 @@ struct Trace {
   std::vector<double> t, z_l2, w_l2, V, coupling_bound;
 };
 
-// Static tip-load shape scaled to the given tip value: satisfies w(0) = w'(0) = 0, w''(l) = 0.
-Eigen::VectorXd tip_load_shape(const SpatialOperator<double>& op, double w_tip) {
-  Eigen::VectorXd w(op.dofs());
-  const double l = op.length;
-  for (int j = 0; j < op.dofs(); ++j) {
-    const double x = op.xi(j);
-    w(j) = w_tip * (3 * l * x * x - x * x * x) / (2 * l * l * l);
-  }
-  return w;
-}
+Eigen::VectorXd tip_load_shape(const SpatialOperator<double>& op, double w_tip) { return flexarm::tip_load_shape(op, w_tip); }
 
 // The PDS loop (continuous, paper gains and reference, started on the reference) with the
 // observer sampling at T. The observer starts at t_start: at the true state, or at the faulty
