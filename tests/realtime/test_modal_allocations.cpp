@@ -1,0 +1,181 @@
+// Heap-allocation accounting for ModalObserver::step() and reset().
+//
+// Eigen's dynamic-size storage and temporaries are allocated with std::malloc, not with
+// operator new, so they are invisible to the operator new/delete counters of
+// test_allocations.cpp. This file counts at the C level instead: on glibc it interposes
+// malloc, calloc, realloc and the aligned variants for the whole executable and forwards them
+// to glibc's own allocator (__libc_malloc, ...). Everything, operator new included (it calls
+// malloc), is counted while this file's counter is armed. Memory still comes from and returns
+// to glibc's allocator, so free() needs no replacement. Other platforms: the tests skip.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstddef>
+#include <memory>
+
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/observer/modal_observer.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
+#include "flexarm/operators/finite_difference_operator.hpp"
+
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define FLEXARM_MALLOC_COUNTING 1
+namespace {
+std::atomic<bool> g_malloc_armed{false};
+std::atomic<long> g_mallocs{0};
+inline void count_malloc() {
+  if (g_malloc_armed.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+
+void* malloc(std::size_t n) {
+  count_malloc();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t k, std::size_t n) {
+  count_malloc();
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) {
+  count_malloc();
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t a, std::size_t n) {
+  count_malloc();
+  return __libc_memalign(a, n);
+}
+void* aligned_alloc(std::size_t a, std::size_t n) {
+  count_malloc();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) {
+  count_malloc();
+  if (a % sizeof(void*) != 0 || (a & (a - 1)) != 0) return EINVAL;
+  void* p = __libc_memalign(a, n);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+}  // extern "C"
+#else
+#define FLEXARM_MALLOC_COUNTING 0
+#endif
+
+using namespace flexarm;
+
+namespace {
+
+#if FLEXARM_MALLOC_COUNTING
+struct MallocArmed {
+  MallocArmed() {
+    g_mallocs = 0;
+    g_malloc_armed = true;
+  }
+  ~MallocArmed() { g_malloc_armed = false; }
+  long count() const { return g_mallocs.load(); }
+};
+#endif
+
+// 1000 steps with a moving measurement, a reset, and the rejection path, counted.
+template <typename Obs, typename Op>
+long modal_step_mallocs(Obs& obs, const Op& op) {
+#if FLEXARM_MALLOC_COUNTING
+  typename Obs::DofVector w0 = op.xi.cwiseAbs2() * 0.01, v0 = op.xi * 0.0;
+  Measurement m;
+  m.theta = 0.3;
+  m.theta_d = 0.8;
+  m.w_tip = 0.001;
+  m.w_tip_d = -0.01;
+  m.theta_dd = 1.0;
+  long n = 0;
+  {
+    MallocArmed a;
+    obs.reset(w0, v0);
+    for (int k = 0; k < 1000; ++k) {
+      m.theta += 1e-3 * m.theta_d;
+      if (obs.step(m, 2.0, -1.0) != ObserverStatus::Ok) return -1;
+    }
+    m.w_tip = std::nan("");
+    (void)obs.step(m, 2.0, -1.0);  // the rejection path too
+    (void)obs.w_hat();
+    (void)obs.w_tip_hat();
+    n = a.count();
+  }
+  return n;
+#else
+  (void)obs;
+  (void)op;
+  return 0;
+#endif
+}
+
+}  // namespace
+
+TEST(RealTimeModal, MallocCounterSeesEigenAllocations) {
+#if FLEXARM_MALLOC_COUNTING
+  long n_eigen = 0, n_new = 0;
+  {
+    MallocArmed a;
+    Eigen::VectorXd x(100);  // Eigen heap storage: std::malloc, not operator new
+    x.setOnes();
+    n_eigen = a.count();
+    void* (*volatile alloc)(std::size_t) = &::operator new;  // through a volatile pointer: not elided
+    void* p = alloc(16);
+    ::operator delete(p);
+    n_new = a.count() - n_eigen;
+    EXPECT_EQ(x.sum(), 100.0);
+  }
+  EXPECT_EQ(n_eigen, 1);  // the counter sees Eigen's allocations...
+  EXPECT_EQ(n_new, 1);    // ...and operator new, which ends in malloc
+#else
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+}
+
+TEST(RealTimeModal, ModalObserverStepDoesNotAllocateDynamicSize) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+  const Model model;
+  for (int method = 0; method < 2; ++method) {
+    const SpatialOperator<double> op = method == 0 ? SpatialOperator<double>(ChebyshevOperator<double>(1.0, 20))
+                                                   : SpatialOperator<double>(FiniteDifferenceOperator<double>(1.0, 32));
+    for (int modes : {1, 4, op.dofs()}) {
+      for (bool model_thdd : {true, false}) {
+        ModalObserver<double> obs(model, op);
+        ObserverSettings s;
+        s.thdd_from_model = model_thdd;
+        s.substeps = 2;
+        obs.configure(s, modes, 1e-3);
+        EXPECT_EQ(modal_step_mallocs(obs, op), 0) << op.method << " modes=" << modes << " model_thdd=" << model_thdd;
+      }
+    }
+  }
+}
+
+TEST(RealTimeModal, ModalObserverFixedSizeNeverAllocates) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#else
+  const Model model;
+  const ChebyshevOperator<double, 20> op(1.0);
+  auto obs = std::make_unique<ModalObserver<double, 20>>(model, op);  // construction may allocate (mode computation)
+  long n = 0;
+  {
+    MallocArmed a;
+    obs->configure(ObserverSettings{}, 6, 1e-3);  // fixed N: modal arrays have a fixed maximum size
+    n = a.count();
+  }
+  EXPECT_EQ(n, 0) << "configure() of the fixed-size observer";
+  EXPECT_EQ(modal_step_mallocs(*obs, op), 0);
+  static_assert(noexcept(obs->step(Measurement{}, 0.0, 0.0)), "step() must be noexcept");
+#endif
+}
