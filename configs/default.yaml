@@ -36,7 +36,8 @@ initial:                    # initial state; the beam starts at rest and undefor
   w_tip_hat: 0.1            # faulty initial estimate w_hat(l) [m] (Section 5), static tip-load shape
 
 observer:                   # PDE partial-state observer (21)-(26), docs/observer.md
-  type: pde                 # pde | none
+  type: pde                 # pde | modal (Remark 7) | none
+  modes: 4                  # modal: number of mode shapes
   kp: 2500.0                # tip position injection gain [1/s^2]: u_ob = -kp z(l) - kd z_t(l)
   kd: 100.0                 # tip velocity injection gain [1/s]
   joint_acceleration: model # model: thdd from (21) with the observer's states | measured

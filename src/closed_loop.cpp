@@ -7,6 +7,7 @@
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/pds.hpp"
+#include "flexarm/observer/modal_observer.hpp"
 #include "flexarm/io/input_table.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
@@ -78,34 +79,43 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   SensorModel sensor(op, cfg.sensors);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
   // Observer: the same beam equations, driven by the measurements (faulty initial estimate).
-  std::unique_ptr<PdeObserver<double>> observer;
+  std::unique_ptr<PdeObserver<double>> pde;
+  std::unique_ptr<ModalObserver<double>> modal;
+  ObserverSettings os = cfg.observer.settings;
+  os.thdd_from_model = cfg.observer.joint_acceleration == "model";
+  os.paper_injection = cfg.observer.injection == "paper";
+  const Eigen::VectorXd w_hat0 = tip_load_shape(op, cfg.w_tip_hat0), v_hat0 = Eigen::VectorXd::Zero(op.dofs());
   if (cfg.observer.type == "pde") {
-    observer = std::make_unique<PdeObserver<double>>(model, op);
-    ObserverSettings os = cfg.observer.settings;
-    os.thdd_from_model = cfg.observer.joint_acceleration == "model";
-    os.paper_injection = cfg.observer.injection == "paper";
-    observer->configure(os, cfg.sampling_period);
-    observer->reset(tip_load_shape(op, cfg.w_tip_hat0), Eigen::VectorXd::Zero(op.dofs()));
+    pde = std::make_unique<PdeObserver<double>>(model, op);
+    pde->configure(os, cfg.sampling_period);
+    pde->reset(w_hat0, v_hat0);
+  } else if (cfg.observer.type == "modal") {
+    modal = std::make_unique<ModalObserver<double>>(model, op);
+    modal->configure(os, cfg.observer.modes, cfg.sampling_period);
+    modal->reset(w_hat0, v_hat0);
   } else if (cfg.observer.type != "none") {
-    throw std::invalid_argument("observer.type must be 'pde' or 'none' (got '" + cfg.observer.type + "')");
+    throw std::invalid_argument("observer.type must be 'pde', 'modal' or 'none' (got '" + cfg.observer.type + "')");
   }
+  const bool has_observer = pde || modal;
+  auto w_hat = [&]() -> const Eigen::VectorXd& { return pde ? pde->w_hat() : modal->w_hat(); };
+  auto v_hat = [&]() -> const Eigen::VectorXd& { return pde ? pde->v_hat() : modal->v_hat(); };
   int obs_status = 0;
   auto rec = [&]() {
     SampleRecord r = record(plant, ref);
-    if (observer) {
-      r.w_tip_hat = observer->w_tip_hat();
-      r.w_tip_hat_d = observer->w_tip_hat_d();
-      r.u_ob = observer->u_ob();
-      r.V_ob = observer_error_energy(plant.beam(), cfg.observer.settings.kp, plant.w(), plant.w_t(), observer->w_hat(),
-                                     observer->v_hat());
-      r.z_l2 = l2_norm(op, (plant.w() - observer->w_hat()).eval());
+    if (has_observer) {
+      const int n = op.dofs();
+      r.w_tip_hat = w_hat()(n - 1);
+      r.w_tip_hat_d = v_hat()(n - 1);
+      r.u_ob = pde ? pde->u_ob() : modal->u_ob();
+      r.V_ob = observer_error_energy(plant.beam(), cfg.observer.settings.kp, plant.w(), plant.w_t(), w_hat(), v_hat());
+      r.z_l2 = l2_norm(op, (plant.w() - w_hat()).eval());
       r.observer_status = obs_status;
     } else {
       r.w_tip_hat = r.w_tip_hat_d = r.u_ob = r.V_ob = r.z_l2 = std::nan("");
     }
     return r;
   };
-  const LoopView view{plant, observer.get()};
+  const LoopView view{plant, has_observer ? &w_hat() : nullptr};
   const long steps = std::max(1L, std::lround(cfg.t_end / cfg.sampling_period));
   const double T = cfg.sampling_period;
   ArmInputs<double> u;
@@ -131,9 +141,9 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     plant.set_inputs(u);
   };
   auto estimate = [&]() {
-    if (!observer) return;
+    if (!has_observer) return;
     const ArmInputs<double> a = plant.current_inputs();
-    obs_status = static_cast<int>(observer->step(meas, a.tau, a.F_b));
+    obs_status = static_cast<int>(pde ? pde->step(meas, a.tau, a.F_b) : modal->step(meas, a.tau, a.F_b));
   };
   command(0.0);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command

@@ -244,3 +244,23 @@ TEST(PdeObserver, PaperInjectionVariantAgainstThePdInjection) {
   EXPECT_LT(w_paper, 0.01);
   EXPECT_GT(w_sharp, 1.0);  // the sharp boundary layer does not converge
 }
+
+TEST(PdeObserver, ModalVariantRunsInTheLoopNextToThePdeObserver) {
+  // observer.type: modal (Remark 7) through the config and the loop; both converge from the
+  // faulty estimate, the modal one with 4 modes to the same floor (docs/observer-modal.md).
+  auto final_error = [](const std::string& type) {
+    SimulationConfig cfg;
+    cfg.t_end = 2.0;
+    cfg.observer.type = type;
+    double z0 = -1, zend = 0;
+    run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+      if (z0 < 0) z0 = r.z_l2;
+      zend = r.z_l2;
+    });
+    return zend / z0;
+  };
+  const double pde = final_error("pde"), modal = final_error("modal");
+  std::printf("loop, 2 s: z_l2(end)/z_l2(0): pde %.2e, modal (4 modes) %.2e\n", pde, modal);
+  EXPECT_LT(pde, 1e-3);
+  EXPECT_LT(modal, 1e-3);
+}

@@ -77,7 +77,7 @@ int cmd_run(const RunOptions& o) {
       const auto w = plant.w();
       // xi_all[0] = 0 is the clamped root (w = 0, not an unknown), xi_all[j] carries w[j-1]
       for (Eigen::Index j = 0; j < xi.size(); ++j) {
-        const double w_hat = view.observer ? (j == 0 ? 0.0 : view.observer->w_hat()(j - 1)) : std::nan("");
+        const double w_hat = view.w_hat ? (j == 0 ? 0.0 : (*view.w_hat)(j - 1)) : std::nan("");
         profile->row({s.t, xi(j), j == 0 ? 0.0 : w(j - 1), w_hat});
       }
     }

@@ -1,46 +1,20 @@
-// Heap-allocation accounting for the real-time path: global operator new/delete are replaced
-// in this executable only, and every allocation between arm() and disarm() is counted.
+// Heap-allocation accounting for the real-time path: every malloc of this executable (Eigen's
+// storage and operator new both end there) is counted while a MallocArmed is alive
+// (malloc_counter.cpp interposes glibc's allocator).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
+#include <cmath>
 
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
-
-namespace {
-std::atomic<bool> g_armed{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept {
-  if (p && g_armed.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  std::free(p);
-}
-void operator delete[](void* p) noexcept { operator delete(p); }
-void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
-void operator delete[](void* p, std::size_t) noexcept { operator delete(p); }
+#include "malloc_counter.hpp"
 
 using namespace flexarm;
 
 namespace {
-struct Armed {
-  Armed() {
-    g_allocs = 0;
-    g_armed = true;
-  }
-  ~Armed() { g_armed = false; }
-  long count() const { return g_allocs.load(); }
-};
+using Armed = flexarm_test::MallocArmed;
 
 template <typename Obs, typename Op>
 long steps_allocations(Obs& obs, const Op& op) {
@@ -68,13 +42,23 @@ long steps_allocations(Obs& obs, const Op& op) {
 }  // namespace
 
 TEST(RealTime, CounterSeesAllocations) {
-  Armed a;
-  auto* p = new int(3);
-  delete p;
-  EXPECT_EQ(a.count(), 2);  // the counter itself works
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+  long n = 0;
+  {
+    Armed a;
+    Eigen::VectorXd x(64);  // Eigen heap storage
+    x.setZero();
+    n = a.count();
+  }
+  EXPECT_EQ(n, 1);  // the counter itself works
 }
 
 TEST(RealTime, ObserverStepDoesNotAllocateDynamicSize) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
   const Model model;
   for (int method = 0; method < 2; ++method) {
     const SpatialOperator<double> op = method == 0 ? SpatialOperator<double>(ChebyshevOperator<double>(1.0, 20))
@@ -91,6 +75,9 @@ TEST(RealTime, ObserverStepDoesNotAllocateDynamicSize) {
 }
 
 TEST(RealTime, ObserverStepDoesNotAllocateFixedSize) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
   const Model model;
   const ChebyshevOperator<double, 20> op(1.0);
   PdeObserver<double, 20> obs(model, op);

@@ -27,7 +27,7 @@ struct SampleRecord {
 /// What a sample callback can look at besides the record.
 struct LoopView {
   const Plant& plant;
-  const PdeObserver<double>* observer;  ///< nullptr when observer.type is none
+  const Eigen::VectorXd* w_hat;  ///< the estimate on the unknown nodes; nullptr when observer.type is none
 };
 
 /// Build the spatial operator named by the config (throws std::invalid_argument naming the key).

@@ -47,7 +47,8 @@ struct DisturbanceConfig {
 
 /// Observer selection and gains (observer.*).
 struct ObserverConfig {
-  std::string type = "pde";            ///< observer.type: pde | none (none: no estimator runs)
+  std::string type = "pde";            ///< observer.type: pde | modal | none (none: no estimator runs)
+  int modes = 4;                        ///< observer.modes: mode shapes of the modal variant (Remark 7)
   ObserverSettings settings;            ///< observer.kp, observer.kd, observer.rho_inf, observer.substeps
   std::string joint_acceleration = "model";  ///< observer.joint_acceleration: model | measured
   std::string injection = "pd";               ///< observer.injection: pd | paper (observer.epsilon)

@@ -84,9 +84,9 @@ class PdeObserver {
     // paper variant's state-dependent terms are explicit, held over the step.
     if (!s.paper_injection) K_(n - 1, n - 1) += M * Scalar(s.kp);
     cd_ = M * Scalar(s.kd);  // damping only on the tip rate
-    DofMatrix D = (Scalar(1) - af_) * beta_ * T * T * K_;
+    DofMatrix D = (Scalar(1) - af_) * beta_ * T_ * T_ * K_;  // T_ = T / substeps
     for (int j = 0; j < n; ++j) D(j, j) += (Scalar(1) - am_) * beam_.node_masses()(j);
-    D(n - 1, n - 1) += (Scalar(1) - af_) * gamma_ * T * cd_;
+    D(n - 1, n - 1) += (Scalar(1) - af_) * gamma_ * T_ * cd_;
     lu_.compute(D);
     mu_xi_ = beam_.node_masses().cwiseProduct(beam_.op().xi);
     y_ = lu_.solve(mu_xi_);
