@@ -264,3 +264,27 @@ TEST(PdeObserver, ModalVariantRunsInTheLoopNextToThePdeObserver) {
   EXPECT_LT(pde, 1e-3);
   EXPECT_LT(modal, 1e-3);
 }
+
+TEST(PdeObserver, SubstepsEqualStepsOfTheSubstepLength) {
+  // observer.substeps = k over T must be k steps of T/k with the same held measurement.
+  SimulationConfig cfg;
+  const Model model(cfg.plant);
+  const auto op = make_operator(cfg);
+  ObserverSettings s2;
+  s2.substeps = 2;
+  PdeObserver<double> a(model, op), b(model, op);
+  a.configure(s2, 1e-3);
+  b.configure(ObserverSettings{}, 5e-4);
+  const Eigen::VectorXd w0 = tip_load_shape(op, 0.05), v0 = Eigen::VectorXd::Zero(op.dofs());
+  a.reset(w0, v0);
+  b.reset(w0, v0);
+  Measurement m;
+  m.theta = 0.2;
+  m.theta_d = 0.5;
+  for (int k = 0; k < 50; ++k) {
+    ASSERT_EQ(a.step(m, 3.0, 1.0), ObserverStatus::Ok);
+    ASSERT_EQ(b.step(m, 3.0, 1.0), ObserverStatus::Ok);
+    ASSERT_EQ(b.step(m, 3.0, 1.0), ObserverStatus::Ok);
+  }
+  EXPECT_LE((a.w_hat() - b.w_hat()).cwiseAbs().maxCoeff(), 1e-12);
+}
