@@ -73,11 +73,7 @@ class ModalObserver {
   /// std::invalid_argument naming the key. Not RT.
   void configure(const ObserverSettings& s, int modes, Scalar T) {
     const int n = beam_.dofs();
-    if (!(T > 0) || !std::isfinite(double(T))) throw std::invalid_argument("sampling.period must be > 0");
-    if (!(s.kp >= 0) || !std::isfinite(s.kp)) throw std::invalid_argument("observer.kp must be finite and >= 0");
-    if (!(s.kd >= 0) || !std::isfinite(s.kd)) throw std::invalid_argument("observer.kd must be finite and >= 0");
-    if (!(s.rho_inf >= 0 && s.rho_inf <= 1)) throw std::invalid_argument("observer.rho_inf must be in [0, 1]");
-    if (s.substeps < 1 || s.substeps > 1000) throw std::invalid_argument("observer.substeps must be in [1, 1000]");
+    validate_observer_settings(s, double(T));
     if (s.paper_injection)
       throw std::invalid_argument("observer.injection: the modal observer supports only pd (u_ob = -kp z(l) - kd z_t(l))");
     if (modes < 1 || modes > n)
@@ -86,11 +82,7 @@ class ModalObserver {
     s_ = s;
     m_ = modes;
     T_ = T / Scalar(s.substeps);
-    const Scalar r = Scalar(s.rho_inf);
-    am_ = (Scalar(2) * r - Scalar(1)) / (r + Scalar(1));
-    af_ = r / (r + Scalar(1));
-    gamma_ = Scalar(0.5) - am_ + af_;
-    beta_ = Scalar(0.25) * (Scalar(1) - am_ + af_) * (Scalar(1) - am_ + af_);
+    generalized_alpha_coefficients(Scalar(s.rho_inf), am_, af_, gamma_, beta_);
     const Model& md = beam_.model();
     const Scalar M = Scalar(md.tip_mass());
     const auto& mu = beam_.node_masses();

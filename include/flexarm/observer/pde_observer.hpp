@@ -46,6 +46,26 @@ struct ObserverSettings {
   double epsilon = 0.1;          ///< observer.epsilon [m/s]: boundary layer of the paper variant's 1/z_t(l) term
 };
 
+/// Checks shared by the observers' configure(); throws std::invalid_argument naming the key.
+inline void validate_observer_settings(const ObserverSettings& s, double T) {
+  if (!(T > 0) || !std::isfinite(T)) throw std::invalid_argument("sampling.period must be > 0");
+  if (!(s.kp >= 0) || !std::isfinite(s.kp)) throw std::invalid_argument("observer.kp must be finite and >= 0");
+  if (!(s.kd >= 0) || !std::isfinite(s.kd)) throw std::invalid_argument("observer.kd must be finite and >= 0");
+  if (!(s.rho_inf >= 0 && s.rho_inf <= 1)) throw std::invalid_argument("observer.rho_inf must be in [0, 1]");
+  if (s.substeps < 1 || s.substeps > 1000) throw std::invalid_argument("observer.substeps must be in [1, 1000]");
+  if (!(s.epsilon > 0)) throw std::invalid_argument("observer.epsilon must be > 0");
+}
+
+/// Generalised-alpha parameters (Chung and Hulbert 1993) for spectral radius rho_inf at infinity:
+/// second order, unconditionally stable, maximal high-frequency damping for the given rho_inf.
+template <typename Scalar>
+void generalized_alpha_coefficients(Scalar rho_inf, Scalar& am, Scalar& af, Scalar& gamma, Scalar& beta) noexcept {
+  am = (Scalar(2) * rho_inf - Scalar(1)) / (rho_inf + Scalar(1));
+  af = rho_inf / (rho_inf + Scalar(1));
+  gamma = Scalar(0.5) - am + af;
+  beta = Scalar(0.25) * (Scalar(1) - am + af) * (Scalar(1) - am + af);
+}
+
 /// Outcome of one observer step.
 enum class ObserverStatus { Ok = 0, RejectedMeasurement = 1, Diverged = 2 };
 
@@ -62,23 +82,14 @@ class PdeObserver {
 
   /// Validate and prefactorise for the sample period T. May throw std::invalid_argument. Not RT.
   void configure(const ObserverSettings& s, Scalar T) {
-    if (!(T > 0) || !std::isfinite(double(T))) throw std::invalid_argument("sampling.period must be > 0");
-    if (!(s.kp >= 0) || !std::isfinite(s.kp)) throw std::invalid_argument("observer.kp must be finite and >= 0");
-    if (!(s.kd >= 0) || !std::isfinite(s.kd)) throw std::invalid_argument("observer.kd must be finite and >= 0");
-    if (!(s.rho_inf >= 0 && s.rho_inf <= 1)) throw std::invalid_argument("observer.rho_inf must be in [0, 1]");
-    if (s.substeps < 1 || s.substeps > 1000) throw std::invalid_argument("observer.substeps must be in [1, 1000]");
+    validate_observer_settings(s, double(T));
     s_ = s;
     T_ = T / Scalar(s.substeps);
-    const Scalar r = Scalar(s.rho_inf);
-    am_ = (Scalar(2) * r - Scalar(1)) / (r + Scalar(1));
-    af_ = r / (r + Scalar(1));
-    gamma_ = Scalar(0.5) - am_ + af_;
-    beta_ = Scalar(0.25) * (Scalar(1) - am_ + af_) * (Scalar(1) - am_ + af_);
+    generalized_alpha_coefficients(Scalar(s.rho_inf), am_, af_, gamma_, beta_);
     const int n = beam_.dofs();
     const Model& md = beam_.model();
     const Scalar M = Scalar(md.tip_mass());
     K_ = Scalar(md.EI()) * beam_.op().stiffness;
-    if (!(s.epsilon > 0)) throw std::invalid_argument("observer.epsilon must be > 0");
     // Injection: the tip damper kd is implicit in both variants (explicit damping through the
     // light hub's coupling is unstable at T = 1 ms); the PD spring kp is implicit too, while the
     // paper variant's state-dependent terms are explicit, held over the step.
