@@ -18,26 +18,7 @@ using Armed = flexarm_test::MallocArmed;
 
 template <typename Obs, typename Op>
 long steps_allocations(Obs& obs, const Op& op) {
-  typename Obs::DofVector w0 = op.xi.cwiseAbs2() * 0.01, v0 = op.xi * 0.0;
-  obs.reset(w0, v0);
-  Measurement m;
-  m.theta = 0.3;
-  m.theta_d = 0.8;
-  m.w_tip = 0.001;
-  m.w_tip_d = -0.01;
-  m.theta_dd = 1.0;
-  long n = 0;
-  {
-    Armed a;
-    for (int k = 0; k < 1000; ++k) {
-      m.theta += 1e-3 * m.theta_d;
-      if (obs.step(m, 2.0, -1.0) != ObserverStatus::Ok) return -1;
-    }
-    m.w_tip = std::nan("");
-    (void)obs.step(m, 2.0, -1.0);  // the rejection path too
-    n = a.count();
-  }
-  return n;
+  return flexarm_test::observer_step_mallocs(obs, op, /*count_reset=*/false);
 }
 }  // namespace
 
