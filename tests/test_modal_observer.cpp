@@ -18,6 +18,7 @@
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
+#include "test_support.hpp"
 
 using namespace flexarm;
 
@@ -47,18 +48,10 @@ struct LoopRun {
 // the observers start at the truth (projected onto the modes) instead of the faulty profile.
 LoopRun run_pds(const std::vector<int>& modes, const ObserverSettings& os, double T, double duration, double w_tip_hat0,
             bool keep_profiles = false, const Eigen::VectorXd* plant_w0 = nullptr) {
-  SimulationConfig cfg;
-  cfg.theta0 = cfg.reference.amplitude;
-  const Model model(cfg.plant);
-  const auto op = make_operator(cfg);
-  Plant plant(model, op, cfg.integrator);
-  const Reference ref = make_reference(cfg.reference);
-  ContinuousPds law(cfg.pds, ref, plant);
-  plant.set_feedback(&law);
-  if (plant_w0)
-    plant.set_state(0.0, cfg.theta0, 0.0, *plant_w0, Eigen::VectorXd::Zero(op.dofs()));
-  else
-    plant.set_state(0.0, cfg.theta0, 0.0);
+  test_support::PdsRig rig(plant_w0);
+  const Model& model = rig.model;
+  const auto& op = rig.op;
+  Plant& plant = rig.plant;
   const Eigen::VectorXd w0 = plant_w0 ? *plant_w0 : tip_shape(op, w_tip_hat0), v0 = Eigen::VectorXd::Zero(op.dofs());
   PdeObserver<double> pde(model, op);
   pde.configure(os, T);

@@ -10,6 +10,7 @@
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
+#include "test_support.hpp"
 
 using namespace flexarm;
 
@@ -25,15 +26,10 @@ Eigen::VectorXd tip_load_shape(const SpatialOperator<double>& op, double w_tip) 
 // observer sampling at T. The observer starts at t_start: at the true state, or at the faulty
 // tip-load profile with w_hat(l) = w_tip_hat0.
 Trace run_pds(double T, const ObserverSettings& os, double t_start, double duration, bool at_truth, double w_tip_hat0) {
-  SimulationConfig cfg;
-  cfg.theta0 = cfg.reference.amplitude;
-  const Model model(cfg.plant);
-  const auto op = make_operator(cfg);
-  Plant plant(model, op, cfg.integrator);
-  const Reference ref = make_reference(cfg.reference);
-  ContinuousPds law(cfg.pds, ref, plant);
-  plant.set_feedback(&law);
-  plant.set_state(0.0, cfg.theta0, 0.0);
+  test_support::PdsRig rig;
+  const Model& model = rig.model;
+  const auto& op = rig.op;
+  Plant& plant = rig.plant;
   if (t_start > 0) plant.advance(t_start);
   PdeObserver<double> obs(model, op);
   obs.configure(os, T);

@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "flexarm/control/pds.hpp"
+#include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/plant/plant.hpp"
 
 namespace flexarm::test_support {
@@ -43,6 +45,31 @@ struct SmoothInputs : ContinuousFeedback {
     F = b * std::cos(wb * t);
   }
   double a0, a, wa, b, wb;
+};
+
+/// The paper's PDS loop (default config: continuous PDS, paper gains and reference) with the
+/// plant started on the reference, theta(0) = a_r, at rest (undeformed unless w0 is given).
+struct PdsRig {
+  explicit PdsRig(const Eigen::VectorXd* w0 = nullptr)
+      : cfg(started_on_reference()), model(cfg.plant), op(make_operator(cfg)), plant(model, op, cfg.integrator),
+        ref(make_reference(cfg.reference)), law(cfg.pds, ref, plant) {
+    plant.set_feedback(&law);
+    if (w0)
+      plant.set_state(0.0, cfg.theta0, 0.0, *w0, Eigen::VectorXd::Zero(op.dofs()));
+    else
+      plant.set_state(0.0, cfg.theta0, 0.0);
+  }
+  static SimulationConfig started_on_reference() {
+    SimulationConfig c;
+    c.theta0 = c.reference.amplitude;
+    return c;
+  }
+  SimulationConfig cfg;
+  Model model;
+  SpatialOperator<double> op;
+  Plant plant;
+  Reference ref;
+  ContinuousPds law;
 };
 
 }  // namespace flexarm::test_support
