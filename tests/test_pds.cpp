@@ -107,3 +107,19 @@ TEST(PdsClosedLoop, SampledAtFiveMicrosecondsFollowsTheContinuousLoop) {
   EXPECT_LT(d, 5e-3);
   EXPECT_LT(s.second, 1.05 * c.second);
 }
+
+TEST(PdsController, NonFiniteMeasurementHoldsTheLastFiniteCommand) {
+  PdsController c;
+  PdsConfig g;
+  c.configure(g, 1e-3);
+  Measurement m;
+  m.theta = 0.1;
+  const ReferenceSample r{0.0, 0.0, 0.0};
+  const PdsCommand first = c.step(m, r);
+  EXPECT_DOUBLE_EQ(first.tau, -g.kp * 0.1);  // the law itself
+  m.w_tip = std::nan("");
+  const PdsCommand held = c.step(m, r);
+  EXPECT_EQ(held.tau, first.tau);
+  EXPECT_EQ(held.F_b, first.F_b);
+  static_assert(noexcept(c.step(m, r)), "step() must be noexcept");
+}

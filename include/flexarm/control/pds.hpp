@@ -12,6 +12,8 @@
 ///  - ContinuousPds: evaluated inside the plant residual (controller.pds.continuous: true).
 /// With the light hub (I_h = 0.01) the sampled law is unstable for T above about 1e-5 s
 /// (docs/pds-sampling.md).
+#include <cmath>
+
 #include "flexarm/control/reference.hpp"
 #include "flexarm/loop/simulation_config.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -40,18 +42,26 @@ class PdsController {
     if (!(period > 0)) throw std::invalid_argument("sampling.period must be > 0");
     g_ = gains;
     T_ = period;
-    integral_ = 0;
+    reset();
   }
-  void reset() noexcept { integral_ = 0; }
+  void reset() noexcept {
+    integral_ = 0;
+    last_ = PdsCommand{};
+  }
+  /// A non-finite measurement or command never reaches the actuator: the last finite command is
+  /// held (zero before the first) and the integral is left unchanged.
   PdsCommand step(const Measurement& m, const ReferenceSample& r) noexcept {
     const PdsCommand c = pds_law(g_, m, r, integral_);
+    if (!std::isfinite(c.tau) || !std::isfinite(c.F_b)) return last_;
     integral_ += (m.theta - r.r) * T_;
+    last_ = c;
     return c;
   }
 
  private:
   PdsConfig g_;
   double T_ = 1e-3, integral_ = 0;
+  PdsCommand last_;
 };
 
 /// PDS evaluated continuously inside the plant's residual, from the plant's own exact
