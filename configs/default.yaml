@@ -66,7 +66,7 @@ reference:                  # joint-angle reference theta_r(t)
   duration: 1.0             # quintic: length of the move [s], > 0
 
 controller:
-  type: pds                 # none (open loop, see inputs) | pds (the paper's PDS boundary controller)
+  type: pds                 # none (open loop, see inputs) | pds (the paper's PDS baseline) | mpoc (configs/paper/nominal.yaml)
   pds:                      # PDS gains (paper Section 5)
     kp: 50000               # hub proportional gain k_p [N m/rad]
     kd: 2000                # hub derivative gain k_d [N m s/rad]
@@ -75,6 +75,36 @@ controller:
     kdw: 2000               # tip derivative gain k_dw
     ksw: 5                  # tip shear gain k_sw
     continuous: true        # evaluate the law inside the plant residual (true) or sample it every T (false)
+  mpoc:                     # MPOC boundary controller (Section 4, Table 2; docs/mpoc.md)
+    lambda_theta: 5         # slope of e1 = (thd - thd_r) + lambda_theta (theta - theta_r) [1/s], > 0
+    lambda_omega: 5         # slope of e2 = w_t(l) + lambda_omega w(l) [1/s], > 0
+    c_f: 0.05               # weight of the distributed deflection energy in V_f (87), >= 0 (0: Remark 14)
+    c_delta1: 0.95          # delta1 = c_delta1 sqrt|e1 v1|, >= 0
+    c_delta2: 0.9           # delta2 = c_delta2 sqrt|xi0|, >= 0
+    zeta1: 0.05             # boundary layer of e1 (Remark 13) [rad/s], >= 0
+    zeta2: 0.05             # boundary layer of e2 (Remark 13) [m/s], >= 0
+    regularization: saturation  # saturation | tanh | none (no layer: singular at e1 = 0 or e2 = 0)
+    d_tau_bound: 0          # bound on the hub input disturbance for the robust term (90) [N m], >= 0
+    d_F_bound: 0            # bound on the tip input disturbance for the robust term (98) [N], >= 0
+    fault_action: hold      # non-finite input or law: hold the last command | zero
+    adaptation:             # online estimate of s = [M, s1, s2, m] (16) with the projection (18)
+      enabled: false
+      gain_M: 1             # adaptation gains Gamma
+      gain_s1: 10000
+      gain_s2: 10000
+      gain_m: 1
+      lower: 0.5            # s_l = lower * nominal, in (0, 1]
+      upper: 1.5            # s_h = upper * nominal, >= 1
+
+loop:
+  mode: sampled             # sampled (Table 2, zero-order hold every T) | continuous (MPOC, observer and plant integrated together)
+
+uncertainty:
+  percent: 0                # controller's and observer's rho_A, EI, tip_mass, hub_inertia = plant's x (1 + percent/100)
+
+actuators:                  # saturation (0 = unlimited); CSV column `saturated`
+  tau_max: 0                # [N m]
+  F_max: 0                  # [N]
 
 inputs:                     # open-loop inputs, used with controller.type none
   tau: 0.0                  # constant hub torque tau [N m]
@@ -84,3 +114,6 @@ inputs:                     # open-loop inputs, used with controller.type none
 disturbance:                # constant disturbances (both controllers)
   d1: 0.0                   # added to the hub equation [N m]
   d2: 0.0                   # added to the tip equation [m/s^2]
+  input_ratio: 0.0          # input disturbance d = input_ratio u + (tau, F_b) in B (u + d) (Section 5: 0.02)
+  tau: 0.0                  # additive hub input disturbance [N m]
+  F_b: 0.0                  # additive tip input disturbance [N]

@@ -7,6 +7,7 @@
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/pds.hpp"
+#include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/observer/modal_observer.hpp"
 #include "flexarm/io/input_table.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
@@ -55,27 +56,84 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
                            [&](const SampleRecord& r, const LoopView& v) { on_sample(r, v.plant); }));
 }
 
+Parameters nominal_parameters(const SimulationConfig& cfg) {
+  Parameters p = cfg.plant;
+  const double f = 1.0 + cfg.uncertainty.percent / 100.0;
+  p.rho_A *= f;
+  p.EI *= f;
+  p.tip_mass *= f;
+  p.hub_inertia *= f;
+  return p;
+}
+
+MpocSettings mpoc_settings(const SimulationConfig& cfg) {
+  MpocSettings s = cfg.mpoc.settings;
+  const std::string& r = cfg.mpoc.regularization;
+  if (r == "saturation") s.regularization = Regularization::Saturation;
+  else if (r == "tanh") s.regularization = Regularization::Tanh;
+  else if (r == "none") s.regularization = Regularization::None;
+  else throw std::invalid_argument("controller.mpoc.regularization must be 'saturation', 'tanh' or 'none' (got '" + r + "')");
+  if (cfg.mpoc.fault_action != "hold" && cfg.mpoc.fault_action != "zero")
+    throw std::invalid_argument("controller.mpoc.fault_action must be 'hold' or 'zero' (got '" + cfg.mpoc.fault_action + "')");
+  s.fault_hold = cfg.mpoc.fault_action == "hold";
+  return s;
+}
+
+namespace {
+void set_mpoc_record(SampleRecord& r, const MpocOutput& o) {
+  r.e1 = o.e1;
+  r.e2 = o.e2;
+  r.V = o.V;
+  r.V_t = o.V_t;
+  r.V_f = o.V_f;
+  r.delta1 = o.delta1;
+  r.delta2 = o.delta2;
+  r.xi0 = o.xi0;
+  r.s_hat_M = o.s_hat[0];
+  r.s_hat_s1 = o.s_hat[1];
+  r.s_hat_s2 = o.s_hat[2];
+  r.s_hat_m = o.s_hat[3];
+  r.controller_fault = o.fault;
+}
+void clear_mpoc_record(SampleRecord& r) {
+  MpocOutput o;
+  const double nan = std::nan("");
+  o.e1 = o.e2 = o.V = o.V_t = o.V_f = o.delta1 = o.delta2 = o.xi0 = nan;
+  o.s_hat = {{nan, nan, nan, nan}};
+  set_mpoc_record(r, o);
+}
+}  // namespace
+
 void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const LoopView&)>& on_sample) {
   const Model model(cfg.plant);
   const SpatialOperator<double> op = make_operator(cfg);
   const Reference ref = make_reference(cfg.reference);
   if (!(cfg.sampling_period > 0)) throw std::invalid_argument("sampling.period must be > 0");
   if (!(cfg.t_end > 0)) throw std::invalid_argument("simulation.t_end must be > 0");
+  if (cfg.controller != "pds" && cfg.controller != "none" && cfg.controller != "mpoc")
+    throw std::invalid_argument("controller.type must be 'none', 'pds' or 'mpoc' (got '" + cfg.controller + "')");
+  const bool use_pds = cfg.controller == "pds", use_mpoc = cfg.controller == "mpoc";
+  const bool continuous_mpoc = use_mpoc && cfg.loop_mode == "continuous";
+  if (cfg.loop_mode != "sampled" && cfg.loop_mode != "continuous")
+    throw std::invalid_argument("loop.mode must be 'sampled' or 'continuous' (got '" + cfg.loop_mode + "')");
+  if (cfg.loop_mode == "continuous" && !use_mpoc)
+    throw std::invalid_argument("loop.mode: 'continuous' is for controller.type 'mpoc'");
+  // The controller's and observer's model: the plant's, or off by uncertainty.percent.
+  const Model nominal(nominal_parameters(cfg));
   Plant plant(model, op, cfg.integrator);
   std::unique_ptr<ContinuousPds> cont;
   PdsController sampled;
   InputTable table;
-  const bool use_pds = cfg.controller == "pds";
-  if (cfg.controller != "pds" && cfg.controller != "none")
-    throw std::invalid_argument("controller.type must be 'none' or 'pds' (got '" + cfg.controller + "')");
-  if (!use_pds && !cfg.inputs.file.empty()) table = InputTable::read(cfg.inputs.file);
+  if (cfg.controller == "none" && !cfg.inputs.file.empty()) table = InputTable::read(cfg.inputs.file);
   if (use_pds && cfg.pds.continuous) {
     cont = std::make_unique<ContinuousPds>(cfg.pds, ref, plant);
     plant.set_feedback(cont.get());
   }
   if (use_pds) sampled.configure(cfg.pds, cfg.sampling_period);
+  const ActuatorPath actuators{cfg.actuators.tau_max, cfg.actuators.F_max, cfg.disturbance.input_ratio, cfg.disturbance.tau,
+                               cfg.disturbance.F_b};
   // What the sampled controller and the observer measure (exact, or the paper's noise model and
-  // a w'''(l) estimator). The continuous PDS reads the plant's exact quantities inside the residual.
+  // a w'''(l) estimator). The continuous laws read the plant's exact quantities inside the residual.
   SensorModel sensor(op, cfg.sensors);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
   // Observer: the same beam equations, driven by the measurements (faulty initial estimate).
@@ -86,27 +144,64 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   os.paper_injection = cfg.observer.injection == "paper";
   const Eigen::VectorXd w_hat0 = tip_load_shape(op, cfg.w_tip_hat0), v_hat0 = Eigen::VectorXd::Zero(op.dofs());
   if (cfg.observer.type == "pde") {
-    pde = std::make_unique<PdeObserver<double>>(model, op);
+    pde = std::make_unique<PdeObserver<double>>(nominal, op);
     pde->configure(os, cfg.sampling_period);
     pde->reset(w_hat0, v_hat0);
   } else if (cfg.observer.type == "modal") {
-    modal = std::make_unique<ModalObserver<double>>(model, op);
+    if (continuous_mpoc) throw std::invalid_argument("loop.mode: 'continuous' supports observer.type 'pde' or 'none'");
+    modal = std::make_unique<ModalObserver<double>>(nominal, op);
     modal->configure(os, cfg.observer.modes, cfg.sampling_period);
     modal->reset(w_hat0, v_hat0);
   } else if (cfg.observer.type != "none") {
     throw std::invalid_argument("observer.type must be 'pde', 'modal' or 'none' (got '" + cfg.observer.type + "')");
   }
+  if (continuous_mpoc && os.paper_injection)
+    throw std::invalid_argument("loop.mode: 'continuous' supports only observer.injection 'pd'");
+  std::unique_ptr<MpocController<double>> mpoc;
+  if (use_mpoc) {
+    mpoc = std::make_unique<MpocController<double>>(nominal, op);
+    mpoc->configure(mpoc_settings(cfg), cfg.sampling_period);
+  }
+  std::unique_ptr<ContinuousMpoc> cmpoc;
+  if (continuous_mpoc) {
+    cmpoc = std::make_unique<ContinuousMpoc>(*mpoc, pde.get(), ref, plant, actuators);
+    plant.set_feedback(cmpoc.get());
+    Eigen::VectorXd y0 = Eigen::VectorXd::Zero(2 * op.dofs() + 2 + cmpoc->aux_size());
+    y0(0) = cfg.theta0;
+    y0(op.dofs() + 1) = cfg.theta_d0;
+    y0.tail(cmpoc->aux_size()) = cmpoc->initial_aux(w_hat0, v_hat0);
+    plant.set_full_state(0.0, y0);
+  }
   const bool has_observer = pde || modal;
-  auto w_hat = [&]() -> const Eigen::VectorXd& { return pde ? pde->w_hat() : modal->w_hat(); };
-  auto v_hat = [&]() -> const Eigen::VectorXd& { return pde ? pde->v_hat() : modal->v_hat(); };
-  int obs_status = 0;
+  // continuous mode: the estimate lives in the plant's auxiliary states; copied out per sample
+  Eigen::VectorXd w_cont = w_hat0, v_cont = v_hat0;
+  auto w_hat = [&]() -> const Eigen::VectorXd& { return cmpoc ? w_cont : (pde ? pde->w_hat() : modal->w_hat()); };
+  auto v_hat = [&]() -> const Eigen::VectorXd& { return cmpoc ? v_cont : (pde ? pde->v_hat() : modal->v_hat()); };
+  int obs_status = 0, saturated = 0;
+  double u_ob_now = 0, cmd_tau = 0, cmd_F = 0;
+  MpocOutput mout;
   auto rec = [&]() {
     SampleRecord r = record(plant, ref);
+    if (cmpoc) {
+      mout = cmpoc->evaluate(plant.time(), plant.state(), &w_cont, &v_cont, &u_ob_now, &saturated);
+      double tp = 0, fp = 0;
+      cmd_tau = mout.tau;
+      cmd_F = mout.F_b;
+      actuators.apply(cmd_tau, cmd_F, tp, fp);
+    }
+    if (use_mpoc) {
+      set_mpoc_record(r, mout);
+      r.tau = cmd_tau;  // the controller's (saturated) command; the plant receives it with the disturbance
+      r.F_b = cmd_F;
+      r.saturated = saturated;
+    } else {
+      clear_mpoc_record(r);
+    }
     if (has_observer) {
       const int n = op.dofs();
       r.w_tip_hat = w_hat()(n - 1);
       r.w_tip_hat_d = v_hat()(n - 1);
-      r.u_ob = pde ? pde->u_ob() : modal->u_ob();
+      r.u_ob = cmpoc ? u_ob_now : (pde ? pde->u_ob() : modal->u_ob());
       r.V_ob = observer_error_energy(plant.beam(), cfg.observer.settings.kp, plant.w(), plant.w_t(), w_hat(), v_hat());
       r.z_l2 = l2_norm(op, (plant.w() - w_hat()).eval());
       r.observer_status = obs_status;
@@ -126,27 +221,45 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   Measurement meas;
   auto command = [&](double t) {
     meas = sensor.measure(plant);
-    if (use_pds && !cfg.pds.continuous) {
+    if (continuous_mpoc) {
+      plant.set_inputs(u);  // only d1, d2: tau and F_b come from the law inside the residual
+      return;
+    }
+    if (use_mpoc) {
+      // without an observer: exact-state feedback from the plant's own beam state
+      if (pde) mout = mpoc->step(meas, ref.evaluate(t), pde->w_hat(), pde->v_hat(), pde->injection(meas));
+      else if (modal) mout = mpoc->step(meas, ref.evaluate(t), modal->w_hat(), modal->v_hat(), modal->u_ob());
+      else mout = mpoc->step(meas, ref.evaluate(t), plant.w(), plant.w_t(), 0.0);
+      cmd_tau = mout.tau;
+      cmd_F = mout.F_b;
+    } else if (use_pds && !cfg.pds.continuous) {
       const PdsCommand c = sampled.step(meas, ref.evaluate(t));
-      u.tau = c.tau;
-      u.F_b = c.F_b;
+      cmd_tau = c.tau;
+      cmd_F = c.F_b;
     } else if (!use_pds) {
       if (!table.empty()) {
-        table.at(t, u.tau, u.F_b);
+        table.at(t, cmd_tau, cmd_F);
       } else {
-        u.tau = cfg.inputs.tau;
-        u.F_b = cfg.inputs.F_b;
+        cmd_tau = cfg.inputs.tau;
+        cmd_F = cfg.inputs.F_b;
       }
     }
+    if (!(use_pds && cfg.pds.continuous)) saturated = actuators.apply(cmd_tau, cmd_F, u.tau, u.F_b);
     plant.set_inputs(u);
   };
   auto estimate = [&]() {
-    if (!has_observer) return;
-    const ArmInputs<double> a = plant.current_inputs();
-    obs_status = static_cast<int>(pde ? pde->step(meas, a.tau, a.F_b) : modal->step(meas, a.tau, a.F_b));
+    if (!has_observer || cmpoc) return;
+    // the observer knows the command, not the actuators' disturbance
+    double tau = cmd_tau, F = cmd_F;
+    if (use_pds && cfg.pds.continuous) {
+      const ArmInputs<double> a = plant.current_inputs();
+      tau = a.tau;
+      F = a.F_b;
+    }
+    obs_status = static_cast<int>(pde ? pde->step(meas, tau, F) : modal->step(meas, tau, F));
   };
   command(0.0);
-  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
+  if (!cmpoc) plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
   on_sample(rec(), view);
   for (long k = 1; k <= steps; ++k) {
     estimate();

@@ -92,11 +92,36 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.pds.kdw", Real, pds.kdw),
       FLEXARM_FIELD("controller.pds.ksw", Real, pds.ksw),
       FLEXARM_FIELD("controller.pds.continuous", Bool, pds.continuous),
+      FLEXARM_FIELD("controller.mpoc.lambda_theta", Real, mpoc.settings.lambda_theta),
+      FLEXARM_FIELD("controller.mpoc.lambda_omega", Real, mpoc.settings.lambda_omega),
+      FLEXARM_FIELD("controller.mpoc.c_f", Real, mpoc.settings.c_f),
+      FLEXARM_FIELD("controller.mpoc.c_delta1", Real, mpoc.settings.c_delta1),
+      FLEXARM_FIELD("controller.mpoc.c_delta2", Real, mpoc.settings.c_delta2),
+      FLEXARM_FIELD("controller.mpoc.zeta1", Real, mpoc.settings.zeta1),
+      FLEXARM_FIELD("controller.mpoc.zeta2", Real, mpoc.settings.zeta2),
+      FLEXARM_FIELD("controller.mpoc.regularization", String, mpoc.regularization),
+      FLEXARM_FIELD("controller.mpoc.d_tau_bound", Real, mpoc.settings.d_tau_bound),
+      FLEXARM_FIELD("controller.mpoc.d_F_bound", Real, mpoc.settings.d_F_bound),
+      FLEXARM_FIELD("controller.mpoc.fault_action", String, mpoc.fault_action),
+      FLEXARM_FIELD("controller.mpoc.adaptation.enabled", Bool, mpoc.settings.adaptation.enabled),
+      FLEXARM_FIELD("controller.mpoc.adaptation.gain_M", Real, mpoc.settings.adaptation.gain[0]),
+      FLEXARM_FIELD("controller.mpoc.adaptation.gain_s1", Real, mpoc.settings.adaptation.gain[1]),
+      FLEXARM_FIELD("controller.mpoc.adaptation.gain_s2", Real, mpoc.settings.adaptation.gain[2]),
+      FLEXARM_FIELD("controller.mpoc.adaptation.gain_m", Real, mpoc.settings.adaptation.gain[3]),
+      FLEXARM_FIELD("controller.mpoc.adaptation.lower", Real, mpoc.settings.adaptation.lower),
+      FLEXARM_FIELD("controller.mpoc.adaptation.upper", Real, mpoc.settings.adaptation.upper),
+      FLEXARM_FIELD("loop.mode", String, loop_mode),
+      FLEXARM_FIELD("uncertainty.percent", Real, uncertainty.percent),
+      FLEXARM_FIELD("actuators.tau_max", Real, actuators.tau_max),
+      FLEXARM_FIELD("actuators.F_max", Real, actuators.F_max),
       FLEXARM_FIELD("inputs.tau", Real, inputs.tau),
       FLEXARM_FIELD("inputs.F_b", Real, inputs.F_b),
       FLEXARM_FIELD("inputs.file", Path, inputs.file),
       FLEXARM_FIELD("disturbance.d1", Real, disturbance.d1),
       FLEXARM_FIELD("disturbance.d2", Real, disturbance.d2),
+      FLEXARM_FIELD("disturbance.input_ratio", Real, disturbance.input_ratio),
+      FLEXARM_FIELD("disturbance.tau", Real, disturbance.tau),
+      FLEXARM_FIELD("disturbance.F_b", Real, disturbance.F_b),
   };
   return f;
 }
@@ -504,10 +529,58 @@ class Validator {
             "sensors.difference_spacing",
             "must be > 0 (and < plant.length / 3 for the backward difference) (got " + format_number(se.difference_spacing) + ")");
 
-    if (c_.controller == "mpoc")
-      bad("controller.type", "'mpoc' is not available yet (the MPOC controller comes in a later version); use 'none' or 'pds'");
-    require(c_.controller == "none" || c_.controller == "pds", "controller.type",
-            "must be 'none' or 'pds' (got '" + c_.controller + "')");
+    require(c_.controller == "none" || c_.controller == "pds" || c_.controller == "mpoc", "controller.type",
+            "must be 'none', 'pds' or 'mpoc' (got '" + c_.controller + "')");
+    const auto& mp = c_.mpoc;
+    const auto& ms = mp.settings;
+    require(std::isfinite(ms.lambda_theta) && ms.lambda_theta > 0, "controller.mpoc.lambda_theta",
+            "must be > 0 (got " + format_number(ms.lambda_theta) + ")");
+    require(std::isfinite(ms.lambda_omega) && ms.lambda_omega > 0, "controller.mpoc.lambda_omega",
+            "must be > 0 (got " + format_number(ms.lambda_omega) + ")");
+    require(std::isfinite(ms.c_f) && ms.c_f >= 0, "controller.mpoc.c_f", "must be >= 0 (got " + format_number(ms.c_f) + ")");
+    require(std::isfinite(ms.c_delta1) && ms.c_delta1 >= 0, "controller.mpoc.c_delta1",
+            "must be >= 0 (got " + format_number(ms.c_delta1) + ")");
+    require(std::isfinite(ms.c_delta2) && ms.c_delta2 >= 0, "controller.mpoc.c_delta2",
+            "must be >= 0 (got " + format_number(ms.c_delta2) + ")");
+    require(mp.regularization == "saturation" || mp.regularization == "tanh" || mp.regularization == "none",
+            "controller.mpoc.regularization", "must be 'saturation', 'tanh' or 'none' (got '" + mp.regularization + "')");
+    require(std::isfinite(ms.zeta1) && ms.zeta1 >= 0 && (mp.regularization != "tanh" || ms.zeta1 > 0), "controller.mpoc.zeta1",
+            "must be >= 0 (> 0 with regularization 'tanh') (got " + format_number(ms.zeta1) + ")");
+    require(std::isfinite(ms.zeta2) && ms.zeta2 >= 0 && (mp.regularization != "tanh" || ms.zeta2 > 0), "controller.mpoc.zeta2",
+            "must be >= 0 (> 0 with regularization 'tanh') (got " + format_number(ms.zeta2) + ")");
+    require(std::isfinite(ms.d_tau_bound) && ms.d_tau_bound >= 0, "controller.mpoc.d_tau_bound",
+            "must be >= 0 (got " + format_number(ms.d_tau_bound) + ")");
+    require(std::isfinite(ms.d_F_bound) && ms.d_F_bound >= 0, "controller.mpoc.d_F_bound",
+            "must be >= 0 (got " + format_number(ms.d_F_bound) + ")");
+    require(mp.fault_action == "hold" || mp.fault_action == "zero", "controller.mpoc.fault_action",
+            "must be 'hold' or 'zero' (got '" + mp.fault_action + "')");
+    const char* gain_keys[4] = {"controller.mpoc.adaptation.gain_M", "controller.mpoc.adaptation.gain_s1",
+                                "controller.mpoc.adaptation.gain_s2", "controller.mpoc.adaptation.gain_m"};
+    for (int i = 0; i < 4; ++i)
+      require(std::isfinite(ms.adaptation.gain[i]) && ms.adaptation.gain[i] >= 0, gain_keys[i],
+              "must be >= 0 (got " + format_number(ms.adaptation.gain[i]) + ")");
+    require(ms.adaptation.lower > 0 && ms.adaptation.lower <= 1, "controller.mpoc.adaptation.lower",
+            "must be in (0, 1] (a fraction of the nominal value) (got " + format_number(ms.adaptation.lower) + ")");
+    require(std::isfinite(ms.adaptation.upper) && ms.adaptation.upper >= 1, "controller.mpoc.adaptation.upper",
+            "must be >= 1 (a multiple of the nominal value) (got " + format_number(ms.adaptation.upper) + ")");
+    require(c_.loop_mode == "sampled" || c_.loop_mode == "continuous", "loop.mode",
+            "must be 'sampled' or 'continuous' (got '" + c_.loop_mode + "')");
+    require(c_.loop_mode == "sampled" || c_.controller == "mpoc", "loop.mode",
+            "'continuous' is for controller.type 'mpoc' (PDS: controller.pds.continuous; none: sampled inputs)");
+    require(c_.loop_mode == "sampled" || c_.observer.type != "modal", "loop.mode",
+            "'continuous' supports observer.type 'pde' or 'none' (the modal observer is sampled only)");
+    require(c_.loop_mode == "sampled" || c_.observer.injection == "pd", "loop.mode",
+            "'continuous' supports only observer.injection 'pd' (the paper variant is explicit, sampled only)");
+    require(c_.loop_mode == "sampled" || c_.sensors.type == "exact", "loop.mode",
+            "'continuous' reads the plant's exact outputs: use sensors.type 'exact'");
+    require(std::isfinite(c_.uncertainty.percent) && c_.uncertainty.percent > -90 && c_.uncertainty.percent < 900,
+            "uncertainty.percent", "must be in (-90, 900) (got " + format_number(c_.uncertainty.percent) + ")");
+    require(std::isfinite(c_.actuators.tau_max) && c_.actuators.tau_max >= 0, "actuators.tau_max",
+            "must be >= 0 (0: unlimited) (got " + format_number(c_.actuators.tau_max) + ")");
+    require(std::isfinite(c_.actuators.F_max) && c_.actuators.F_max >= 0, "actuators.F_max",
+            "must be >= 0 (0: unlimited) (got " + format_number(c_.actuators.F_max) + ")");
+    require(std::isfinite(c_.disturbance.input_ratio) && std::abs(c_.disturbance.input_ratio) < 1, "disturbance.input_ratio",
+            "must be in (-1, 1) (got " + format_number(c_.disturbance.input_ratio) + ")");
   }
 
   Location location(const std::string& key) const {

@@ -175,6 +175,14 @@ void Plant::set_state(double t, double theta, double theta_d, const Eigen::Vecto
   consistent_yp();
 }
 
+void Plant::set_full_state(double t, const Eigen::VectorXd& y) {
+  if (y.size() != size_) throw std::invalid_argument("Plant::set_full_state: state must have " + std::to_string(size_) + " entries");
+  t_ = t;
+  y_ = y;
+  need_reinit_ = true;
+  consistent_yp();
+}
+
 void Plant::set_inputs(const ArmInputs<double>& u) {
   if (u.tau != held_.tau || u.F_b != held_.F_b || u.d1 != held_.d1 || u.d2 != held_.d2) {
     held_ = u;
@@ -237,6 +245,8 @@ void Plant::reinit() {
       double* a = N_VGetArrayPointer(id);
       for (int i = 0; i < size_; ++i) a[i] = 1.0;
       for (int i = n_ + 1; i < 2 * n_ + 2; ++i) a[i] = 0.0;
+      for (int k = 0; k < naux_; ++k)  // a feedback law's own rate states (a continuous observer's v_hat)
+        if (law_->aux_is_rate(k)) a[2 * n_ + 2 + k] = 0.0;
       int fl = IDASetId(I.mem, id);
       N_VDestroy(id);
       check_flag(fl, "IDASetId");

@@ -45,7 +45,8 @@ std::string quote(const std::string& s) {
 }
 
 const char* kHeader =
-    "t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power,w_tip_hat,w_tip_hat_d,u_ob,V_ob,z_l2";
+    "t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power,w_tip_hat,w_tip_hat_d,u_ob,V_ob,z_l2,"
+    "e1,e2,V,V_t,V_f,delta1,delta2,xi0,s_hat_M,s_hat_s1,s_hat_s2,s_hat_m,controller_fault,saturated,observer_status";
 
 // The short open-loop scenario: 50 samples, N = 8, constant hub torque.
 const char* kShortConfig =

@@ -1,8 +1,9 @@
 #pragma once
 /// @file closed_loop.hpp
-/// The loop of Figure 2 for the foundation: reference -> sensor -> controller -> plant, one
+/// The loop of Figure 2: reference -> sensor -> observer -> controller -> actuators -> plant, one
 /// sample period T per iteration (Table 2 at t = nT). With controller.pds.continuous the PDS
-/// law runs inside the plant residual and the loop only samples the outputs.
+/// law, and with loop.mode: continuous the observer and MPOC, run inside the plant residual and
+/// the loop only samples the outputs (docs/mpoc.md compares the two modes).
 #include <functional>
 #include <memory>
 #include "flexarm/control/reference.hpp"
@@ -22,6 +23,11 @@ struct SampleRecord {
   double V_ob = 0;  ///< error energy of the estimate (observer_error_energy; simulation only)
   double z_l2 = 0;  ///< L2 norm of w - w_hat (simulation only)
   int observer_status = 0;  ///< ObserverStatus of the last step (0 ok)
+  // MPOC diagnostics (NaN unless controller.type is mpoc)
+  double e1 = 0, e2 = 0, V = 0, V_t = 0, V_f = 0, delta1 = 0, delta2 = 0, xi0 = 0;
+  double s_hat_M = 0, s_hat_s1 = 0, s_hat_s2 = 0, s_hat_m = 0;
+  int controller_fault = 0;  ///< MpocOutput::fault of the last step (0 ok, 1 non-finite input, 2 non-finite law)
+  int saturated = 0;         ///< actuator saturation acting: 1 tau, 2 F_b, 3 both
 };
 
 /// What a sample callback can look at besides the record.
@@ -34,6 +40,11 @@ struct LoopView {
 SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool allow_zero_tip_mass = false);
 /// Build the reference of the config.
 Reference make_reference(const ReferenceConfig& cfg);
+/// The controller's and observer's nominal parameters: the plant's with rho_A, EI, tip_mass and
+/// hub_inertia scaled by (1 + uncertainty.percent / 100).
+Parameters nominal_parameters(const SimulationConfig& cfg);
+/// MPOC settings of the config with the string options resolved.
+MpocSettings mpoc_settings(const SimulationConfig& cfg);
 
 /// Runs the closed loop of the config. on_sample is called at t = 0 and after every sample
 /// with the record and the plant (for profile output). Throws on bad config or solver failure.

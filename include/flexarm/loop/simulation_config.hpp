@@ -5,6 +5,7 @@
 /// comments are the YAML keys (docs/config.md).
 #include <string>
 #include <vector>
+#include "flexarm/control/mpoc.hpp"
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -43,6 +44,30 @@ struct InputsConfig {
 struct DisturbanceConfig {
   double d1 = 0.0;  ///< disturbance.d1 [N m], added to the hub equation (11)
   double d2 = 0.0;  ///< disturbance.d2 [m/s^2], added to the tip equation (13)
+  /// Input disturbance of (71), B (u + d) with d = input_ratio u + [tau, F_b] (Section 5: 0.02 u):
+  /// the actuators deliver (1 + input_ratio) u + the additive term; controller and observer see u.
+  double input_ratio = 0.0;  ///< disturbance.input_ratio
+  double tau = 0.0;          ///< disturbance.tau [N m] (additive)
+  double F_b = 0.0;          ///< disturbance.F_b [N] (additive)
+};
+
+/// MPOC (controller.mpoc.*); the enum-like options are strings here, validated by the loader.
+struct MpocConfig {
+  MpocSettings settings;                    ///< lambda_theta, lambda_omega, c_f, c_delta1, c_delta2, zeta1, zeta2, ...
+  std::string regularization = "saturation";  ///< controller.mpoc.regularization: saturation | tanh | none
+  std::string fault_action = "hold";          ///< controller.mpoc.fault_action: hold | zero
+};
+
+/// Parametric uncertainty: the controller's and observer's nominal model is the plant's with
+/// rho_A, EI, tip_mass and hub_inertia scaled by (1 + percent / 100) (uncertainty.percent).
+struct UncertaintyConfig {
+  double percent = 0.0;
+};
+
+/// Actuator saturation (actuators.*; 0 = unlimited). The CSV column `saturated` records when it acts.
+struct ActuatorConfig {
+  double tau_max = 0.0;  ///< actuators.tau_max [N m]
+  double F_max = 0.0;    ///< actuators.F_max [N]
 };
 
 /// Observer selection and gains (observer.*).
@@ -68,8 +93,14 @@ struct SimulationConfig {
   ObserverConfig observer;
   SensorSettings sensors;          ///< sensors.*: what the observer and a sampled controller measure
   ReferenceConfig reference;
-  std::string controller = "pds";  ///< controller.type: none | pds
+  std::string controller = "pds";  ///< controller.type: none | pds | mpoc
   PdsConfig pds;
+  MpocConfig mpoc;
+  /// loop.mode: sampled (Table 2: observer and controller once per period T, zero-order hold) |
+  /// continuous (plant, observer and controller integrated together by IDA; MPOC only)
+  std::string loop_mode = "sampled";
+  UncertaintyConfig uncertainty;
+  ActuatorConfig actuators;
   InputsConfig inputs;
   DisturbanceConfig disturbance;
 };

@@ -148,12 +148,8 @@ class PdeObserver {
     const Scalar th = Scalar(m.theta), thd = Scalar(m.theta_d);
     const auto& mu = beam_.node_masses();
     const Scalar T = T_;
-    if (s_.paper_injection) {
-      if (!std::isfinite(double(m.w3_tip))) return false;
-      u_ob_ = paper_u_ob(m);
-    } else {
-      u_ob_ = Scalar(s_.kp) * (w_(n - 1) - Scalar(m.w_tip)) + Scalar(s_.kd) * (v_(n - 1) - Scalar(m.w_tip_d));
-    }
+    if (s_.paper_injection && !std::isfinite(double(m.w3_tip))) return false;
+    u_ob_ = injection(m);
     if (start_) {  // generalised-alpha needs the accelerations of the initial state
       ArmInputs<Scalar> u;
       u.tau = tau;
@@ -242,6 +238,14 @@ class PdeObserver {
     Scalar thdd = 0;
     beam_.accelerations(Scalar(m.theta), Scalar(m.theta_d), w, v, u, thdd, vd_out);
     return thdd;
+  }
+
+  /// The observer input u_ob that the next step applies for measurement m (an acceleration, as
+  /// in (23)); what the controller's reduced model needs for the tip row h2 (74). RT-safe.
+  Scalar injection(const Measurement& m) const noexcept {
+    const int n = beam_.dofs();
+    if (s_.paper_injection) return paper_u_ob(m);
+    return Scalar(s_.kp) * (w_(n - 1) - Scalar(m.w_tip)) + Scalar(s_.kd) * (v_(n - 1) - Scalar(m.w_tip_d));
   }
 
   const DofVector& w_hat() const noexcept { return w_; }

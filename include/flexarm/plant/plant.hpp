@@ -56,6 +56,8 @@ class ContinuousFeedback {
   /// inputs at time t; when dtau/dF are non-null, also their gradients w.r.t. y (length y.size())
   virtual void inputs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& tau, double& F_b,
                       double* dtau, double* dF) = 0;
+  /// whether auxiliary state k is a rate (excluded from the position-only local error test)
+  virtual bool aux_is_rate(int /*k*/) const { return false; }
   /// auxiliary state derivatives z' = f(t, y); gradient rows d f_i / d y into dz (aux_size x y.size()) if non-null
   virtual void aux_rhs(double /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*y*/, Eigen::Ref<Eigen::VectorXd> /*zdot*/,
                        Eigen::MatrixXd* /*dz*/) {}
@@ -72,6 +74,8 @@ class Plant {
 
   /// Set the state (beam at rest in the rotating frame if w, v are empty) at time t.
   void set_state(double t, double theta, double theta_d, const Eigen::VectorXd& w = {}, const Eigen::VectorXd& v = {});
+  /// Set the whole state vector [theta, w, thd, v, aux...] (size 2N + 2 + aux) at time t.
+  void set_full_state(double t, const Eigen::VectorXd& y);
   /// Zero-order-hold inputs from now on (ignored for tau/F_b while a feedback law is set).
   void set_inputs(const ArmInputs<double>& u);
   /// Continuous feedback law (nullptr: use the held inputs). The plant does not own it.

@@ -1,0 +1,316 @@
+#pragma once
+/// @file mpoc.hpp
+/// MPOC: the paper's MIMO Lyapunov boundary controller (Section 4, Theorem 2, Table 2), with the
+/// corrections of notes sections 2-4 (derivation: docs/mpoc.md).
+///
+/// Block (Drake style)
+///  - inputs : measured theta, thd; the beam estimate w_hat, v_hat on the unknown nodes (from the
+///             observer, or the plant's state for exact-state feedback); the observer input u_ob;
+///             the reference theta_r, thd_r, thdd_r;
+///  - state  : the adapted parameter estimate s_hat = [M, s1, s2, m] (16) (constant when adaptation
+///             is off) and the last finite command (held on a fault);
+///  - outputs: u = [tau, F_b] and the diagnostics e1, e2, V, V_t, V_f, delta1, delta2, xi0.
+///
+/// The law. With the reduced form M q'' + h = B u evaluated on the estimate (beam/reduced_model.hpp)
+///   e1 = (thd - thd_r) + lambda_theta (theta - theta_r),  e2 = w_t(l) + lambda_omega w(l)       (79)
+///   v  = -M^-1 h + [-thdd_r + lambda_theta (thd - thd_r); lambda_omega w_t(l)],  gamma = M^-1 B  (80-81)
+///   V  = e1^2/2 + e2^2/2 + c_f/2 int (w_t^2 + s1 w''^2)                                       (85-87)
+/// and the boundary power identity d/dt c_f/2 int(...) = c_f (thd^2 I_ww - thdd I_xi - s1 w'''(l) w_t(l))
+/// (notes section 4), requiring dV_t/dt = -delta1^2 - xi_d1 and dV_f/dt = -delta2^2 - xi_d2 gives the
+/// 2x2 system (99)-(100). Its matrix has determinant e1 e2 det(gamma); dividing row 1 by e1 and
+/// row 2 by e2 gives, exactly for e1, e2 != 0,
+///   gamma u = rho,
+///   rho1 = -v1 - (c_delta1^2 |v1| + D1) sgn(e1)
+///   rho2 = -v2 - (delta2^2 + xi_d2 + c_f (X - I_xi rho1)) / e2,   X = thd^2 I_ww - v0_1 I_xi - s1 w'''(l) w_t(l)
+/// with delta1 = c_delta1 sqrt|e1 v1|, delta2 = c_delta2 sqrt|xi0|, xi0 = e2 v2 + c_f X, and the
+/// robust terms of (90), (98) for disturbance bounds |d_tau| <= D_tau, |d_F| <= D_F acting as
+/// B (u + d). The boundary layer of Remark 13 replaces sgn(e) and 1/e near e = 0
+/// (saturation: e/max(|e|, zeta), e/max(e^2, zeta^2); tanh: tanh(e/zeta), tanh(e/zeta)^2 / e),
+/// so that the command is continuous and bounded; outside the layer the saturation form is the
+/// exact solution (dV/dt = -delta1^2 - delta2^2).
+///
+/// Adaptation (Assumptions 5-6, Lemma 1): certainty-equivalence gradient law for
+/// V + sum s_tilde_i^2 / (2 Gamma_i): s_hat_i' = Gamma_i P(s_hat_i, s_l, s_h, e1 d thdd / d s_i),
+/// with the projection P of (18); the sampled form is an explicit Euler step followed by a clamp
+/// to [s_l, s_h] (docs/mpoc.md explains why the paper's regressors (64)-(67) are not used).
+///
+/// configure() allocates, validates and may throw. step() and evaluate() are noexcept and
+/// allocation-free; step() never returns a non-finite command.
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "flexarm/beam/reduced_model.hpp"
+#include "flexarm/control/reference.hpp"
+#include "flexarm/sensors/measurement.hpp"
+
+namespace flexarm {
+
+/// Boundary layer of Remark 13.
+enum class Regularization { None = 0, Saturation = 1, Tanh = 2 };
+
+/// Parameter adaptation settings (controller.mpoc.adaptation.*).
+struct AdaptationSettings {
+  bool enabled = false;
+  /// adaptation gains Gamma for s = [M, s1, s2, m]; each estimate moves at most
+  /// Gamma_i |e1 d thdd / d s_i| per second
+  std::array<double, 4> gain{{1.0, 1e4, 1e4, 1.0}};
+  /// uncertainty space Q (Assumption 6) as fractions of the nominal values: s_l = lower s_nom, s_h = upper s_nom
+  double lower = 0.5, upper = 1.5;
+};
+
+/// MPOC settings (config keys controller.mpoc.*; Section 5 defaults).
+struct MpocSettings {
+  double lambda_theta = 5.0, lambda_omega = 5.0;  ///< sliding-variable slopes (79)
+  double c_f = 0.05;                              ///< weight of the distributed term of V_f (87)
+  double c_delta1 = 0.95, c_delta2 = 0.9;         ///< delta1 = c_delta1 sqrt|e1 v1|, delta2 = c_delta2 sqrt|xi0|
+  double zeta1 = 0.05, zeta2 = 0.05;              ///< boundary layers of Remark 13 (e1 [rad/s], e2 [m/s])
+  Regularization regularization = Regularization::Saturation;
+  double d_tau_bound = 0.0, d_F_bound = 0.0;      ///< disturbance bounds for the robust terms (90), (98)
+  bool fault_hold = true;                          ///< on a fault: hold the last command (true) or command zero
+  AdaptationSettings adaptation;
+};
+
+/// Throws std::invalid_argument naming the config key.
+inline void validate_mpoc_settings(const MpocSettings& s) {
+  auto finite_pos = [](double x) { return std::isfinite(x) && x > 0; };
+  auto finite_nonneg = [](double x) { return std::isfinite(x) && x >= 0; };
+  if (!finite_pos(s.lambda_theta)) throw std::invalid_argument("controller.mpoc.lambda_theta must be finite and > 0");
+  if (!finite_pos(s.lambda_omega)) throw std::invalid_argument("controller.mpoc.lambda_omega must be finite and > 0");
+  if (!finite_nonneg(s.c_f)) throw std::invalid_argument("controller.mpoc.c_f must be finite and >= 0");
+  if (!finite_nonneg(s.c_delta1)) throw std::invalid_argument("controller.mpoc.c_delta1 must be finite and >= 0");
+  if (!finite_nonneg(s.c_delta2)) throw std::invalid_argument("controller.mpoc.c_delta2 must be finite and >= 0");
+  if (!finite_nonneg(s.zeta1)) throw std::invalid_argument("controller.mpoc.zeta1 must be finite and >= 0");
+  if (!finite_nonneg(s.zeta2)) throw std::invalid_argument("controller.mpoc.zeta2 must be finite and >= 0");
+  if (s.regularization == Regularization::Tanh && (s.zeta1 == 0 || s.zeta2 == 0))
+    throw std::invalid_argument("controller.mpoc.zeta1 and zeta2 must be > 0 with regularization 'tanh'");
+  if (!finite_nonneg(s.d_tau_bound)) throw std::invalid_argument("controller.mpoc.d_tau_bound must be finite and >= 0");
+  if (!finite_nonneg(s.d_F_bound)) throw std::invalid_argument("controller.mpoc.d_F_bound must be finite and >= 0");
+  const auto& a = s.adaptation;
+  for (double g : a.gain)
+    if (!finite_nonneg(g)) throw std::invalid_argument("controller.mpoc.adaptation.gain_* must be finite and >= 0");
+  if (!(a.lower > 0 && a.lower <= 1)) throw std::invalid_argument("controller.mpoc.adaptation.lower must be in (0, 1]");
+  if (!(a.upper >= 1 && std::isfinite(a.upper))) throw std::invalid_argument("controller.mpoc.adaptation.upper must be finite and >= 1");
+}
+
+/// Projection (18): the update direction e, zeroed when it would push s_hat out of [lo, hi]. RT-safe.
+template <typename Scalar>
+Scalar projection(Scalar s_hat, Scalar lo, Scalar hi, Scalar e) noexcept {
+  if (s_hat >= hi && e > 0) return Scalar(0);
+  if (s_hat <= lo && e < 0) return Scalar(0);
+  return e;
+}
+
+/// One sampled adaptation step: s <- clamp(s + T P(s, lo, hi, rate), lo, hi) (discrete Lemma 1:
+/// the estimate never leaves [lo, hi]). A non-finite rate leaves s unchanged. RT-safe.
+template <typename Scalar>
+Scalar projected_update(Scalar s_hat, Scalar lo, Scalar hi, Scalar rate, Scalar T) noexcept {
+  if (!std::isfinite(double(rate))) return s_hat;
+  const Scalar s = s_hat + T * projection(s_hat, lo, hi, rate);
+  return s < lo ? lo : (s > hi ? hi : s);
+}
+
+/// Regularised sgn(e) and 1/e of the boundary layer (Remark 13). RT-safe.
+template <typename Scalar>
+Scalar regularized_sign(Scalar e, Scalar zeta, Regularization r) noexcept {
+  using std::abs;
+  using std::tanh;
+  if (r == Regularization::Tanh) return tanh(e / zeta);
+  if (r == Regularization::Saturation && zeta > 0) return e / (abs(e) > zeta ? abs(e) : zeta);
+  return e > 0 ? Scalar(1) : (e < 0 ? Scalar(-1) : Scalar(0));
+}
+template <typename Scalar>
+Scalar regularized_inverse(Scalar e, Scalar zeta, Regularization r) noexcept {
+  using std::tanh;
+  if (r == Regularization::Tanh) {
+    if (e == Scalar(0)) return Scalar(0);
+    const Scalar t = tanh(e / zeta);
+    return t * t / e;
+  }
+  if (r == Regularization::Saturation && zeta > 0) return e / (e * e > zeta * zeta ? e * e : zeta * zeta);
+  return Scalar(1) / e;  // no layer: infinite at e = 0 (caught as a fault by step())
+}
+
+/// Output of one controller evaluation.
+struct MpocOutput {
+  double tau = 0, F_b = 0;
+  double e1 = 0, e2 = 0, V = 0, V_t = 0, V_f = 0, delta1 = 0, delta2 = 0, xi0 = 0;
+  /// fault flag: 0 ok, 1 non-finite input (measurement, estimate or reference), 2 non-finite
+  /// command (singular law without boundary layer); on a fault the safe command is returned
+  int fault = 0;
+  std::array<double, 4> s_hat{{0, 0, 0, 0}};  ///< parameter estimate used [M, s1, s2, m]
+};
+
+template <typename Scalar = double, int N = Eigen::Dynamic>
+class MpocController {
+ public:
+  using Op = SpatialOperator<Scalar, N>;
+  using DofVector = typename Op::DofVector;
+  using NodeVector = typename Op::NodeVector;
+  EIGEN_MAKE_ALIGNED_OPERATOR_NEW
+
+  /// The controller's nominal model and operator (the estimate's grid). Not RT.
+  MpocController(const Model& nominal, const Op& op) : model_(nominal), op_(op) {}
+
+  /// Validate, allocate and reset for the sample period T. Throws std::invalid_argument. Not RT.
+  void configure(const MpocSettings& s, Scalar T) {
+    validate_mpoc_settings(s);
+    if (!(T > 0) || !std::isfinite(double(T))) throw std::invalid_argument("sampling.period must be > 0");
+    s_ = s;
+    T_ = T;
+    nominal_ = ReducedParameters<Scalar>::from_model(model_);
+    for (int i = 0; i < 4; ++i) {
+      lo_[i] = Scalar(s.adaptation.lower) * nominal_.get(i);
+      hi_[i] = Scalar(s.adaptation.upper) * nominal_.get(i);
+    }
+    Sw_.setZero(op_.dofs());
+    w2_.setZero(op_.nodes());
+    configured_ = true;
+    reset();
+  }
+
+  /// Restart: estimates back to nominal, held command zero. RT-safe.
+  void reset() noexcept {
+    params_ = nominal_;
+    last_ = MpocOutput{};
+    for (int i = 0; i < 4; ++i) last_.s_hat[i] = double(params_.get(i));
+  }
+
+  /// Evaluate the law on a state with given parameter estimates (no state change): what the
+  /// continuous loop calls inside the plant residual. May return non-finite values (zeta = 0).
+  /// RT-safe (uses the controller's workspace, hence non-const).
+  template <typename V1, typename V2>
+  MpocOutput evaluate(Scalar theta, Scalar thd, const Eigen::MatrixBase<V1>& w_hat, const Eigen::MatrixBase<V2>& v_hat,
+                      Scalar u_ob, const ReferenceSample& ref, const ReducedParameters<Scalar>& p) noexcept {
+    const BeamKinematics<Scalar> k = beam_kinematics(op_, theta, thd, w_hat, v_hat, Sw_, u_ob);
+    w2_.noalias() = op_.D[2] * w_hat;
+    const Scalar bend = op_.weights.dot(w2_.cwiseAbs2());
+    return law(k, p, ref, bend);
+  }
+
+  /// Adaptation rates s_hat' = Gamma e1 d thdd / d s (before projection) at the applied command.
+  /// O(1) given the kinematics; RT-safe.
+  std::array<Scalar, 4> adaptation_rates(const BeamKinematics<Scalar>& k, const ReducedParameters<Scalar>& p, Scalar e1,
+                                         Scalar tau, Scalar F_b) const noexcept {
+    std::array<Scalar, 4> r{{0, 0, 0, 0}};
+    for (int i = 0; i < 4; ++i) {
+      if (s_.adaptation.gain[i] == 0) continue;
+      const Scalar h = Scalar(1e-6) * nominal_.get(i);
+      ReducedParameters<Scalar> pp = p, pm = p;
+      pp.set(i, p.get(i) + h);
+      pm.set(i, p.get(i) - h);
+      const Scalar dthdd = (reduced_form(k, pp).accelerations(tau, F_b)(0) - reduced_form(k, pm).accelerations(tau, F_b)(0)) /
+                           (Scalar(2) * h);
+      r[i] = Scalar(s_.adaptation.gain[i]) * e1 * dthdd;
+    }
+    return r;
+  }
+
+  /// One sample of Table 2 (x-xvi): the command held over [nT, (n+1)T), then the adaptation step.
+  /// RT-safe: noexcept, no allocation, bounded work (two O(N^2) products, O(1) otherwise). A
+  /// non-finite input or command returns the safe command (hold or zero) with fault != 0.
+  template <typename V1, typename V2>
+  MpocOutput step(const Measurement& m, const ReferenceSample& ref, const Eigen::MatrixBase<V1>& w_hat,
+                  const Eigen::MatrixBase<V2>& v_hat, Scalar u_ob) noexcept {
+    MpocOutput out;
+    const bool finite_in = configured_ && std::isfinite(m.theta) && std::isfinite(m.theta_d) && std::isfinite(ref.r) &&
+                           std::isfinite(ref.rd) && std::isfinite(ref.rdd) && std::isfinite(double(u_ob)) &&
+                           w_hat.allFinite() && v_hat.allFinite();
+    if (finite_in) {
+      const BeamKinematics<Scalar> k = beam_kinematics(op_, Scalar(m.theta), Scalar(m.theta_d), w_hat, v_hat, Sw_, u_ob);
+      w2_.noalias() = op_.D[2] * w_hat;
+      out = law(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()));
+      if (std::isfinite(out.tau) && std::isfinite(out.F_b)) {
+        if (s_.adaptation.enabled) {
+          const auto r = adaptation_rates(k, params_, Scalar(out.e1), Scalar(out.tau), Scalar(out.F_b));
+          for (int i = 0; i < 4; ++i) params_.set(i, projected_update(params_.get(i), lo_[i], hi_[i], r[i], T_));
+        }
+        last_ = out;
+        return out;
+      }
+      out.fault = 2;
+    } else {
+      out.fault = 1;
+    }
+    // safe command: hold the last finite one (or zero); the diagnostics say what happened
+    out.tau = s_.fault_hold ? last_.tau : 0.0;
+    out.F_b = s_.fault_hold ? last_.F_b : 0.0;
+    for (int i = 0; i < 4; ++i) out.s_hat[i] = double(params_.get(i));
+    return out;
+  }
+
+  /// The law on precomputed sums; bend = int w''^2. Pure, O(1), RT-safe.
+  MpocOutput law(const BeamKinematics<Scalar>& k, const ReducedParameters<Scalar>& p, const ReferenceSample& ref,
+                 Scalar bend) const noexcept {
+    using std::abs;
+    using std::sqrt;
+    const ReducedForm<Scalar> rf = reduced_form(k, p);
+    const Eigen::Matrix<Scalar, 2, 2> Minv = rf.M.inverse();
+    const Eigen::Matrix<Scalar, 2, 1> v0 = -Minv * rf.h;  // (93)
+    const Eigen::Matrix<Scalar, 2, 2> gamma = Minv * rf.B;  // (81) = (94)
+    const Scalar lt = Scalar(s_.lambda_theta), lw = Scalar(s_.lambda_omega), cf = Scalar(s_.c_f);
+    const Scalar de = k.thd - Scalar(ref.rd), ee = k.theta - Scalar(ref.r);
+    const Scalar e1 = de + lt * ee;                      // (79)
+    const Scalar e2 = k.v_tip + lw * k.w_tip;
+    const Scalar v1 = v0(0) - Scalar(ref.rdd) + lt * de;  // (80)
+    const Scalar v2 = v0(1) + lw * k.v_tip;
+    const Scalar s1 = p.s1;
+    // distributed boundary power with the model's own thdd: X = thd^2 I_ww - v0_1 I_xi - s1 w'''(l) w_t(l)
+    const Scalar Iww = k.qwv_in, Ixi = k.qxv_in;
+    const Scalar X = k.thd * k.thd * Iww - v0(0) * Ixi - s1 * k.w3 * k.v_tip;
+    const Scalar xi0 = e2 * v2 + cf * X;  // (97), corrected
+    const Scalar cd1 = Scalar(s_.c_delta1), cd2 = Scalar(s_.c_delta2);
+    const Scalar delta1 = cd1 * sqrt(abs(e1 * v1)), delta2 = cd2 * sqrt(abs(xi0));
+    const Scalar sg1 = regularized_sign(e1, Scalar(s_.zeta1), s_.regularization);
+    const Scalar inv2 = regularized_inverse(e2, Scalar(s_.zeta2), s_.regularization);
+    // robust terms: xi_d1 / e1 = sgn(e1) sup|gamma_1 . d|, xi_d2 = sup |row 2 of (99) . d|
+    const Scalar Dt = Scalar(s_.d_tau_bound), DF = Scalar(s_.d_F_bound);
+    const Scalar D1 = abs(gamma(0, 0)) * Dt + abs(gamma(0, 1)) * DF;
+    const Scalar rho1 = -v1 - (cd1 * cd1 * abs(v1) + D1) * sg1;
+    const Scalar m21 = e2 * gamma(1, 0) - cf * gamma(0, 0) * Ixi, m22 = e2 * gamma(1, 1) - cf * gamma(0, 1) * Ixi;
+    const Scalar xid2 = abs(m21) * Dt + abs(m22) * DF;
+    const Scalar rho2 = -v2 - (delta2 * delta2 + xid2 + cf * (X - Ixi * rho1)) * inv2;
+    const Eigen::Matrix<Scalar, 2, 1> u = gamma.inverse() * Eigen::Matrix<Scalar, 2, 1>(rho1, rho2);
+    MpocOutput o;
+    o.tau = double(u(0));
+    o.F_b = double(u(1));
+    o.e1 = double(e1);
+    o.e2 = double(e2);
+    o.V_t = double(Scalar(0.5) * e1 * e1);
+    o.V_f = double(Scalar(0.5) * e2 * e2 + Scalar(0.5) * cf * (k.qv2 + s1 * bend));
+    o.V = o.V_t + o.V_f;
+    o.delta1 = double(delta1);
+    o.delta2 = double(delta2);
+    o.xi0 = double(xi0);
+    for (int i = 0; i < 4; ++i) o.s_hat[i] = double(p.get(i));
+    return o;
+  }
+
+  const ReducedParameters<Scalar>& parameters() const noexcept { return params_; }
+  const ReducedParameters<Scalar>& nominal() const noexcept { return nominal_; }
+  Scalar lower_bound(int i) const noexcept { return lo_[i]; }
+  Scalar upper_bound(int i) const noexcept { return hi_[i]; }
+  const MpocSettings& settings() const noexcept { return s_; }
+  const Op& op() const noexcept { return op_; }
+  /// workspace access for continuous-loop callers that evaluate the kinematics themselves
+  BeamKinematics<Scalar> kinematics(Scalar theta, Scalar thd, const DofVector& w, const DofVector& v, Scalar u_ob) noexcept {
+    return beam_kinematics(op_, theta, thd, w, v, Sw_, u_ob);
+  }
+
+ private:
+  Model model_;
+  Op op_;
+  MpocSettings s_;
+  Scalar T_{1e-3};
+  ReducedParameters<Scalar> nominal_, params_;
+  std::array<Scalar, 4> lo_{}, hi_{};
+  DofVector Sw_;
+  NodeVector w2_;
+  MpocOutput last_;
+  bool configured_ = false;
+};
+
+}  // namespace flexarm

@@ -1,0 +1,79 @@
+#pragma once
+/// @file continuous_mpoc.hpp
+/// `loop.mode: continuous`: plant, observer and MPOC integrated together by IDA as one system.
+/// The controller is evaluated inside the plant residual (as a simulation with the law inside an
+/// ODE solver's right-hand side does); the observer's estimate (w_hat, v_hat) and the adapted
+/// parameters s_hat are auxiliary states of the plant's DAE:
+///   w_hat' = v_hat,  v_hat' = PdeObserver::rhs(...)  (the observer's continuous dynamics),
+///   s_hat' = P(s_hat, s_l, s_h, MpocController::adaptation_rates(...))  (18).
+/// The same observer and controller code as the sampled loop: the sampled path wraps the same
+/// dynamics in its fixed-step integrators (generalised-alpha, explicit Euler + clamp).
+/// The measurement is the plant's exact output (no sample-and-hold, no noise). Jacobians of the
+/// law and of the auxiliary dynamics are forward differences (the law is not smooth everywhere).
+/// Simulation side: not real-time.
+#include <memory>
+
+#include "flexarm/control/mpoc.hpp"
+#include "flexarm/control/reference.hpp"
+#include "flexarm/observer/pde_observer.hpp"
+#include "flexarm/plant/plant.hpp"
+
+namespace flexarm {
+
+/// Actuator path shared by both loop modes: saturation (0 = unlimited) then the input
+/// disturbance d = ratio u + additive of (71). Returns a bit mask: 1 tau saturated, 2 F_b saturated.
+struct ActuatorPath {
+  double tau_max = 0, F_max = 0, ratio = 0, tau_add = 0, F_add = 0;
+  int apply(double& tau, double& F_b, double& tau_plant, double& F_plant) const noexcept {
+    int sat = 0;
+    if (tau_max > 0 && std::abs(tau) > tau_max) {
+      tau = std::copysign(tau_max, tau);
+      sat |= 1;
+    }
+    if (F_max > 0 && std::abs(F_b) > F_max) {
+      F_b = std::copysign(F_max, F_b);
+      sat |= 2;
+    }
+    tau_plant = (1 + ratio) * tau + tau_add;
+    F_plant = (1 + ratio) * F_b + F_add;
+    return sat;
+  }
+};
+
+class ContinuousMpoc : public ContinuousFeedback {
+ public:
+  /// observer may be nullptr (exact-state feedback: the controller reads the plant's w, w_t).
+  /// The observer must be configured (its settings give the injection gains); the controller too.
+  ContinuousMpoc(MpocController<double>& controller, PdeObserver<double>* observer, const Reference& ref,
+                 const Plant& plant, const ActuatorPath& actuators);
+
+  int aux_size() const override { return nobs_ + nadapt_; }
+  bool aux_is_rate(int k) const override { return nobs_ > 0 && k >= nobs_ / 2 && k < nobs_; }
+  void inputs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& tau, double& F_b, double* dtau,
+              double* dF) override;
+  void aux_rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> zdot,
+               Eigen::MatrixXd* dz) override;
+
+  /// Initial auxiliary state: the observer's estimate and the nominal parameters.
+  Eigen::VectorXd initial_aux(const Eigen::VectorXd& w_hat0, const Eigen::VectorXd& v_hat0) const;
+  /// The controller's output (diagnostics) and actuator state at (t, y); also fills w_hat, v_hat.
+  MpocOutput evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* w_hat = nullptr,
+                      Eigen::VectorXd* v_hat = nullptr, double* u_ob = nullptr, int* saturated = nullptr);
+
+ private:
+  // commanded u (before saturation and disturbance) and the law's output at (t, y)
+  MpocOutput law_at(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& u_ob);
+  void plant_inputs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& tau, double& F_b, int* sat = nullptr);
+  void rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> zdot);
+  ReducedParameters<double> params_at(const Eigen::Ref<const Eigen::VectorXd>& y) const;
+
+  MpocController<double>& ctl_;
+  PdeObserver<double>* obs_;
+  Reference ref_;
+  const Plant& plant_;
+  ActuatorPath act_;
+  int n_ = 0, nobs_ = 0, nadapt_ = 0, base_ = 0;
+  Eigen::VectorXd yw_, zw_, zw2_, w_, v_, vd_;
+};
+
+}  // namespace flexarm
