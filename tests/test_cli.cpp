@@ -102,7 +102,7 @@ TEST_F(Cli, RunWritesTheDocumentedHeaderAndOneRowPerSample) {
   EXPECT_EQ(l[0], kHeader);
   for (std::size_t i = 1; i < l.size(); ++i) {
     const auto v = cells(l[i]);
-    ASSERT_EQ(v.size(), 17u) << l[i];
+    ASSERT_EQ(v.size(), 32u) << l[i];
     EXPECT_NEAR(v[0], (i - 1) * 1e-3, 1e-12) << l[i];  // t
     EXPECT_EQ(v[6], 1.0) << l[i];                       // tau = inputs.tau
     EXPECT_EQ(v[7], 0.0) << l[i];                       // F_b
