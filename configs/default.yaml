@@ -89,10 +89,10 @@ controller:
     fault_action: hold      # non-finite input or law: hold the last command | zero
     adaptation:             # online estimate of s = [M, s1, s2, m] (16) with the projection (18)
       enabled: false
-      gain_M: 1             # adaptation gains Gamma
-      gain_s1: 10000
-      gain_s2: 10000
-      gain_m: 1
+      gain_M: 0.0001        # adaptation gains Gamma (s_hat' = Gamma e1 d thdd/d s): ~0.5 relative change
+      gain_s1: 10           #   per second at e1 = 1 rad/s for the nominal arm (docs/mpoc.md)
+      gain_s2: 100
+      gain_m: 0.002
       lower: 0.5            # s_l = lower * nominal, in (0, 1]
       upper: 1.5            # s_h = upper * nominal, >= 1
 

@@ -57,7 +57,7 @@ struct AdaptationSettings {
   bool enabled = false;
   /// adaptation gains Gamma for s = [M, s1, s2, m]; each estimate moves at most
   /// Gamma_i |e1 d thdd / d s_i| per second
-  std::array<double, 4> gain{{1.0, 1e4, 1e4, 1.0}};
+  std::array<double, 4> gain{{1e-4, 10.0, 100.0, 2e-3}};
   /// uncertainty space Q (Assumption 6) as fractions of the nominal values: s_l = lower s_nom, s_h = upper s_nom
   double lower = 0.5, upper = 1.5;
 };
