@@ -123,7 +123,8 @@ def run_one(p, sim, workdir, reuse, keep_csv):
     T = p["sampling.period"]
     pp = dict(p)
     pp.setdefault("simulation.output_every", 1)  # full rate: MIM over every sample
-    tmo = int(TIMEOUT * max(1.0, p["simulation.t_end"]))  # 400 s per simulated second
+    # 400 s per simulated second, scaled up below T = 1e-5 (cost ~ 1/T)
+    tmo = int(TIMEOUT * max(1.0, p["simulation.t_end"]) * max(1.0, 1e-5 / T))
     cmd = ["timeout", str(tmo), sim, "run", os.path.join(workdir, "base.yaml"), "-o", csv]
     for k, v in pp.items():
         cmd += ["--set", "%s=%s" % (k, v)]
