@@ -12,7 +12,7 @@ BUILD_DIR  ?= build
 BUILD_TYPE ?= Release
 JOBS       ?= 2
 PYTHON     ?= /usr/bin/python3
-DEMO_CONFIG ?= configs/default.yaml
+DEMO_CONFIG ?= configs/paper/nominal.yaml
 
 DEB_PACKAGES := libeigen3-dev libsundials-dev libceres-dev libcli11-dev libyaml-cpp-dev \
                 libgtest-dev libbenchmark-dev cmake g++ make python3-numpy python3-matplotlib

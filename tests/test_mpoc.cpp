@@ -359,3 +359,39 @@ TEST(MpocLoop, NominalScenarioConverges) {
               "max|tau| %.4g N m, max|F_b| %.4g N on [1.5, 2] s\n",
               e_late, w_early, w_late, z_late, tau_late, F_late);
 }
+
+// Figure 9: MPOC (continuous, with the observer) against the paper's PDS (continuous, paper
+// gains), both from theta(0) = 0 at rest, on the paper's Table 4 interval [3, 5] s. Measured
+// (docs/mpoc.md): MPOC mean |theta - theta_r| 1.9e-8 rad, mean |w(l)| 3.2e-9 m; PDS 2.8e-4 rad,
+// 2.7e-4 m; but MPOC's peak inputs are ~70x (tau) and ~200x (F_b) larger. Long test (~90 s).
+TEST(LongMpocVsPds, SteadyStateErrorsAndInputs) {
+  struct Stats {
+    double e = 0, w = 0, tau = 0, F = 0;
+    int n = 0;
+  };
+  auto run = [](SimulationConfig cfg) {
+    Stats s;
+    cfg.t_end = 5.0;
+    run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+      if (r.t < 3.0 - 1e-9) return;
+      s.e += std::abs(r.theta - r.theta_r);
+      s.w += std::abs(r.w_tip);
+      s.tau = std::max(s.tau, std::abs(r.tau));
+      s.F = std::max(s.F, std::abs(r.F_b));
+      ++s.n;
+    });
+    s.e /= s.n;
+    s.w /= s.n;
+    return s;
+  };
+  SimulationConfig mp;
+  mp.controller = "mpoc";
+  mp.loop_mode = "continuous";
+  SimulationConfig pd;  // defaults: the paper's PDS, continuous
+  const Stats a = run(mp), b = run(pd);
+  std::printf("[3,5] s  MPOC: mean|e| %.3g rad, mean|w(l)| %.3g m, max|tau| %.4g N m, max|F_b| %.4g N\n", a.e, a.w, a.tau, a.F);
+  std::printf("[3,5] s  PDS : mean|e| %.3g rad, mean|w(l)| %.3g m, max|tau| %.4g N m, max|F_b| %.4g N\n", b.e, b.w, b.tau, b.F);
+  EXPECT_LT(a.e, 0.01 * b.e);  // MPOC tracks far better (the paper's claim holds for the errors) ...
+  EXPECT_LT(a.w, 0.01 * b.w);
+  EXPECT_GT(a.tau, 10 * b.tau);  // ... at the price of much larger inputs (not in the paper)
+}

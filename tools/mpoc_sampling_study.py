@@ -129,8 +129,31 @@ def run_one(p, sim, workdir, reuse, keep_csv):
     for k, v in pp.items():
         cmd += ["--set", "%s=%s" % (k, v)]
     t0 = time.time()
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    # early stop: a run whose true tip deflection passes W_STOP is unbounded beyond doubt (bounded runs
+    # stay below 0.1 m); divergent runs are the slowest, so stop them (status 'UNBOUNDED, stopped')
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    stopped = None
+    tmp = csv + ".tmp"
+    iw = None
+    while proc.poll() is None:
+        time.sleep(2.0)
+        if W_STOP and os.path.exists(tmp):
+            try:
+                with open(tmp, "rb") as f:
+                    if iw is None:
+                        hdr = f.readline().decode().strip().split(",")
+                        iw = hdr.index("w_tip") if "w_tip" in hdr else None
+                    f.seek(max(0, os.path.getsize(tmp) - 4096))
+                    lines = f.read().decode(errors="ignore").strip().split("\n")
+                last = lines[-2].split(",") if len(lines) > 1 else []  # last complete line
+                if iw is not None and len(last) > iw and abs(float(last[iw])) > W_STOP:
+                    stopped = float(last[0])
+                    proc.terminate()
+            except (ValueError, OSError, IndexError):
+                pass
+    out, err = proc.communicate()
     wall = time.time() - t0
+    r = subprocess.CompletedProcess(cmd, proc.returncode, out, err)
     res = {"name": name, "params": p, "cmd": " ".join(shlex.quote(x) for x in cmd),
            "rc": r.returncode, "wall": wall, "stderr": (r.stdout + r.stderr).strip()[-600:]}
     if r.returncode == 124:
@@ -139,6 +162,9 @@ def run_one(p, sim, workdir, reuse, keep_csv):
         res["status"] = "diverged (exit %d)" % r.returncode
     else:
         res["status"] = "ok"
+    if stopped is not None:
+        res["stopped_at"] = stopped
+        res["rc"] = 0  # stopped by the study, not by the simulator
     if not os.path.exists(csv) and os.path.exists(csv + ".tmp"):
         os.replace(csv + ".tmp", csv)  # a failed run leaves its partial output as <csv>.tmp
     if os.path.exists(csv) and os.path.getsize(csv) > 0:
@@ -193,10 +219,13 @@ def blowup_time(r, wb):
 
 
 ARGS_WORKDIR = ["/tmp/study/runs"]
+W_STOP = 1.0  # [m], early stop of clearly divergent runs (0: off)
 
 
 def classify(r):
     """Status from the exit code and the recorded trajectory (recomputed at print time)."""
+    if r.get("stopped_at") is not None:
+        return "UNBOUNDED (|w(l)| > %g m at t=%.3g s, run stopped)" % (W_STOP, r["stopped_at"])
     if r["rc"] == 124:
         return "diverged (timeout)"
     if r["rc"] != 0:
@@ -250,8 +279,8 @@ def table(title, items, res, label_hdr="setting"):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("level", choices=["quick", "full"])
-    ap.add_argument("--phases", default="ref,screen,finer,extra,long",
-                    help="comma list, run in this order: ref, screen (= screen_none,screen_pde), finer, extra, long")
+    ap.add_argument("--phases", default="ref,ref_zeta,screen,finer,extra,long",
+                    help="comma list, run in this order: ref, ref_zeta, screen (= screen_none,screen_pde), finer, extra, long")
     ap.add_argument("--sim", default="/tmp/study/flexarm-sim")
     ap.add_argument("--workdir", default="/tmp/study/runs")
     ap.add_argument("--jobs", type=int, default=1)
@@ -280,6 +309,12 @@ def main():
                  for o in ("pde", "none")]
         return [("1. continuous reference (5 s, [3, 5]; outputs at 1 ms)", items)]
 
+    def ph_ref_zeta():
+        items = [("continuous, observer pde, zeta1=%g zeta2=%g" % (z1, z2),
+                  make_params(mode="continuous", observer="pde", z1=z1, z2=z2, t_end=5.0))
+                 for z1, z2 in ((0.05, 0.05), (0.5, 0.5), (2.0, 2.0))]
+        return [("1b. continuous, observer pde: zeta (5 s, [3, 5])", items)]
+
     def ph_screen(obs):
         # smallest T first (cost probe), then upwards; tables list T downwards
         items = [("T=%s zeta=%g" % (fmt_T(T), z), make_params(T=T, observer=obs, z1=z, z2=z))
@@ -303,7 +338,7 @@ def main():
                  for lab, T, o, z1, z2, reg in LONG]
         return [("4. 5-s runs, sampled, metrics on [3, 5]", items)]
 
-    funcs = {"ref": ph_ref, "screen_none": lambda: ph_screen("none"), "screen_pde": lambda: ph_screen("pde"),
+    funcs = {"ref": ph_ref, "ref_zeta": ph_ref_zeta, "screen_none": lambda: ph_screen("none"), "screen_pde": lambda: ph_screen("pde"),
              "finer": ph_finer, "extra": ph_extra, "long": ph_long}
     tables = []
     for ph in phases:
@@ -331,8 +366,11 @@ def main():
 
 
 # settings chosen from the screening (see docs/mpoc-sampling.md)
-SCREEN_SKIP = {}
-FINER = [(5e-6, "pde", 0.05), (5e-6, "none", 0.05), (2e-5, "none", 0.05)]
+# PDE observer: 3e-5 and 3e-4 skipped (exact-state feedback is unbounded for every zeta at T >= 2e-5 and
+# the PDE-observer loop is unbounded already at 1e-5 and 5e-6); 1e-4 and 1e-3 kept as spot checks
+SCREEN_SKIP = {"pde": (3e-5, 3e-4)}
+FINER = [(5e-6, "pde", 0.05), (5e-6, "none", 0.05), (2e-5, "none", 0.05),
+         (5e-6, "none", 0.5), (5e-6, "none", 2.0)]
 EXTRA = ([(1e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 0.5), (0.5, 0.05), (0.05, 2.0), (2.0, 0.05))]
          + [(1e-5, "none", "tanh", z, z) for z in (0.05, 0.5)]
          + [(3e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 2.0), (2.0, 0.05))]
