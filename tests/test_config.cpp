@@ -94,6 +94,29 @@ TEST(ConfigFiles, PaperPdsYamlHasThePaperGains) {
   EXPECT_EQ(c.reference.omega, 2.827433388230814);
   EXPECT_EQ(dump_config(c), dump_config(SimulationConfig{}));  // = the nominal scenario
 }
+
+TEST(ConfigFiles, PaperNominalYamlIsSection5) {
+  const SimulationConfig c = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/nominal.yaml", {});
+  EXPECT_EQ(c.controller, "mpoc");
+  EXPECT_EQ(c.mpoc.settings.lambda_theta, 5);
+  EXPECT_EQ(c.mpoc.settings.lambda_omega, 5);
+  EXPECT_EQ(c.mpoc.settings.c_f, 0.05);
+  EXPECT_EQ(c.mpoc.settings.c_delta1, 0.95);
+  EXPECT_EQ(c.mpoc.settings.c_delta2, 0.9);
+  EXPECT_EQ(c.w_tip_hat0, 0.10);
+  EXPECT_EQ(c.reference.amplitude, 0.62);
+  EXPECT_EQ(c.observer.type, "pde");
+  EXPECT_FALSE(c.mpoc.settings.adaptation.enabled);  // off in the nominal scenario
+  EXPECT_EQ(c.uncertainty.percent, 0);
+  const SimulationConfig u = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/uncertainty.yaml", {});
+  EXPECT_TRUE(u.mpoc.settings.adaptation.enabled);  // on under uncertainty
+  EXPECT_GT(u.uncertainty.percent, 0);
+  // --set overrides the MPOC keys like any key
+  const SimulationConfig o = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/nominal.yaml",
+                                         {"controller.mpoc.zeta1=0.2", "controller.mpoc.regularization=tanh"});
+  EXPECT_EQ(o.mpoc.settings.zeta1, 0.2);
+  EXPECT_EQ(o.mpoc.regularization, "tanh");
+}
 #endif
 
 struct MalformedCase {

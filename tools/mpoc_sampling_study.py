@@ -374,8 +374,12 @@ FINER = [(5e-6, "pde", 0.05), (5e-6, "none", 0.05), (2e-5, "none", 0.05),
 EXTRA = ([(1e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 0.5), (0.5, 0.05), (0.05, 2.0), (2.0, 0.05))]
          + [(1e-5, "none", "tanh", z, z) for z in (0.05, 0.5)]
          + [(3e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 2.0), (2.0, 0.05))]
-         + [(3e-5, "none", "tanh", 0.5, 0.5)])
-LONG = [("T=1e-05 none zeta1=zeta2=0.05", 1e-5, "none", 0.05, 0.05, "saturation")]
+         + [(3e-5, "none", "tanh", 0.5, 0.5)]
+         + [(5e-6, "pde", "saturation", z1, z2) for z1, z2 in ((0.5, 0.05), (2.0, 0.05), (0.05, 2.0))])
+# every sampled PDE-observer setting diverged within 0.2 s in the 1-s runs, so the 5-s runs use
+# exact-state feedback (observer none) at the two bounded periods
+LONG = [("T=5e-06 none zeta1=zeta2=0.05", 5e-6, "none", 0.05, 0.05, "saturation"),
+        ("T=1e-05 none zeta1=zeta2=0.05", 1e-5, "none", 0.05, 0.05, "saturation")]
 
 if __name__ == "__main__":
     main()
