@@ -117,3 +117,8 @@ disturbance:                # constant disturbances (both controllers)
   input_ratio: 0.0          # input disturbance d = input_ratio u + (tau, F_b) in B (u + d) (Section 5: 0.02)
   tau: 0.0                  # additive hub input disturbance [N m]
   F_b: 0.0                  # additive tip input disturbance [N]
+
+metrics:                    # the paper's error measures, printed by `run` and written by --summary
+  t_from: 3.0               # ATEM / MIM interval start [s] (Table 4: [3, 5])
+  t_to: 5.0                 # interval end [s], >= t_from
+  tc_fraction: 0.05         # t_c = first time |e1| <= tc_fraction |e1(0)| (Figure 6), in (0, 1)

@@ -122,6 +122,9 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("disturbance.input_ratio", Real, disturbance.input_ratio),
       FLEXARM_FIELD("disturbance.tau", Real, disturbance.tau),
       FLEXARM_FIELD("disturbance.F_b", Real, disturbance.F_b),
+      FLEXARM_FIELD("metrics.t_from", Real, metrics.t_from),
+      FLEXARM_FIELD("metrics.t_to", Real, metrics.t_to),
+      FLEXARM_FIELD("metrics.tc_fraction", Real, metrics.tc_fraction),
   };
   return f;
 }
@@ -579,6 +582,12 @@ class Validator {
             "must be >= 0 (0: unlimited) (got " + format_number(c_.actuators.tau_max) + ")");
     require(std::isfinite(c_.actuators.F_max) && c_.actuators.F_max >= 0, "actuators.F_max",
             "must be >= 0 (0: unlimited) (got " + format_number(c_.actuators.F_max) + ")");
+    require(std::isfinite(c_.metrics.t_from) && c_.metrics.t_from >= 0, "metrics.t_from",
+            "must be >= 0 (got " + format_number(c_.metrics.t_from) + ")");
+    require(std::isfinite(c_.metrics.t_to) && c_.metrics.t_to >= c_.metrics.t_from, "metrics.t_to",
+            "must be >= metrics.t_from (got " + format_number(c_.metrics.t_to) + ")");
+    require(c_.metrics.tc_fraction > 0 && c_.metrics.tc_fraction < 1, "metrics.tc_fraction",
+            "must be in (0, 1) (got " + format_number(c_.metrics.tc_fraction) + ")");
     require(std::isfinite(c_.disturbance.input_ratio) && std::abs(c_.disturbance.input_ratio) < 1, "disturbance.input_ratio",
             "must be in (-1, 1) (got " + format_number(c_.disturbance.input_ratio) + ")");
   }

@@ -113,6 +113,35 @@ TEST_F(Cli, RunWritesTheDocumentedHeaderAndOneRowPerSample) {
   EXPECT_EQ(cells(l[1])[1], 0.0);  // initial.theta
 }
 
+// --summary writes the metrics as one row; they agree with the metrics recomputed from the run CSV.
+TEST_F(Cli, RunSummaryWritesTheMetricsRow) {
+  write_file(dir_ / "short.yaml", kShortConfig);
+  const Result r = sim("run short.yaml -o out.csv --summary sum.csv --set metrics.t_from=0.02 --set metrics.t_to=0.04");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("metrics on [0.02, 0.04] s (21 samples)"), std::string::npos) << r.out;
+  const auto l = lines(read_file(dir_ / "sum.csv"));
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0], "atem_e1,atem_theta,atem_w_tip_hat,atem_w_tip,mim_tau,mim_F_b,t_c,mim_tau_tc,samples");
+  const auto v = cells(l[1]);
+  ASSERT_EQ(v.size(), 9u);
+  // recompute ATEM of theta - theta_r and max |tau| from the run CSV (columns 1, 3, 6)
+  const auto rows = lines(read_file(dir_ / "out.csv"));
+  double sum = 0, mim = 0;
+  int n = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto c = cells(rows[i]);
+    if (c[0] < 0.02 - 1e-12 || c[0] > 0.04 + 1e-12) continue;
+    sum += std::abs(c[1] - c[3]);
+    mim = std::max(mim, std::abs(c[6]));
+    ++n;
+  }
+  EXPECT_EQ(n, 21);
+  EXPECT_EQ(v[8], 21.0);
+  EXPECT_NEAR(v[1], sum / n, 1e-15 + 1e-12 * sum / n);
+  EXPECT_EQ(v[4], mim);
+  EXPECT_TRUE(std::isnan(v[0]));  // no MPOC: e1 does not exist
+}
+
 TEST_F(Cli, RunOverridesAndOutputDecimation) {
   write_file(dir_ / "short.yaml", kShortConfig);
   const Result r = sim("run short.yaml --set simulation.t_end=0.02 -o out.csv --set simulation.output_every=5 --set inputs.tau=-2");

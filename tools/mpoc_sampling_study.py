@@ -42,7 +42,7 @@ ZETA_GRID = [0.05, 0.5, 2.0]
 
 
 def fmt_T(T):
-    return "%.0e" % T
+    return "%g" % T
 
 
 def run_name(p):
@@ -69,7 +69,10 @@ def compute_metrics(csv, t_end):
     with open(csv) as f:
         header = f.readline().strip().split(",")
     idx = [header.index(c) for c in COLS]
-    d = np.loadtxt(csv, delimiter=",", skiprows=1, usecols=idx, ndmin=2)
+    nc = len(header) - 1
+    with open(csv) as f:  # a stopped or failed run may end in a partial line: keep complete lines only
+        lines = [ln for ln in f.readlines()[1:] if ln.count(",") == nc and ln.endswith("\n")]
+    d = np.loadtxt(lines, delimiter=",", usecols=idx, ndmin=2)
     c = {name: d[:, i] for i, name in enumerate(COLS)}
     a, b = interval_for(t_end)
     m = (c["t"] >= a - 1e-12) & (c["t"] <= b + 1e-12)
@@ -370,14 +373,15 @@ def main():
 # the PDE-observer loop is unbounded already at 1e-5 and 5e-6); 1e-4 and 1e-3 kept as spot checks
 SCREEN_SKIP = {"pde": (3e-5, 3e-4)}
 FINER = [(5e-6, "pde", 0.05), (5e-6, "none", 0.05), (2e-5, "none", 0.05),
-         (5e-6, "none", 0.5), (5e-6, "none", 2.0)]
+         (5e-6, "none", 0.5), (5e-6, "none", 2.0), (2.5e-6, "none", 0.05)]
 EXTRA = ([(1e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 0.5), (0.5, 0.05), (0.05, 2.0), (2.0, 0.05))]
          + [(1e-5, "none", "tanh", z, z) for z in (0.05, 0.5)]
          + [(3e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 2.0), (2.0, 0.05))]
          + [(3e-5, "none", "tanh", 0.5, 0.5)]
          + [(5e-6, "pde", "saturation", z1, z2) for z1, z2 in ((0.5, 0.05), (2.0, 0.05), (0.05, 2.0))])
 # every sampled PDE-observer setting diverged within 0.2 s in the 1-s runs, so the 5-s runs use
-# exact-state feedback (observer none) at the two bounded periods
+# exact-state feedback (observer none) at the bounded periods 
+# (a 5-s run at T = 2.5e-6 was started and stopped: ~13 s wall per 0.1 s simulated on the shared machine)
 LONG = [("T=5e-06 none zeta1=zeta2=0.05", 5e-6, "none", 0.05, 0.05, "saturation"),
         ("T=1e-05 none zeta1=zeta2=0.05", 1e-5, "none", 0.05, 0.05, "saturation")]
 

@@ -22,6 +22,7 @@
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/io/csv_writer.hpp"
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/metrics.hpp"
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/plant/plant.hpp"
 
@@ -36,7 +37,7 @@ constexpr int kExitConfig = 2;
 constexpr int kExitRuntime = 3;
 
 struct RunOptions {
-  std::string config, output, profile;
+  std::string config, output, profile, summary;
   std::vector<std::string> overrides;
 };
 
@@ -63,7 +64,9 @@ int cmd_run(const RunOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
   // open the outputs before the (possibly long) run, so that a bad path fails at once
   flexarm::CsvWriter out(o.output, kSampleHeader);
-  std::unique_ptr<flexarm::CsvWriter> profile;
+  std::unique_ptr<flexarm::CsvWriter> profile, summary;
+  if (!o.summary.empty()) summary = std::make_unique<flexarm::CsvWriter>(o.summary, flexarm::Metrics::names());
+  flexarm::MetricsAccumulator metrics(cfg.metrics);
   if (!o.profile.empty()) profile = std::make_unique<flexarm::CsvWriter>(o.profile, std::vector<std::string>{"t", "xi", "w", "w_hat"});
 
   long calls = 0;
@@ -72,6 +75,7 @@ int cmd_run(const RunOptions& o) {
   const std::function<void(const flexarm::SampleRecord&, const flexarm::LoopView&)> on_sample =
       [&](const flexarm::SampleRecord& s, const flexarm::LoopView& view) {
     const flexarm::Plant& plant = view.plant;
+    metrics.add(s);
     out.row({s.t, s.theta, s.theta_d, s.theta_r, s.w_tip, s.w_tip_d, s.tau, s.F_b, s.energy, s.w3_tip, s.w2_root,
              s.input_power, s.w_tip_hat, s.w_tip_hat_d, s.u_ob, s.V_ob, s.z_l2, s.e1, s.e2, s.V, s.V_t, s.V_f,
              s.delta1, s.delta2, s.xi0, s.s_hat_M, s.s_hat_s1, s.s_hat_s2, s.s_hat_m, double(s.controller_fault),
@@ -89,12 +93,22 @@ int cmd_run(const RunOptions& o) {
     ++calls;
   };
   flexarm::run_closed_loop(cfg, on_sample);
+  const flexarm::Metrics m = metrics.result();
+  if (summary) summary->row(m.values());
   out.commit();
   if (profile) profile->commit();
+  if (summary) summary->commit();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   std::cout << "flexarm-sim: wrote " << out.rows() << " rows to " << o.output;
   if (profile) std::cout << " and " << profile->rows() << " profile rows to " << o.profile;
   std::cout << " (simulated " << fmt("%.6g", t_last) << " s in " << fmt("%.3f", wall) << " s wall time)\n";
+  // the paper's error measures (Table 4 / Figure 6; NaN where a quantity does not exist)
+  std::cout << "metrics on [" << fmt("%g", cfg.metrics.t_from) << ", " << fmt("%g", cfg.metrics.t_to) << "] s (" << m.samples
+            << " samples): ATEM e1 " << fmt("%.4g", m.atem_e1) << ", ATEM theta-theta_r " << fmt("%.4g", m.atem_theta)
+            << " rad, ATEM w_hat(l) " << fmt("%.4g", m.atem_w_tip_hat) << " m, ATEM w(l) " << fmt("%.4g", m.atem_w_tip)
+            << " m, MIM tau " << fmt("%.5g", m.mim_tau) << " N m, MIM F_b " << fmt("%.5g", m.mim_F_b) << " N; t_c "
+            << fmt("%.4g", m.t_c) << " s, max |tau| on (0, t_c] " << fmt("%.5g", m.mim_tau_tc) << " N m\n";
+  if (summary) std::cout << "flexarm-sim: wrote the metrics to " << o.summary << "\n";
   return 0;
 }
 
@@ -139,12 +153,19 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "Simulate the closed loop and write the sampled outputs as CSV");
   run->add_option("config", ro.config, "YAML configuration file")->required();
   run->add_option("-o,--output", ro.output,
-                  "output CSV (t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power)")
+                  "output CSV (t,theta,...; the columns are listed in docs/config.md)")
       ->required();
   run->add_option("--set", ro.overrides, "override a configuration key: --set key=value (repeatable)")
       ->expected(1)
       ->allow_extra_args(false)
       ->take_all();
+  run->add_option("--summary", ro.summary,
+                  "write the metrics (ATEM, MIM on metrics.t_from..t_to, t_c) as one CSV row: " +
+                      [] {
+                        std::string h;
+                        for (const auto& n : flexarm::Metrics::names()) h += (h.empty() ? "" : ",") + n;
+                        return h;
+                      }());
   run->add_option("--profile", ro.profile,
                   "also write deflection profiles (long format t,xi,w over all grid nodes) every "
                   "simulation.profile_every-th output sample");

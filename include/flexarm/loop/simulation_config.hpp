@@ -79,6 +79,13 @@ struct ObserverConfig {
   std::string injection = "pd";               ///< observer.injection: pd | paper (observer.epsilon)
 };
 
+/// Interval and threshold of the paper's error measures (loop/metrics.hpp).
+struct MetricsSettings {
+  double t_from = 3.0;        ///< metrics.t_from [s] (Table 4: 3)
+  double t_to = 5.0;          ///< metrics.t_to [s] (Table 4: 5)
+  double tc_fraction = 0.05;  ///< metrics.tc_fraction: t_c when |e1| <= fraction |e1(0)| (Figure 6: 0.05)
+};
+
 struct SimulationConfig {
   Parameters plant;                ///< plant.rho_A, plant.EI, plant.length, plant.tip_mass, plant.hub_inertia, plant.gravity
   DiscretizationConfig discretization;
@@ -101,6 +108,7 @@ struct SimulationConfig {
   std::string loop_mode = "sampled";
   UncertaintyConfig uncertainty;
   ActuatorConfig actuators;
+  MetricsSettings metrics;
   InputsConfig inputs;
   DisturbanceConfig disturbance;
 };

@@ -1,0 +1,77 @@
+#pragma once
+/// @file metrics.hpp
+/// The paper's error measures (Section 5, Table 4, Figure 6), accumulated sample by sample:
+///  - ATEM: average tracking error magnitude, mean |x| over the interval [t_from, t_to];
+///  - MIM: maximum input magnitude, max |u| over the interval;
+///  - t_c: first time with |e1(t_c)| <= 0.05 |e1(0)| (Figure 6), and max |tau| on (0, t_c).
+/// The mean is the sample mean over the output samples inside the closed interval (uniform
+/// spacing: equal to the trapezoidal time average up to the end points). Settings: metrics.*
+/// (MetricsSettings, loop/simulation_config.hpp).
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "flexarm/loop/closed_loop.hpp"
+
+namespace flexarm {
+
+struct Metrics {
+  double atem_e1 = 0, atem_theta = 0, atem_w_tip_hat = 0, atem_w_tip = 0;  ///< mean |.| on the interval
+  double mim_tau = 0, mim_F_b = 0;                                        ///< max |.| on the interval
+  double t_c = std::numeric_limits<double>::quiet_NaN();                 ///< NaN if never reached
+  double mim_tau_tc = 0;                                                  ///< max |tau| on (0, t_c] (whole run if not reached)
+  long samples = 0;                                                       ///< samples inside the interval
+  /// column names and values, in the same order (summary CSV)
+  static std::vector<std::string> names() {
+    return {"atem_e1", "atem_theta", "atem_w_tip_hat", "atem_w_tip", "mim_tau", "mim_F_b", "t_c", "mim_tau_tc", "samples"};
+  }
+  std::vector<double> values() const {
+    return {atem_e1, atem_theta, atem_w_tip_hat, atem_w_tip, mim_tau, mim_F_b, t_c, mim_tau_tc, double(samples)};
+  }
+};
+
+/// Accumulates the metrics from the loop's records (call add() for every output sample in time order).
+class MetricsAccumulator {
+ public:
+  explicit MetricsAccumulator(const MetricsSettings& s = {}) : s_(s) {}
+  void add(const SampleRecord& r) {
+    if (first_) {
+      e10_ = std::abs(r.e1);
+      first_ = false;
+    }
+    if (std::isnan(m_.t_c)) {
+      m_.mim_tau_tc = std::max(m_.mim_tau_tc, std::abs(r.tau));
+      if (std::isfinite(r.e1) && std::abs(r.e1) <= s_.tc_fraction * e10_) m_.t_c = r.t;
+    }
+    const double eps = 1e-9 * std::max(1.0, std::abs(r.t));
+    if (r.t < s_.t_from - eps || r.t > s_.t_to + eps) return;
+    ++m_.samples;
+    sum_e1_ += std::abs(r.e1);
+    sum_th_ += std::abs(r.theta - r.theta_r);
+    sum_wh_ += std::abs(r.w_tip_hat);
+    sum_w_ += std::abs(r.w_tip);
+    m_.mim_tau = std::max(m_.mim_tau, std::abs(r.tau));
+    m_.mim_F_b = std::max(m_.mim_F_b, std::abs(r.F_b));
+  }
+  /// The metrics so far (ATEMs are NaN when no sample fell into the interval).
+  Metrics result() const {
+    Metrics m = m_;
+    const double n = double(m_.samples);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    m.atem_e1 = n > 0 ? sum_e1_ / n : nan;
+    m.atem_theta = n > 0 ? sum_th_ / n : nan;
+    m.atem_w_tip_hat = n > 0 ? sum_wh_ / n : nan;
+    m.atem_w_tip = n > 0 ? sum_w_ / n : nan;
+    if (n == 0) m.mim_tau = m.mim_F_b = nan;
+    return m;
+  }
+
+ private:
+  MetricsSettings s_;
+  Metrics m_;
+  bool first_ = true;
+  double e10_ = 0, sum_e1_ = 0, sum_th_ = 0, sum_wh_ = 0, sum_w_ = 0;
+};
+
+}  // namespace flexarm
