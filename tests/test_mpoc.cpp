@@ -395,3 +395,34 @@ TEST(LongMpocVsPds, SteadyStateErrorsAndInputs) {
   EXPECT_LT(a.w, 0.01 * b.w);
   EXPECT_GT(a.tau, 10 * b.tau);  // ... at the price of much larger inputs (not in the paper)
 }
+
+// Actuators: saturation is respected exactly and logged; the input disturbance d = ratio u + add
+// reaches the plant while the record (and the observer) see the command.
+TEST(MpocLoop, SaturationAndInputDisturbance) {
+  for (const char* mode : {"sampled", "continuous"}) {
+    SimulationConfig cfg;
+    cfg.controller = "mpoc";
+    cfg.loop_mode = mode;
+    cfg.observer.type = "none";
+    cfg.discretization.nodes = 10;
+    cfg.t_end = 0.02;
+    cfg.sampling_period = std::string(mode) == "sampled" ? 1e-5 : 1e-4;
+    cfg.actuators.tau_max = 150;
+    cfg.actuators.F_max = 800;
+    cfg.disturbance.input_ratio = 0.02;
+    cfg.disturbance.tau = 0.5;
+    double max_tau = 0, max_F = 0, worst = 0;
+    int saturated = 0;
+    run_closed_loop(cfg, std::function<void(const SampleRecord&, const LoopView&)>([&](const SampleRecord& r, const LoopView& v) {
+      max_tau = std::max(max_tau, std::abs(r.tau));
+      max_F = std::max(max_F, std::abs(r.F_b));
+      saturated += r.saturated != 0;
+      const ArmInputs<double> a = v.plant.current_inputs();
+      worst = std::max({worst, std::abs(a.tau - (1.02 * r.tau + 0.5)), std::abs(a.F_b - 1.02 * r.F_b)});
+    }));
+    EXPECT_LE(max_tau, 150.0) << mode;
+    EXPECT_LE(max_F, 800.0) << mode;
+    EXPECT_GT(saturated, 0) << mode << ": the limits never acted";
+    EXPECT_LT(worst, 1e-9) << mode << ": plant inputs != (1 + ratio) command + additive";
+  }
+}
