@@ -354,6 +354,8 @@ def main():
         plist.sort(key=lambda p: 0 if any(o in run_name(p) for o in args.order.split(";")) else 1)
     allres.update(load_or_run(plist, args))
     for title, items in tables:
+        if title.startswith("2."):  # screening tables: T downwards (the runs went smallest T first)
+            items = sorted(items, key=lambda it: (-it[1]["sampling.period"], it[1]["controller.mpoc.zeta1"]))
         table(title, items, allres)
 
     if args.print_commands:
