@@ -80,7 +80,41 @@ inputs:                     # open-loop inputs, used with controller.type none
   tau: 0.0                  # constant hub torque tau [N m]
   F_b: 0.0                  # constant tip force F_b [N]
   file: ""                  # CSV table t,tau,F_b (overrides tau and F_b); relative to this file's directory
+  type: auto                # auto (file if set, else constant) | constant | file | chirp | multisine; tau, F_b offset chirp/multisine
+  chirp:                    # linear sweep u = offset + A sin(2 pi (f0 t + (f1 - f0) t^2 / (2 duration))), offset only after duration
+    amplitude_tau: 1.0      # A of tau [N m]
+    amplitude_F_b: 0.0      # A of F_b [N]
+    f0: 0.5                 # start frequency [Hz], >= 0
+    f1: 20.0                # end frequency [Hz], >= 0, below 1 / (2 sampling.period)
+    duration: 1.0           # sweep length [s], > 0
+  multisine:                # u = offset + A sum_k sin(2 pi f_k t + phi_k), random phases
+    amplitude_tau: 1.0      # A of tau, per component [N m]
+    amplitude_F_b: 0.0      # A of F_b, per component [N]
+    frequencies: []         # f_k [Hz]; empty: count values spaced linearly from f_min to f_max
+    f_min: 1.0              # [Hz], > 0
+    f_max: 20.0             # [Hz], >= f_min, below 1 / (2 sampling.period)
+    count: 8                # number of components, >= 1
+    seed: 1                 # seed of the phases (std::mt19937_64)
 
 disturbance:                # constant disturbances (both controllers)
   d1: 0.0                   # added to the hub equation [N m]
   d2: 0.0                   # added to the tip equation [m/s^2]
+
+identify:                   # flexarm-sim identify (docs/identification.md)
+  fit: "EI,rho_A,tip_mass,hub_inertia"   # plant parameters to fit (--fit)
+  bounds:                   # [lower, upper] per parameter, [] = unbounded (always > 0)
+    EI: []
+    rho_A: []
+    tip_mass: []
+    hub_inertia: []
+  loss: none                # none | huber | cauchy (--loss)
+  loss_scale: 1.0           # robust loss scale, normalised residual units (--loss-scale)
+  use_w3: false             # also fit w3_tip (--use-w3)
+  max_iterations: 50        # Ceres iterations
+  function_tolerance: 1.0e-10
+  parameter_tolerance: 1.0e-10
+  gradient_tolerance: 1.0e-12
+  diff_step: 1.0e-3         # central-difference step in ln p
+  max_relative_std: 0.25    # std / estimate above this: not identifiable
+  min_sensitivity: 1.0e-6   # RMS normalised output change per unit ln p below this: not identifiable
+  initial_trust_region: 1.0e4   # Ceres initial_trust_region_radius

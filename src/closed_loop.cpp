@@ -3,9 +3,11 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "flexarm/beam/shapes.hpp"
+#include "flexarm/control/excitation.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/observer/modal_observer.hpp"
 #include "flexarm/io/input_table.hpp"
@@ -31,6 +33,16 @@ Reference make_reference(const ReferenceConfig& r) {
 }
 
 namespace {
+std::optional<Excitation> make_loop_excitation(const InputsConfig& in, bool use_pds) {
+  const std::string& ty = in.type;
+  if (ty != "auto" && ty != "constant" && ty != "file" && ty != "chirp" && ty != "multisine")
+    throw std::invalid_argument("inputs.type must be 'auto', 'constant', 'file', 'chirp' or 'multisine' (got '" + ty + "')");
+  if (use_pds) return std::nullopt;
+  if (ty == "chirp") return Excitation::chirp(in.chirp, in.tau, in.F_b);
+  if (ty == "multisine") return Excitation::multisine(in.multisine, in.tau, in.F_b);
+  return std::nullopt;
+}
+
 SampleRecord record(const Plant& p, const Reference& ref) {
   SampleRecord s;
   const ArmInputs<double> u = p.current_inputs();
@@ -69,6 +81,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   if (cfg.controller != "pds" && cfg.controller != "none")
     throw std::invalid_argument("controller.type must be 'none' or 'pds' (got '" + cfg.controller + "')");
   if (!use_pds && !cfg.inputs.file.empty()) table = InputTable::read(cfg.inputs.file);
+  const std::optional<Excitation> excitation = make_loop_excitation(cfg.inputs, use_pds);  // inputs.type chirp | multisine
   if (use_pds && cfg.pds.continuous) {
     cont = std::make_unique<ContinuousPds>(cfg.pds, ref, plant);
     plant.set_feedback(cont.get());
@@ -131,7 +144,9 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
       u.tau = c.tau;
       u.F_b = c.F_b;
     } else if (!use_pds) {
-      if (!table.empty()) {
+      if (excitation) {
+        excitation->at(t, u.tau, u.F_b);
+      } else if (!table.empty()) {
         table.at(t, u.tau, u.F_b);
       } else {
         u.tau = cfg.inputs.tau;

@@ -26,7 +26,7 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Schema: every leaf key, its type and where it lives in SimulationConfig.
 
-enum class Kind { Real, Int, Long, Seed, Bool, String, Path };  // Seed: std::uint64_t >= 0
+enum class Kind { Real, Int, Long, Seed, Bool, String, Path, RealList };  // Seed: std::uint64_t >= 0; RealList: std::vector<double>
 
 struct Field {
   const char* path;
@@ -95,8 +95,38 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("inputs.tau", Real, inputs.tau),
       FLEXARM_FIELD("inputs.F_b", Real, inputs.F_b),
       FLEXARM_FIELD("inputs.file", Path, inputs.file),
+      // inputs.* rows stay together: dump_config opens each section once
+      FLEXARM_FIELD("inputs.type", String, inputs.type),
+      FLEXARM_FIELD("inputs.chirp.amplitude_tau", Real, inputs.chirp.amplitude_tau),
+      FLEXARM_FIELD("inputs.chirp.amplitude_F_b", Real, inputs.chirp.amplitude_F_b),
+      FLEXARM_FIELD("inputs.chirp.f0", Real, inputs.chirp.f0),
+      FLEXARM_FIELD("inputs.chirp.f1", Real, inputs.chirp.f1),
+      FLEXARM_FIELD("inputs.chirp.duration", Real, inputs.chirp.duration),
+      FLEXARM_FIELD("inputs.multisine.amplitude_tau", Real, inputs.multisine.amplitude_tau),
+      FLEXARM_FIELD("inputs.multisine.amplitude_F_b", Real, inputs.multisine.amplitude_F_b),
+      FLEXARM_FIELD("inputs.multisine.frequencies", RealList, inputs.multisine.frequencies),
+      FLEXARM_FIELD("inputs.multisine.f_min", Real, inputs.multisine.f_min),
+      FLEXARM_FIELD("inputs.multisine.f_max", Real, inputs.multisine.f_max),
+      FLEXARM_FIELD("inputs.multisine.count", Int, inputs.multisine.count),
+      FLEXARM_FIELD("inputs.multisine.seed", Seed, inputs.multisine.seed),
       FLEXARM_FIELD("disturbance.d1", Real, disturbance.d1),
       FLEXARM_FIELD("disturbance.d2", Real, disturbance.d2),
+      FLEXARM_FIELD("identify.fit", String, identify.fit),
+      FLEXARM_FIELD("identify.bounds.EI", RealList, identify.bounds.EI),
+      FLEXARM_FIELD("identify.bounds.rho_A", RealList, identify.bounds.rho_A),
+      FLEXARM_FIELD("identify.bounds.tip_mass", RealList, identify.bounds.tip_mass),
+      FLEXARM_FIELD("identify.bounds.hub_inertia", RealList, identify.bounds.hub_inertia),
+      FLEXARM_FIELD("identify.loss", String, identify.loss),
+      FLEXARM_FIELD("identify.loss_scale", Real, identify.loss_scale),
+      FLEXARM_FIELD("identify.use_w3", Bool, identify.use_w3),
+      FLEXARM_FIELD("identify.max_iterations", Int, identify.max_iterations),
+      FLEXARM_FIELD("identify.function_tolerance", Real, identify.function_tolerance),
+      FLEXARM_FIELD("identify.parameter_tolerance", Real, identify.parameter_tolerance),
+      FLEXARM_FIELD("identify.gradient_tolerance", Real, identify.gradient_tolerance),
+      FLEXARM_FIELD("identify.diff_step", Real, identify.diff_step),
+      FLEXARM_FIELD("identify.max_relative_std", Real, identify.max_relative_std),
+      FLEXARM_FIELD("identify.min_sensitivity", Real, identify.min_sensitivity),
+      FLEXARM_FIELD("identify.initial_trust_region", Real, identify.initial_trust_region),
   };
   return f;
 }
@@ -398,6 +428,24 @@ class Loader {
         *static_cast<std::string*>(p) = s;
         break;
       }
+      case Kind::RealList: {  // a YAML list of plain numbers, [] or empty: no values
+        std::vector<double> out;
+        if (!v.IsNull() && !v.IsSequence()) fail(loc, key, "expected a list of numbers, e.g. [1, 2], got " + describe(v));
+        for (std::size_t i = 0; v.IsSequence() && i < v.size(); ++i) {
+          const YAML::Node e = v[i];
+          const Location eloc = (!from_file || e.Mark().is_null()) ? loc : at_mark(source_, e.Mark());
+          if (!e.IsScalar() || is_quoted(e)) fail(eloc, key, "expected a list of numbers, element " + std::to_string(i + 1) + " is " + describe(e));
+          const std::string s = e.Scalar();
+          char* end = nullptr;
+          errno = 0;
+          const double d = std::strtod(s.c_str(), &end);
+          if (s.empty() || end != s.c_str() + s.size()) fail(eloc, key, "expected a number, got '" + s + "'");
+          if (!std::isfinite(d) || errno == ERANGE) fail(eloc, key, "must be a finite number, got '" + s + "'");
+          out.push_back(d);
+        }
+        *static_cast<std::vector<double>*>(p) = out;
+        break;
+      }
     }
     where_[key] = loc;
   }
@@ -503,11 +551,73 @@ class Validator {
     require(se.difference_spacing > 0 && (se.w3 != "backward_difference" || 3 * se.difference_spacing < c_.plant.length),
             "sensors.difference_spacing",
             "must be > 0 (and < plant.length / 3 for the backward difference) (got " + format_number(se.difference_spacing) + ")");
+    check_inputs_and_identify();
 
     if (c_.controller == "mpoc")
       bad("controller.type", "'mpoc' is not available yet (the MPOC controller comes in a later version); use 'none' or 'pds'");
     require(c_.controller == "none" || c_.controller == "pds", "controller.type",
             "must be 'none' or 'pds' (got '" + c_.controller + "')");
+  }
+
+  // inputs.type and its signals, identify.* (docs/config.md, docs/identification.md)
+  void check_inputs_and_identify() const {
+    const auto& in = c_.inputs;
+    const double nyquist = 0.5 / c_.sampling_period;
+    require(in.type == "auto" || in.type == "constant" || in.type == "file" || in.type == "chirp" || in.type == "multisine",
+            "inputs.type", "must be 'auto', 'constant', 'file', 'chirp' or 'multisine' (got '" + in.type + "')");
+    require(in.type != "file" || !in.file.empty(), "inputs.type", "is 'file' but inputs.file is not set");
+    require(in.type == "auto" || in.type == "file" || in.file.empty(), "inputs.file",
+            "is set but inputs.type is '" + in.type + "' (use inputs.type file or auto, or remove inputs.file)");
+    if (in.type == "chirp") {
+      const auto& ch = in.chirp;
+      require(ch.f0 >= 0, "inputs.chirp.f0", "must be >= 0 (got " + format_number(ch.f0) + ")");
+      require(ch.f1 >= 0, "inputs.chirp.f1", "must be >= 0 (got " + format_number(ch.f1) + ")");
+      require(ch.duration > 0, "inputs.chirp.duration", "must be > 0 (got " + format_number(ch.duration) + ")");
+      const std::string big = ch.f1 >= ch.f0 ? "inputs.chirp.f1" : "inputs.chirp.f0";
+      require(std::max(ch.f0, ch.f1) < nyquist, big,
+              "must be below the Nyquist frequency 1 / (2 sampling.period) = " + format_number(nyquist) + " Hz");
+    }
+    if (in.type == "multisine") {
+      const auto& ms = in.multisine;
+      if (ms.frequencies.empty()) {
+        require(ms.count >= 1, "inputs.multisine.count", "must be >= 1 (got " + std::to_string(ms.count) + ")");
+        require(ms.f_min > 0, "inputs.multisine.f_min", "must be > 0 (got " + format_number(ms.f_min) + ")");
+        require(ms.f_max >= ms.f_min, "inputs.multisine.f_max",
+                "must be >= inputs.multisine.f_min (got " + format_number(ms.f_max) + ")");
+        require(ms.f_max < nyquist, "inputs.multisine.f_max",
+                "must be below the Nyquist frequency 1 / (2 sampling.period) = " + format_number(nyquist) + " Hz");
+      }
+      for (double f : ms.frequencies)
+        require(f > 0 && f < nyquist, "inputs.multisine.frequencies",
+                "every frequency must be > 0 and below the Nyquist frequency " + format_number(nyquist) + " Hz (got " +
+                    format_number(f) + ")");
+    }
+    const auto& id = c_.identify;
+    try {
+      (void)parse_parameter_list(id.fit, "identify.fit");
+    } catch (const std::invalid_argument& e) {
+      bad("identify.fit", std::string(e.what()).substr(std::string("identify.fit: ").size()));
+    }
+    const std::pair<const char*, const std::vector<double>*> bounds[] = {{"identify.bounds.EI", &id.bounds.EI},
+                                                                         {"identify.bounds.rho_A", &id.bounds.rho_A},
+                                                                         {"identify.bounds.tip_mass", &id.bounds.tip_mass},
+                                                                         {"identify.bounds.hub_inertia", &id.bounds.hub_inertia}};
+    for (const auto& [key, b] : bounds)
+      require(b->empty() || (b->size() == 2 && (*b)[0] > 0 && (*b)[0] < (*b)[1]), key,
+              "must be [] (unbounded) or [lower, upper] with 0 < lower < upper");
+    require(id.loss == "none" || id.loss == "huber" || id.loss == "cauchy", "identify.loss",
+            "must be 'none', 'huber' or 'cauchy' (got '" + id.loss + "')");
+    require(id.loss_scale > 0, "identify.loss_scale", "must be > 0 (got " + format_number(id.loss_scale) + ")");
+    require(id.max_iterations >= 1, "identify.max_iterations", "must be >= 1 (got " + std::to_string(id.max_iterations) + ")");
+    require(id.function_tolerance >= 0, "identify.function_tolerance", "must be >= 0");
+    require(id.parameter_tolerance >= 0, "identify.parameter_tolerance", "must be >= 0");
+    require(id.gradient_tolerance >= 0, "identify.gradient_tolerance", "must be >= 0");
+    require(id.diff_step > 0 && id.diff_step <= 0.1, "identify.diff_step",
+            "must be in (0, 0.1] (got " + format_number(id.diff_step) + ")");
+    require(id.max_relative_std > 0, "identify.max_relative_std", "must be > 0 (got " + format_number(id.max_relative_std) + ")");
+    require(id.min_sensitivity >= 0, "identify.min_sensitivity", "must be >= 0 (got " + format_number(id.min_sensitivity) + ")");
+    require(id.initial_trust_region > 0, "identify.initial_trust_region",
+            "must be > 0 (got " + format_number(id.initial_trust_region) + ")");
   }
 
   Location location(const std::string& key) const {
@@ -618,6 +728,13 @@ std::string dump_config(const SimulationConfig& cfg_in) {
       case Kind::Path:
         out << yaml_quote(*static_cast<std::string*>(p));
         break;
+      case Kind::RealList: {
+        const auto& vs = *static_cast<std::vector<double>*>(p);
+        out << "[";
+        for (std::size_t i = 0; i < vs.size(); ++i) out << (i ? ", " : "") << format_number(vs[i]);
+        out << "]";
+        break;
+      }
     }
     out << "\n";
   }

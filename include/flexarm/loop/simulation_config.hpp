@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 #include "flexarm/model/parameters.hpp"
+#include "flexarm/control/excitation.hpp"
+#include "flexarm/loop/identify_config.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
 #include "flexarm/sensors/sensor_model.hpp"
@@ -38,6 +40,9 @@ struct InputsConfig {
   double tau = 0.0;   ///< inputs.tau [N m] (controller.type none)
   double F_b = 0.0;   ///< inputs.F_b [N]
   std::string file;   ///< inputs.file: CSV table t,tau,F_b (linear interpolation; held after the last row)
+  std::string type = "auto";  ///< inputs.type: auto (file if inputs.file is set, else constant) | constant | file | chirp | multisine
+  ChirpConfig chirp;          ///< inputs.chirp.* (type chirp; offset by tau, F_b)
+  MultisineConfig multisine;  ///< inputs.multisine.* (type multisine; offset by tau, F_b)
 };
 
 struct DisturbanceConfig {
@@ -72,6 +77,7 @@ struct SimulationConfig {
   PdsConfig pds;
   InputsConfig inputs;
   DisturbanceConfig disturbance;
+  IdentifyConfig identify;         ///< identify.*: flexarm-sim identify (docs/identification.md)
 };
 
 }  // namespace flexarm

@@ -1,0 +1,70 @@
+#pragma once
+/// @file identify_config.hpp
+/// Settings of `flexarm-sim identify` (config keys identify.*, docs/identification.md): which
+/// plant parameters are fitted, their bounds, the loss and the solver tolerances. Plain data;
+/// the fit itself is flexarm/identify/identification.hpp (needs Ceres).
+#include <cctype>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace flexarm {
+
+/// identify.bounds.<name>: [lower, upper] (empty: unbounded), 0 < lower < upper.
+struct IdentifyBounds {
+  std::vector<double> EI, rho_A, tip_mass, hub_inertia;
+};
+
+struct IdentifyConfig {
+  std::string fit = "EI,rho_A,tip_mass,hub_inertia";  ///< identify.fit: comma-separated plant.* names
+  IdentifyBounds bounds;                               ///< identify.bounds.{EI,rho_A,tip_mass,hub_inertia}
+  std::string loss = "none";                           ///< identify.loss: none | huber | cauchy
+  double loss_scale = 1.0;                             ///< identify.loss_scale (normalised residual units)
+  bool use_w3 = false;                                 ///< identify.use_w3: also fit the w3_tip column
+  int max_iterations = 50;                             ///< identify.max_iterations
+  double function_tolerance = 1e-10;                   ///< identify.function_tolerance (Ceres)
+  double parameter_tolerance = 1e-10;                  ///< identify.parameter_tolerance (Ceres)
+  double gradient_tolerance = 1e-12;                   ///< identify.gradient_tolerance (Ceres)
+  double diff_step = 1e-3;                             ///< identify.diff_step: central-difference step in ln(p)
+  double max_relative_std = 0.25;                      ///< identify.max_relative_std: larger std/value -> not identifiable
+  double min_sensitivity = 1e-6;                       ///< identify.min_sensitivity: smaller RMS output change per unit ln(p) -> not identifiable
+  double initial_trust_region = 1e4;                   ///< identify.initial_trust_region (Ceres initial_trust_region_radius)
+};
+
+/// The parameters `identify` can fit (keys under plant.).
+inline const std::vector<std::string>& identifiable_parameter_names() {
+  static const std::vector<std::string> n = {"EI", "rho_A", "tip_mass", "hub_inertia"};
+  return n;
+}
+
+/// Splits "EI, rho_A" into names; throws std::invalid_argument (naming `what`) on an unknown
+/// name, a duplicate or an empty list.
+inline std::vector<std::string> parse_parameter_list(const std::string& list, const std::string& what) {
+  std::vector<std::string> out;
+  std::string cur;
+  auto flush = [&]() {
+    std::string s;
+    for (char c : cur)
+      if (!std::isspace(static_cast<unsigned char>(c))) s += c;
+    cur.clear();
+    if (s.rfind("plant.", 0) == 0) s = s.substr(6);
+    if (s.empty()) throw std::invalid_argument(what + ": empty parameter name in '" + list + "'");
+    bool known = false;
+    for (const auto& n : identifiable_parameter_names()) known = known || n == s;
+    if (!known)
+      throw std::invalid_argument(what + ": unknown parameter '" + s + "' (expected a comma-separated subset of EI,rho_A,tip_mass,hub_inertia)");
+    for (const auto& o : out)
+      if (o == s) throw std::invalid_argument(what + ": parameter '" + s + "' given twice");
+    out.push_back(s);
+  };
+  for (char c : list) {
+    if (c == ',')
+      flush();
+    else
+      cur += c;
+  }
+  flush();
+  return out;
+}
+
+}  // namespace flexarm
