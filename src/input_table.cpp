@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -23,60 +24,103 @@ std::vector<std::string> split(const std::string& line) {
   if (!line.empty() && line.back() == ',') out.push_back("");
   return out;
 }
+std::string g17(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+  return s;
+}
 }  // namespace
 
-InputTable InputTable::read(const std::string& path) {
+const std::vector<double>& CsvColumns::operator[](const std::string& name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return columns[i];
+  throw std::out_of_range(path + ": column '" + name + "' was not read");
+}
+
+CsvColumns read_csv_columns(const std::string& path, const std::vector<std::string>& required,
+                            const std::vector<std::string>& optional, const std::string& time_column) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("inputs.file: cannot open '" + path + "'");
+  if (!in) throw DataError(path + ": cannot open file", path);
   std::string line;
   long lineno = 0;
-  int ct = -1, ctau = -1, cf = -1;
-  std::size_t ncols = 0;
   while (std::getline(in, line)) {
     ++lineno;
     if (!trim(line).empty()) break;
   }
-  if (trim(line).empty()) throw std::runtime_error(path + ": empty file (expected header t,tau,F_b)");
+  if (trim(line).empty()) throw DataError(path + ": empty file (expected a header with " + join(required) + ")", path);
+  CsvColumns out;
+  out.path = path;
+  std::vector<int> index;
+  std::size_t ncols = 0;
   {
     const auto h = split(line);
     ncols = h.size();
-    for (std::size_t i = 0; i < h.size(); ++i) {
-      if (h[i] == "t") ct = (int)i;
-      if (h[i] == "tau") ctau = (int)i;
-      if (h[i] == "F_b") cf = (int)i;
+    auto find = [&](const std::string& name) {
+      for (std::size_t i = 0; i < h.size(); ++i)
+        if (h[i] == name) return static_cast<int>(i);
+      return -1;
+    };
+    std::string missing, first_missing;
+    for (const auto& name : required) {
+      const int i = find(name);
+      if (i < 0) {
+        missing += " " + name;
+        if (first_missing.empty()) first_missing = name;
+      }
+      out.names.push_back(name);
+      index.push_back(i);
     }
-    std::string missing;
-    if (ct < 0) missing += " t";
-    if (ctau < 0) missing += " tau";
-    if (cf < 0) missing += " F_b";
     if (!missing.empty())
-      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": missing column(s):" + missing + " (header must contain t,tau,F_b)");
+      throw DataError(path + ":" + std::to_string(lineno) + ": missing column(s):" + missing + " (header must contain " +
+                          join(required) + ")",
+                      path, lineno, first_missing);
+    for (const auto& name : optional) {
+      const int i = find(name);
+      if (i < 0) continue;
+      out.names.push_back(name);
+      index.push_back(i);
+    }
   }
-  InputTable tab;
+  out.columns.resize(out.names.size());
+  int tcol = -1;
+  for (std::size_t k = 0; k < out.names.size(); ++k)
+    if (out.names[k] == time_column) tcol = static_cast<int>(k);
   while (std::getline(in, line)) {
     ++lineno;
     if (trim(line).empty()) continue;
     const auto c = split(line);
+    const std::string where = path + ":" + std::to_string(lineno) + ": ";
     if (c.size() != ncols)
-      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": expected " + std::to_string(ncols) + " cells, got " +
-                               std::to_string(c.size()));
-    auto num = [&](int col, const char* name) {
-      const std::string& s = c[col];
+      throw DataError(where + "expected " + std::to_string(ncols) + " cells, got " + std::to_string(c.size()), path, lineno);
+    for (std::size_t k = 0; k < out.names.size(); ++k) {
+      const std::string& s = c[index[k]];
       char* end = nullptr;
       const double v = std::strtod(s.c_str(), &end);
       if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v))
-        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": column " + name + ": not a finite number: '" + s + "'");
-      return v;
-    };
-    const double t = num(ct, "t");
-    if (!tab.t_.empty() && !(t > tab.t_.back()))
-      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": time column must be strictly increasing (" +
-                               std::to_string(t) + " after " + std::to_string(tab.t_.back()) + ")");
-    tab.t_.push_back(t);
-    tab.tau_.push_back(num(ctau, "tau"));
-    tab.F_b_.push_back(num(cf, "F_b"));
+        throw DataError(where + "column " + out.names[k] + ": not a finite number: '" + s + "'", path, lineno, out.names[k]);
+      if (static_cast<int>(k) == tcol && !out.columns[k].empty() && !(v > out.columns[k].back()))
+        throw DataError(where + "column " + time_column + ": time must be strictly increasing (" + g17(v) + " after " +
+                            g17(out.columns[k].back()) + ")",
+                        path, lineno, time_column);
+      out.columns[k].push_back(v);
+    }
+    out.lines.push_back(lineno);
   }
-  if (tab.t_.empty()) throw std::runtime_error(path + ": no data rows");
+  if (out.lines.empty()) throw DataError(path + ": no data rows", path);
+  return out;
+}
+
+InputTable InputTable::read(const std::string& path) {
+  const CsvColumns c = read_csv_columns(path, {"t", "tau", "F_b"});
+  InputTable tab;
+  tab.t_ = c["t"];
+  tab.tau_ = c["tau"];
+  tab.F_b_ = c["F_b"];
   return tab;
 }
 
