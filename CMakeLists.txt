@@ -26,7 +26,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS REQUIRED)                 # SUNDIALS::ida_shared, ...
 find_package(yaml-cpp REQUIRED)                 # target yaml-cpp
 find_package(CLI11 CONFIG QUIET PATHS /usr/share/cmake/CLI11)   # CLI11::CLI11
-# Ceres is not used yet; its config prints many STATUS lines even with QUIET.
+# Ceres: parameter identification (flexarm_identify, `flexarm-sim identify`); its config prints
+# many STATUS lines even with QUIET.
 set(_flexarm_log_level "${CMAKE_MESSAGE_LOG_LEVEL}")
 set(CMAKE_MESSAGE_LOG_LEVEL WARNING)
 find_package(Ceres QUIET)
@@ -70,6 +71,20 @@ target_link_libraries(flexarm
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
 
 # ---------------------------------------------------------------------------------------------
+# Parameter identification (Ceres): a separate static library for flexarm-sim and the tests.
+# Not installed, so the flexarm package does not depend on Ceres (docs/identification.md).
+# ---------------------------------------------------------------------------------------------
+file(GLOB FLEXARM_IDENTIFY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/*.cpp)
+if(FLEXARM_IDENTIFY_SOURCES AND (FLEXARM_BUILD_APPS OR FLEXARM_BUILD_TESTS))
+  if(NOT TARGET Ceres::ceres)
+    message(FATAL_ERROR "flexarm-sim identify needs Ceres (Debian: libceres-dev); run `make deps`.")
+  endif()
+  add_library(flexarm_identify STATIC ${FLEXARM_IDENTIFY_SOURCES})
+  target_link_libraries(flexarm_identify PUBLIC flexarm PRIVATE Ceres::ceres)
+  target_compile_options(flexarm_identify PRIVATE ${FLEXARM_WARNINGS})
+endif()
+
+# ---------------------------------------------------------------------------------------------
 # Command line tool: build/flexarm-sim
 # ---------------------------------------------------------------------------------------------
 file(GLOB FLEXARM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/flexarm-sim/*.cpp)
@@ -82,6 +97,9 @@ if(FLEXARM_BUILD_APPS AND FLEXARM_SIM_SOURCES)
   target_compile_definitions(flexarm-sim PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")
   target_compile_options(flexarm-sim PRIVATE ${FLEXARM_WARNINGS})
   set_target_properties(flexarm-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  if(TARGET flexarm_identify)
+    target_link_libraries(flexarm-sim PRIVATE flexarm_identify)
+  endif()
 elseif(FLEXARM_BUILD_APPS)
   message(STATUS "flexarm: no apps/flexarm-sim/*.cpp yet, skipping the flexarm-sim target")
 endif()
@@ -119,7 +137,8 @@ install(TARGETS flexarm EXPORT flexarmTargets
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-  FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+  FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h"
+  PATTERN "identify" EXCLUDE)   # flexarm_identify is not installed
 if(TARGET flexarm-sim)
   install(TARGETS flexarm-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
@@ -155,6 +174,9 @@ if(FLEXARM_BUILD_TESTS)
     target_link_libraries(flexarm_tests PRIVATE flexarm yaml-cpp GTest::gtest_main)
     target_compile_options(flexarm_tests PRIVATE ${FLEXARM_WARNINGS})
     target_compile_definitions(flexarm_tests PRIVATE FLEXARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    if(TARGET flexarm_identify)
+      target_link_libraries(flexarm_tests PRIVATE flexarm_identify)
+    endif()
     if(TARGET flexarm-sim)
       target_compile_definitions(flexarm_tests PRIVATE FLEXARM_SIM_PATH="$<TARGET_FILE:flexarm-sim>")
       add_dependencies(flexarm_tests flexarm-sim)

@@ -2,14 +2,19 @@
 //
 //   flexarm-sim run CONFIG.yaml -o OUT.csv [--set key=value]... [--profile FILE.csv]
 //   flexarm-sim modes CONFIG.yaml [--count K] [-o FILE.csv] [--set key=value]...
+//   flexarm-sim identify CONFIG.yaml --data RUN.csv -o FITTED.yaml [--fit EI,rho_A,...] [--use-w3]
+//               [--loss none|huber|cauchy] [--loss-scale X] [--set key=value]...
 //   flexarm-sim --version | --help
 //
 // Exit codes: 0 success, 1 command line error, 2 configuration error, 3 run-time error
-// (integration failure, I/O). On failure no output file is created (CsvWriter writes to
+// (integration failure, I/O); identify: 2 also for data-file errors, 4 when the fit finished but
+// a parameter is not identifiable (the fitted file is written). On failure no output file is created (CsvWriter writes to
 // <file>.tmp and renames only after the run completed).
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <cmath>
 #include <functional>
 #include <cstdio>
@@ -21,6 +26,7 @@
 
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/io/csv_writer.hpp"
+#include "flexarm/identify/identification.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -120,6 +126,94 @@ int report(const char* what, int code) {
   return code;
 }
 
+// ---- identify (docs/identification.md) -----------------------------------------------------
+constexpr int kExitNotIdentifiable = 4;
+
+struct IdentifyOptions {
+  std::string config, data, output, fit, loss, loss_scale;
+  bool use_w3 = false;
+  std::vector<std::string> overrides;
+};
+
+/// Writes text to path via path.tmp + rename (no partial file on failure).
+void write_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
+    out << text;
+    out.flush();
+    if (!out) {
+      out.close();
+      std::filesystem::remove(tmp);
+      throw std::runtime_error("I/O error while writing '" + tmp + "'");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+  }
+}
+
+int cmd_identify(const IdentifyOptions& o) {
+  // the flags are identify.* keys: the loader checks them and names them in messages
+  std::vector<std::string> ov = o.overrides;
+  if (!o.fit.empty()) ov.push_back("identify.fit=" + o.fit);
+  if (!o.loss.empty()) ov.push_back("identify.loss=" + o.loss);
+  if (!o.loss_scale.empty()) ov.push_back("identify.loss_scale=" + o.loss_scale);
+  if (o.use_w3) ov.push_back("identify.use_w3=true");
+  const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, ov);
+  flexarm::RunData data;
+  try {
+    data = flexarm::read_run_data(o.data, cfg.identify.use_w3);
+  } catch (const flexarm::DataError& e) {
+    return report(e.what(), kExitConfig);
+  }
+  {  // fail on an unwritable output before the (long) fit; the probe file is removed at once
+    const std::string probe = o.output + ".tmp";
+    std::ofstream test(probe, std::ios::binary | std::ios::trunc);
+    if (!test) throw std::runtime_error("cannot write '" + probe + "'");
+    test.close();
+    std::filesystem::remove(probe);
+  }
+  std::cout << "flexarm-sim identify: fitting " << cfg.identify.fit << " to " << o.data << " (" << data.t.size()
+            << " samples, channels theta, w_tip" << (cfg.identify.use_w3 ? ", w3_tip" : "") << "; loss "
+            << cfg.identify.loss << ")\n"
+            << std::flush;
+  const flexarm::FitResult r = flexarm::fit_parameters(cfg, data);
+  std::cout << r.brief_report << "\n" << flexarm::format_fit_report(r);
+  write_atomically(o.output, flexarm::fitted_config_yaml(cfg, r, o.data));
+  std::cout << "flexarm-sim: wrote " << o.output << "\n";
+  if (!r.all_identifiable) {
+    for (const auto& e : r.parameters)
+      if (!e.identifiable)
+        std::cerr << "flexarm-sim: warning: plant." << e.name << " is not identifiable from this data: " << e.note << "\n";
+    return kExitNotIdentifiable;
+  }
+  return 0;
+}
+
+CLI::App* add_identify_command(CLI::App& app, IdentifyOptions& io) {
+  CLI::App* c = app.add_subcommand(
+      "identify", "Fit plant parameters (Ceres, output error) to a recorded run and write the fitted config as YAML");
+  c->add_option("config", io.config, "YAML configuration file (start values, identify.* settings)")->required();
+  c->add_option("--data", io.data, "recorded run: CSV with t,tau,F_b,theta,w_tip (the output of flexarm-sim run)")->required();
+  c->add_option("-o,--output", io.output, "fitted configuration (YAML; the input config with plant.* replaced)")->required();
+  c->add_option("--fit", io.fit, "parameters to fit, comma-separated subset of EI,rho_A,tip_mass,hub_inertia (identify.fit)");
+  c->add_flag("--use-w3", io.use_w3, "also fit the w3_tip column (identify.use_w3)");
+  c->add_option("--loss", io.loss, "robust loss: none | huber | cauchy (identify.loss)");
+  c->add_option("--loss-scale", io.loss_scale, "scale of the robust loss, normalised residual units (identify.loss_scale)");
+  c->add_option("--set", io.overrides, "override a configuration key: --set key=value (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->take_all();
+  c->footer("Exit codes: 0 ok, 1 command line error, 2 configuration or data-file error (no output), 3 run-time error,\n"
+            "4 fitted and written, but a parameter is not identifiable from the data. See docs/identification.md.");
+  return c;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -154,6 +248,9 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false)
       ->take_all();
 
+  IdentifyOptions io;
+  CLI::App* identify = add_identify_command(app, io);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -172,6 +269,7 @@ int main(int argc, char** argv) {
   try {
     if (run->parsed()) return cmd_run(ro);
     if (modes->parsed()) return cmd_modes(mo);
+    if (identify->parsed()) return cmd_identify(io);
     return report("no subcommand (use run or modes; see --help)", kExitUsage);
   } catch (const flexarm::ConfigError& e) {
     return report(e.what(), kExitConfig);

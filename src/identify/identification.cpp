@@ -1,0 +1,414 @@
+#include "flexarm/identify/identification.hpp"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/SVD>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/plant/plant.hpp"
+
+namespace flexarm {
+
+namespace {
+
+constexpr double kOffset = 10.0;            // x = kOffset + ln(p / p0): |x| ~ 10, see the header
+constexpr double kRankThreshold = 1e-7;     // sigma_min / sigma_max of J below this: rank-deficient
+constexpr double kNullVectorWeight = 0.3;   // |v_i| above this in a null-space vector: parameter i involved
+
+std::string g(double v, int digits = 6) {
+  char b[48];
+  std::snprintf(b, sizeof b, "%.*g", digits, v);
+  return b;
+}
+
+double rms(const std::vector<double>& v, std::size_t from = 0) {
+  double s = 0;
+  for (std::size_t i = from; i < v.size(); ++i) s += v[i] * v[i];
+  return v.size() > from ? std::sqrt(s / static_cast<double>(v.size() - from)) : 0.0;
+}
+
+const std::vector<double>& bounds_of(const IdentifyBounds& b, const std::string& name) {
+  if (name == "EI") return b.EI;
+  if (name == "rho_A") return b.rho_A;
+  if (name == "tip_mass") return b.tip_mass;
+  if (name == "hub_inertia") return b.hub_inertia;
+  throw std::invalid_argument("unknown parameter '" + name + "'");
+}
+
+struct Channel {
+  std::string name;
+  double scale;
+};
+
+const std::vector<double>& column(const RunData& d, const std::string& name) {
+  return name == "theta" ? d.theta : name == "w_tip" ? d.w_tip : d.w3_tip;
+}
+
+/// the first `rows` rows of d
+RunData head(const RunData& d, std::size_t rows) {
+  auto cut = [rows](const std::vector<double>& v) {
+    return v.size() > rows ? std::vector<double>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(rows)) : v;
+  };
+  RunData h;
+  h.path = d.path;
+  h.t = cut(d.t);
+  h.tau = cut(d.tau);
+  h.F_b = cut(d.F_b);
+  h.theta = cut(d.theta);
+  h.w_tip = cut(d.w_tip);
+  h.w3_tip = cut(d.w3_tip);
+  return h;
+}
+
+/// Cost functor: one full replay per evaluation.
+class ReplayCost {
+ public:
+  ReplayCost(const SimulationConfig& cfg, RunData data, std::vector<std::string> names, std::vector<double> p0,
+             std::vector<Channel> channels, std::atomic<long>* sims)
+      : cfg_(cfg), data_(std::move(data)), names_(std::move(names)), p0_(std::move(p0)), channels_(std::move(channels)), sims_(sims) {}
+
+  std::size_t num_residuals() const { return channels_.size() * (data_.t.size() - 1); }
+
+  SimulationConfig config_at(const double* x) const {
+    SimulationConfig c = cfg_;
+    for (std::size_t i = 0; i < names_.size(); ++i) plant_parameter(c.plant, names_[i]) = p0_[i] * std::exp(x[i] - kOffset);
+    return c;
+  }
+
+  /// residuals at x; false if the simulation failed
+  bool evaluate(const double* x, double* r) const {
+    ++*sims_;
+    ReplayOutputs y;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      y = replay_inputs(config_at(x), data_.t, data_.tau, data_.F_b, use_w3());
+    } catch (const std::exception& e) {
+      if (trace_) std::fprintf(stderr, "identify: simulation %ld failed: %s\n", sims_->load(), e.what());
+      return false;  // integration failure or an invalid parameter: Ceres rejects the step
+    }
+    if (trace_) {
+      std::fprintf(stderr, "identify: simulation %ld (%.3f s):", sims_->load(),
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      for (std::size_t i = 0; i < names_.size(); ++i) std::fprintf(stderr, " %s=%.17g", names_[i].c_str(), p0_[i] * std::exp(x[i] - kOffset));
+      std::fprintf(stderr, "\n");
+    }
+    const std::size_t n = data_.t.size();
+    std::size_t k = 0;
+    for (const Channel& ch : channels_) {
+      const std::vector<double>& model = ch.name == "theta" ? y.theta : ch.name == "w_tip" ? y.w_tip : y.w3_tip;
+      const std::vector<double>& measured = column(data_, ch.name);
+      for (std::size_t i = 1; i < n; ++i) r[k++] = (model[i] - measured[i]) / ch.scale;
+    }
+    for (std::size_t i = 0; i < k; ++i)
+      if (!std::isfinite(r[i])) return false;
+    return true;
+  }
+
+  bool operator()(double const* const* parameters, double* residuals) const { return evaluate(parameters[0], residuals); }
+
+ private:
+  bool use_w3() const {
+    for (const Channel& c : channels_)
+      if (c.name == "w3_tip") return true;
+    return false;
+  }
+  const SimulationConfig& cfg_;
+  RunData data_;
+  std::vector<std::string> names_;
+  std::vector<double> p0_;
+  std::vector<Channel> channels_;
+  std::atomic<long>* sims_;
+  bool trace_ = std::getenv("FLEXARM_IDENTIFY_TRACE") != nullptr;  // one stderr line per simulation
+};
+
+Eigen::MatrixXd dense(const ceres::CRSMatrix& m) {
+  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(m.num_rows, m.num_cols);
+  for (int r = 0; r < m.num_rows; ++r)
+    for (int k = m.rows[r]; k < m.rows[r + 1]; ++k) d(r, m.cols[k]) = m.values[k];
+  return d;
+}
+
+}  // namespace
+
+RunData read_run_data(const std::string& path, bool with_w3) {
+  std::vector<std::string> req = {"t", "tau", "F_b", "theta", "w_tip"};
+  if (with_w3) req.push_back("w3_tip");
+  const CsvColumns c = read_csv_columns(path, req);
+  if (c.rows() < 2) throw DataError(path + ": at least 2 data rows are needed (got " + std::to_string(c.rows()) + ")", path);
+  RunData d;
+  d.path = path;
+  d.t = c["t"];
+  d.tau = c["tau"];
+  d.F_b = c["F_b"];
+  d.theta = c["theta"];
+  d.w_tip = c["w_tip"];
+  if (with_w3) d.w3_tip = c["w3_tip"];
+  return d;
+}
+
+double& plant_parameter(Parameters& p, const std::string& name) {
+  if (name == "EI") return p.EI;
+  if (name == "rho_A") return p.rho_A;
+  if (name == "tip_mass") return p.tip_mass;
+  if (name == "hub_inertia") return p.hub_inertia;
+  throw std::invalid_argument("unknown plant parameter '" + name + "'");
+}
+
+ReplayOutputs replay_inputs(const SimulationConfig& cfg, const std::vector<double>& t, const std::vector<double>& tau,
+                            const std::vector<double>& F_b, bool with_w3) {
+  if (t.empty() || tau.size() != t.size() || F_b.size() != t.size())
+    throw std::invalid_argument("replay_inputs: t, tau and F_b must have the same, non-zero length");
+  const Model model(cfg.plant);
+  const SpatialOperator<double> op = make_operator(cfg);
+  Plant plant(model, op, cfg.integrator);
+  ArmInputs<double> u;
+  u.d1 = cfg.disturbance.d1;
+  u.d2 = cfg.disturbance.d2;
+  u.tau = tau[0];
+  u.F_b = F_b[0];
+  // as run_closed_loop: the first command, then the initial state with consistent accelerations
+  plant.set_inputs(u);
+  plant.set_state(t[0], cfg.theta0, cfg.theta_d0);
+  ReplayOutputs y;
+  const std::size_t n = t.size();
+  y.theta.reserve(n);
+  y.w_tip.reserve(n);
+  auto record = [&]() {
+    y.theta.push_back(plant.theta());
+    y.w_tip.push_back(plant.w_tip());
+    if (with_w3) y.w3_tip.push_back(plant.w3_tip());
+  };
+  record();
+  for (std::size_t k = 1; k < n; ++k) {
+    plant.advance(t[k] - plant.time());  // tout = t_k exactly (Sterbenz), as in the run
+    record();
+    u.tau = tau[k];
+    u.F_b = F_b[k];
+    plant.set_inputs(u);
+  }
+  return y;
+}
+
+FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const IdentifyConfig& id = cfg.identify;
+  const std::vector<std::string> names = parse_parameter_list(id.fit, "identify.fit");
+  const std::size_t P = names.size();
+  const std::size_t n = data.t.size();
+  if (n < 2) throw std::invalid_argument(data.path + ": at least 2 data rows are needed");
+  if (id.use_w3 && data.w3_tip.size() != n) throw std::invalid_argument(data.path + ": identify.use_w3 needs the w3_tip column");
+
+  // channels, normalised by the RMS of the measured signal (row 0 is the initial state)
+  std::vector<Channel> channels = {{"theta", rms(data.theta, 1)}, {"w_tip", rms(data.w_tip, 1)}};
+  if (id.use_w3) channels.push_back({"w3_tip", rms(data.w3_tip, 1)});
+  for (const Channel& c : channels)
+    if (!(c.scale > 0))
+      throw std::invalid_argument(data.path + ": column " + c.name + " is zero in every row (no excitation?): cannot fit to it");
+  const std::size_t m = channels.size() * (n - 1);
+  if (m <= P) throw std::invalid_argument(data.path + ": too few samples for " + std::to_string(P) + " parameters");
+
+  Parameters start = cfg.plant;
+  std::vector<double> p0(P), x(P, kOffset);
+  FitResult res;
+  for (std::size_t i = 0; i < P; ++i) {
+    p0[i] = plant_parameter(start, names[i]);
+    if (!(p0[i] > 0)) throw std::invalid_argument("plant." + names[i] + ": the start value must be > 0");
+    const auto& b = bounds_of(id.bounds, names[i]);
+    if (!b.empty() && (p0[i] < b[0] || p0[i] > b[1]))
+      throw std::invalid_argument("plant." + names[i] + " = " + g(p0[i], 17) + " (the start value) is outside identify.bounds." +
+                                  names[i] + " [" + g(b[0], 17) + ", " + g(b[1], 17) + "]");
+  }
+
+  std::atomic<long> sims{0};
+  ceres::NumericDiffOptions nd;
+  nd.relative_step_size = id.diff_step / kOffset;  // absolute step ~ diff_step in x = ln p
+  // the Ceres problem on the first `rows` samples (the functor is owned by the problem)
+  struct Stage {
+    std::unique_ptr<ceres::Problem> problem;
+    ReplayCost* functor = nullptr;
+  };
+  auto make_stage = [&](std::size_t rows) {
+    Stage st;
+    st.functor = new ReplayCost(cfg, head(data, rows), names, p0, channels, &sims);
+    auto* cost = new ceres::DynamicNumericDiffCostFunction<ReplayCost, ceres::CENTRAL>(st.functor, ceres::TAKE_OWNERSHIP, nd);
+    cost->AddParameterBlock(static_cast<int>(P));
+    cost->SetNumResiduals(static_cast<int>(st.functor->num_residuals()));
+    ceres::LossFunction* loss = nullptr;
+    if (id.loss == "huber") loss = new ceres::HuberLoss(id.loss_scale);
+    else if (id.loss == "cauchy") loss = new ceres::CauchyLoss(id.loss_scale);
+    else if (id.loss != "none") throw std::invalid_argument("identify.loss must be 'none', 'huber' or 'cauchy'");
+    st.problem = std::make_unique<ceres::Problem>();
+    st.problem->AddResidualBlock(cost, loss, x.data());
+    for (std::size_t i = 0; i < P; ++i) {
+      const auto& b = bounds_of(id.bounds, names[i]);
+      if (b.empty()) continue;
+      st.problem->SetParameterLowerBound(x.data(), static_cast<int>(i), kOffset + std::log(b[0] / p0[i]));
+      st.problem->SetParameterUpperBound(x.data(), static_cast<int>(i), kOffset + std::log(b[1] / p0[i]));
+    }
+    return st;
+  };
+
+  // initial residuals on the whole record (plain, without the loss)
+  std::vector<double> r0(m);
+  {
+    const ReplayCost whole(cfg, data, names, p0, channels, &sims);
+    if (!whole.evaluate(x.data(), r0.data()))
+      throw std::runtime_error("identify: the simulation with the start parameters failed (check the config against " + data.path + ")");
+  }
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = id.max_iterations;
+  so.function_tolerance = id.function_tolerance;
+  so.parameter_tolerance = id.parameter_tolerance;
+  so.gradient_tolerance = id.gradient_tolerance;
+  so.initial_trust_region_radius = id.initial_trust_region;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+
+  Stage st = make_stage(n);
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, st.problem.get(), &summary);
+  res.iterations = static_cast<int>(summary.iterations.size()) - 1;  // iteration 0 is the start
+  if (!summary.IsSolutionUsable()) throw std::runtime_error("identify: Ceres failed: " + summary.message);
+  ceres::Problem& problem = *st.problem;
+  res.brief_report = summary.BriefReport();
+  res.full_report = summary.FullReport();
+  res.converged = summary.termination_type == ceres::CONVERGENCE;
+
+  // plain residuals and Jacobian (in x) at the estimate
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = false;
+  double c_final = 0;
+  std::vector<double> r;
+  ceres::CRSMatrix jcrs;
+  if (!problem.Evaluate(eo, &c_final, &r, nullptr, &jcrs))
+    throw std::runtime_error("identify: the simulation at the estimate failed");
+  const Eigen::MatrixXd J = dense(jcrs);
+
+  res.residuals = m;
+  res.rms_initial = rms(r0);
+  res.rms_final = rms(r);
+  double ss = 0;
+  for (double v : r) ss += v * v;
+  res.residual_variance = ss / static_cast<double>(m - P);
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    ChannelFit cf;
+    cf.name = channels[c].name;
+    cf.scale = channels[c].scale;
+    double s0 = 0, s1 = 0;
+    for (std::size_t i = 0; i < n - 1; ++i) {
+      s0 += r0[c * (n - 1) + i] * r0[c * (n - 1) + i];
+      s1 += r[c * (n - 1) + i] * r[c * (n - 1) + i];
+    }
+    cf.rms_initial = cf.scale * std::sqrt(s0 / static_cast<double>(n - 1));
+    cf.rms_final = cf.scale * std::sqrt(s1 / static_cast<double>(n - 1));
+    res.channels.push_back(cf);
+  }
+
+  // identifiability: rank of J (SVD), sensitivities, and the scaled covariance
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  res.condition = sv(0) > 0 ? sv(sv.size() - 1) / sv(0) : 0.0;
+  std::vector<bool> in_null(P, false);
+  for (Eigen::Index k = 0; k < sv.size(); ++k)
+    if (!(sv(k) > kRankThreshold * sv(0)))
+      for (std::size_t i = 0; i < P; ++i)
+        if (std::abs(svd.matrixV()(static_cast<Eigen::Index>(i), k)) > kNullVectorWeight) in_null[i] = true;
+
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;  // null_space_rank 0: Compute fails if J'J is rank-deficient
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {{x.data(), x.data()}};
+  Eigen::MatrixXd Cx = Eigen::MatrixXd::Constant(P, P, std::numeric_limits<double>::quiet_NaN());
+  res.covariance_ok = covariance.Compute(blocks, &problem);
+  if (res.covariance_ok) {
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(P, P);
+    covariance.GetCovarianceBlock(x.data(), x.data(), c.data());
+    Cx = c * res.residual_variance;
+  }
+
+  res.fitted = cfg.plant;
+  for (std::size_t i = 0; i < P; ++i) {
+    ParameterEstimate e;
+    e.name = names[i];
+    e.initial = p0[i];
+    e.value = p0[i] * std::exp(x[i] - kOffset);
+    plant_parameter(res.fitted, names[i]) = e.value;
+    const auto& b = bounds_of(id.bounds, names[i]);
+    if (!b.empty()) {
+      e.lower = b[0];
+      e.upper = b[1];
+    }
+    e.relative_std = std::sqrt(Cx(i, i));
+    e.std_dev = e.value * e.relative_std;
+    e.sensitivity = J.col(static_cast<Eigen::Index>(i)).norm() / std::sqrt(static_cast<double>(m));
+    std::string why;
+    if (!res.covariance_ok) why = "covariance rank-deficient (ceres::Covariance failed)";
+    if (in_null[i]) why += std::string(why.empty() ? "" : "; ") + "in the null space of the Jacobian (condition " + g(res.condition, 3) + ")";
+    if (e.sensitivity < id.min_sensitivity)
+      why += std::string(why.empty() ? "" : "; ") + "sensitivity " + g(e.sensitivity, 3) + " < identify.min_sensitivity " +
+             g(id.min_sensitivity, 3) + " (the outputs hardly depend on it)";
+    if (res.covariance_ok && e.relative_std > id.max_relative_std)
+      why += std::string(why.empty() ? "" : "; ") + "relative std " + g(e.relative_std, 3) + " > identify.max_relative_std " +
+             g(id.max_relative_std, 3);
+    e.identifiable = why.empty();
+    e.note = why;
+    if (!e.identifiable) res.all_identifiable = false;
+    res.parameters.push_back(e);
+  }
+  res.simulations = sims.load();
+  res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
+
+std::string format_fit_report(const FitResult& r) {
+  std::ostringstream o;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-18s %15s %15s %12s %9s %11s %5s\n", "parameter", "initial", "estimate", "std dev",
+                "rel std", "sensitivity", "flag");
+  o << line;
+  for (const auto& e : r.parameters) {
+    std::snprintf(line, sizeof line, "%-18s %15.9g %15.9g %12.4g %9.3g %11.3g %5d\n", ("plant." + e.name).c_str(), e.initial,
+                  e.value, e.std_dev, e.relative_std, e.sensitivity, e.identifiable ? 0 : 1);
+    o << line;
+  }
+  o << "flag 1 = not identifiable from this data (see the warnings)\n";
+  o << "residual RMS (normalised): initial " << g(r.rms_initial) << ", final " << g(r.rms_final) << " (m = " << r.residuals
+    << " residuals, s^2 = " << g(r.residual_variance) << ")\n";
+  for (const auto& c : r.channels)
+    o << "  " << c.name << ": RMS of model - data: initial " << g(c.rms_initial) << ", final " << g(c.rms_final)
+      << " (scale = RMS of the data " << g(c.scale) << ")\n";
+  o << "Jacobian condition (sigma_min / sigma_max, in ln p): " << g(r.condition, 3) << "\n";
+  o << "iterations: " << r.iterations << ", simulations: " << r.simulations << ", converged: " << (r.converged ? "yes" : "no")
+    << ", wall time: " << g(r.wall_seconds, 3) << " s\n";
+  for (const auto& e : r.parameters)
+    if (!e.identifiable) o << "WARNING: plant." << e.name << " is not identifiable from this data: " << e.note << "\n";
+  return o.str();
+}
+
+std::string fitted_config_yaml(const SimulationConfig& cfg, const FitResult& r, const std::string& data_path) {
+  SimulationConfig out = cfg;
+  out.plant = r.fitted;
+  std::ostringstream o;
+  o << "# flexarm-sim identify: plant parameters fitted to " << data_path << "\n";
+  o << "# residual RMS (normalised): initial " << g(r.rms_initial) << ", final " << g(r.rms_final) << "; iterations "
+    << r.iterations << (r.converged ? " (converged)" : " (NOT converged)") << "\n";
+  for (const auto& e : r.parameters)
+    o << "#   plant." << e.name << " = " << g(e.value, 17) << " +- " << g(e.std_dev, 4) << " (start " << g(e.initial, 17) << ")"
+      << (e.identifiable ? "" : "  NOT IDENTIFIABLE: " + e.note) << "\n";
+  o << dump_config(out);
+  return o.str();
+}
+
+}  // namespace flexarm
