@@ -263,3 +263,66 @@ TEST(CliCsvWriter, DestructorWithoutCommitRemovesTheTemporaryFile) {
   EXPECT_THROW(flexarm::CsvWriter((dir / "no" / "c.csv").string(), {"x"}), std::runtime_error);
   fs::remove_all(dir);
 }
+
+// ---- flexarm-sim identify ----------------------------------------------------------------
+#ifdef FLEXARM_SIM_PATH
+namespace {
+const char* kIdentifyExperiment =
+    "plant: {gravity: 0}\n"
+    "discretization: {method: chebyshev, nodes: 6}\n"
+    "integrator: {rtol: 1.0e-9, atol: 1.0e-10}\n"
+    "sampling: {period: 2.0e-3}\n"
+    "simulation: {t_end: 0.1}\n"
+    "controller: {type: none}\n"
+    "observer: {type: none}\n"
+    "inputs:\n"
+    "  type: multisine\n"
+    "  multisine: {amplitude_tau: 1.0, amplitude_F_b: 0.5, f_min: 2, f_max: 30, count: 6, seed: 3}\n";
+}  // namespace
+
+TEST_F(Cli, IdentifyFitsARecordedRunAndWritesTheFittedConfig) {
+  write_file(dir_ / "exp.yaml", kIdentifyExperiment);
+  ASSERT_EQ(sim("run exp.yaml -o run.csv").code, 0);
+  const Result r = sim("identify exp.yaml --data run.csv --fit EI --set plant.EI=4400 -o fitted.yaml");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("Ceres Solver Report"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("plant.EI"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("residual RMS"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "fitted.yaml.tmp"));
+  const std::string yaml = read_file(dir_ / "fitted.yaml");
+  const std::regex ei("\n  EI: ([0-9.e+-]+)\n");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(yaml, m, ei)) << yaml;
+  EXPECT_NEAR(std::stod(m[1]) / 4500.0, 1.0, 1e-6) << yaml;
+  // the fitted file is a valid config: run it
+  EXPECT_EQ(sim("run fitted.yaml -o again.csv").code, 0);
+}
+
+TEST_F(Cli, IdentifyDataErrorsExitWithCode2NameTheLineAndWriteNothing) {
+  write_file(dir_ / "exp.yaml", kIdentifyExperiment);
+  struct Case {
+    const char* csv;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"t,theta,tau,F_b\n0,0,0,0\n0.002,0,1,0\n", "run.csv:1: missing column(s): w_tip"},
+      {"t,theta,w_tip,tau,F_b\n0,0,0,0,0\n0.002,0,0,1,0\n0.001,0,0,1,0\n", "run.csv:4: column t: time must be strictly increasing"},
+      {"t,theta,w_tip,tau,F_b\n0,0,0,0,0\n0.002,0,0,1,zero\n", "run.csv:3: column F_b: not a finite number: 'zero'"},
+  };
+  for (const Case& c : cases) {
+    write_file(dir_ / "run.csv", c.csv);
+    const Result r = sim("identify exp.yaml --data run.csv -o fitted.yaml");
+    EXPECT_EQ(r.code, 2) << c.csv << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "fitted.yaml"));
+    EXPECT_FALSE(fs::exists(dir_ / "fitted.yaml.tmp"));
+  }
+  // a bad --fit name is a configuration error as well
+  write_file(dir_ / "run.csv", "t,theta,w_tip,tau,F_b\n0,0,0,0,0\n0.002,0,0,1,0\n");
+  const Result r = sim("identify exp.yaml --data run.csv --fit EI,mass -o fitted.yaml");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("identify.fit"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "fitted.yaml"));
+  EXPECT_EQ(sim("identify exp.yaml -o fitted.yaml").code, 1);  // --data missing
+}
+#endif

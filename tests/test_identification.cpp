@@ -1,0 +1,452 @@
+// Parameter identification (flexarm_identify): replay, noise-free and noisy fits, the
+// identifiability report, the run-data reader; excitation signals (inputs.type chirp |
+// multisine) against independent truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "test_support.hpp"
+#include "flexarm/control/excitation.hpp"
+#include "flexarm/identify/identification.hpp"
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/io/input_table.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+
+namespace fs = std::filesystem;
+using namespace flexarm;
+using flexarm::test_support::make_temp_dir;
+using flexarm::test_support::write_file;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A short identification experiment: 0.2 s, N = 6, T = 2 ms, multisine on both inputs
+// (independent phases), no gravity. One simulation takes ~0.1 s.
+const char* kExperiment =
+    "plant: {gravity: 0}\n"
+    "discretization: {method: chebyshev, nodes: 6}\n"
+    "integrator: {rtol: 1.0e-9, atol: 1.0e-10}\n"
+    "sampling: {period: 2.0e-3}\n"
+    "simulation: {t_end: 0.2}\n"
+    "controller: {type: none}\n"
+    "observer: {type: none}\n"
+    "inputs:\n"
+    "  type: multisine\n"
+    "  multisine: {amplitude_tau: 1.0, amplitude_F_b: 0.5, f_min: 2, f_max: 30, count: 6, seed: 3}\n";
+
+SimulationConfig experiment(const std::vector<std::string>& overrides = {}) {
+  return load_config_string(kExperiment, overrides, "experiment");
+}
+
+/// Simulates the experiment with `flexarm-sim run`'s loop and returns the recorded run.
+RunData record(const SimulationConfig& cfg) {
+  RunData d;
+  d.path = "<simulated>";
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& s, const Plant&) {
+                    d.t.push_back(s.t);
+                    d.tau.push_back(s.tau);
+                    d.F_b.push_back(s.F_b);
+                    d.theta.push_back(s.theta);
+                    d.w_tip.push_back(s.w_tip);
+                    d.w3_tip.push_back(s.w3_tip);
+                  }));
+  return d;
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / v.size());
+}
+
+/// adds sigma = level * RMS(channel) Gaussian noise (own Box-Muller: same numbers everywhere);
+/// a one-element vector {1} gets sigma = level
+void add_noise(std::vector<double>& v, double level, std::mt19937_64& gen) {
+  const double sigma = level * rms(v);
+  if (v.size() == 1) {
+    auto u = [&gen]() { return (static_cast<double>(gen() >> 11) + 0.5) * 0x1.0p-53; };
+    const double a = u(), b = u();
+    v[0] += sigma * std::sqrt(-2.0 * std::log(a)) * std::cos(2 * kPi * b);
+    return;
+  }
+  auto u = [&gen]() { return (static_cast<double>(gen() >> 11) + 0.5) * 0x1.0p-53; };
+  for (std::size_t i = 1; i < v.size(); ++i) {  // row 0 is the known initial state
+    const double a = u(), b = u();
+    v[i] += sigma * std::sqrt(-2.0 * std::log(a)) * std::cos(2 * kPi * b);
+  }
+}
+
+const ParameterEstimate& estimate(const FitResult& r, const std::string& name) {
+  for (const auto& e : r.parameters)
+    if (e.name == name) return e;
+  throw std::runtime_error("no estimate for " + name);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Replay
+
+TEST(IdentifyReplay, ReproducesTheRecordedRunExactly) {
+  // the replay (zero-order hold per CSV row) is the loop of `flexarm-sim run` with
+  // controller.type none: at the true parameters it gives the recorded outputs bit for bit
+  const SimulationConfig cfg = experiment();
+  const RunData d = record(cfg);
+  ASSERT_EQ(d.t.size(), 101u);
+  const ReplayOutputs y = replay_inputs(cfg, d.t, d.tau, d.F_b, true);
+  ASSERT_EQ(y.theta.size(), d.t.size());
+  for (std::size_t i = 0; i < d.t.size(); ++i) {
+    ASSERT_EQ(y.theta[i], d.theta[i]) << i;
+    ASSERT_EQ(y.w_tip[i], d.w_tip[i]) << i;
+    ASSERT_EQ(y.w3_tip[i], d.w3_tip[i]) << i;
+  }
+  // and it is not trivially so: another EI gives other outputs
+  SimulationConfig other = cfg;
+  other.plant.EI *= 1.01;
+  const ReplayOutputs z = replay_inputs(other, d.t, d.tau, d.F_b, false);
+  EXPECT_GT(std::abs(z.w_tip[80] - d.w_tip[80]), 1e-3 * rms(d.w_tip));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Fits
+
+TEST(Identify, NoiseFreeDataRecoversTheParametersFrom30PercentOff) {
+  const SimulationConfig truth = experiment();
+  const RunData d = record(truth);
+  SimulationConfig start = truth;
+  start.plant.EI *= 1.3;
+  start.plant.rho_A *= 1.3;
+  start.plant.tip_mass *= 1.3;
+  start.plant.hub_inertia *= 1.3;
+  start.identify.function_tolerance = 1e-14;
+  start.identify.parameter_tolerance = 1e-12;
+  start.identify.gradient_tolerance = 1e-16;
+  const FitResult r = fit_parameters(start, d);
+  ASSERT_EQ(r.parameters.size(), 4u);
+  for (const auto& e : r.parameters) {
+    const double t = plant_parameter(const_cast<Parameters&>(truth.plant), e.name);
+    EXPECT_NEAR(e.value / t - 1.0, 0.0, 1e-6) << e.name << " = " << e.value << " (truth " << t << ")";
+    EXPECT_TRUE(e.identifiable) << e.name << ": " << e.note;
+    EXPECT_NEAR(e.initial / t, 1.3, 1e-12);
+  }
+  EXPECT_TRUE(r.all_identifiable);
+  EXPECT_TRUE(r.covariance_ok);
+  EXPECT_LT(r.rms_final, 1e-6 * r.rms_initial);
+  EXPECT_EQ(r.fitted.EI, estimate(r, "EI").value);
+  EXPECT_EQ(r.fitted.length, truth.plant.length);  // not fitted: unchanged
+}
+
+TEST(Identify, OnePercentNoiseEstimatesWithinThreeSigmaAndTwoPercent) {
+  const SimulationConfig truth = experiment();
+  RunData d = record(truth);
+  std::mt19937_64 gen(20261212);
+  add_noise(d.theta, 0.01, gen);
+  add_noise(d.w_tip, 0.01, gen);
+  SimulationConfig start = truth;
+  start.plant.EI *= 1.3;
+  start.plant.rho_A *= 1.3;
+  start.plant.tip_mass *= 1.3;
+  start.plant.hub_inertia *= 1.3;
+  const FitResult r = fit_parameters(start, d);
+  // residual variance: the residuals are normalised by the channel RMS, the noise is 1 % of it
+  EXPECT_NEAR(std::sqrt(r.residual_variance), 0.01, 0.002);
+  for (const auto& e : r.parameters) {
+    const double t = plant_parameter(const_cast<Parameters&>(truth.plant), e.name);
+    EXPECT_GT(e.std_dev, 0) << e.name;
+    EXPECT_LT(std::abs(e.value - t), 3 * e.std_dev) << e.name << " = " << e.value << " +- " << e.std_dev << " (truth " << t << ")";
+    EXPECT_LT(std::abs(e.value / t - 1), 0.02) << e.name << " = " << e.value << " (truth " << t << ")";
+    EXPECT_TRUE(e.identifiable) << e.name << ": " << e.note;
+  }
+}
+
+TEST(Identify, HubInertiaOfAnEffectivelyLockedHubIsReportedNotIdentifiable) {
+  // I_h = 1000 kg m^2: the hub barely turns (theta ~ 1e-5 rad, below the 1e-3 rad encoder
+  // noise), the beam responds to F_b as if clamped; I_h cannot be told from the data, EI can
+  const SimulationConfig truth = experiment({"plant.hub_inertia=1000"});
+  RunData d = record(truth);
+  EXPECT_LT(rms(d.theta), 1e-4);
+  std::mt19937_64 gen(7);
+  for (std::size_t i = 1; i < d.theta.size(); ++i) {  // absolute encoder noise, sigma = 1e-3 rad
+    std::vector<double> one = {1.0};
+    add_noise(one, 1e-3, gen);
+    d.theta[i] += one[0] - 1.0;
+  }
+  add_noise(d.w_tip, 0.01, gen);
+  SimulationConfig start = truth;
+  start.identify.fit = "EI,hub_inertia";
+  start.plant.hub_inertia = 1500;  // EI starts at the truth: the output error is far from convex in EI
+  start.identify.bounds.hub_inertia = {100, 1e4};
+  start.identify.max_iterations = 5;
+  const FitResult r = fit_parameters(start, d);
+  EXPECT_FALSE(r.all_identifiable);
+  EXPECT_FALSE(estimate(r, "hub_inertia").identifiable);
+  EXPECT_FALSE(estimate(r, "hub_inertia").note.empty());
+  EXPECT_TRUE(estimate(r, "EI").identifiable) << estimate(r, "EI").note;
+  EXPECT_NEAR(estimate(r, "EI").value / truth.plant.EI, 1.0, 0.02);
+  const std::string report = format_fit_report(r);
+  EXPECT_NE(report.find("WARNING: plant.hub_inertia is not identifiable"), std::string::npos) << report;
+  EXPECT_EQ(report.find("WARNING: plant.EI"), std::string::npos) << report;
+  const std::string yaml = fitted_config_yaml(start, r, "run.csv");
+  EXPECT_NE(yaml.find("plant.hub_inertia = "), std::string::npos);
+  EXPECT_NE(yaml.find("NOT IDENTIFIABLE"), std::string::npos);
+}
+
+TEST(Identify, BoundsAreRespectedAndAStartOutsideThemIsAnError) {
+  const SimulationConfig truth = experiment();
+  const RunData d = record(truth);
+  SimulationConfig start = truth;
+  start.identify.fit = "EI";
+  start.plant.EI = 4400;
+  start.identify.bounds.EI = {3000, 4450};  // the truth 4500 is outside: the estimate ends on the bound
+  start.identify.max_iterations = 10;
+  const FitResult r = fit_parameters(start, d);
+  EXPECT_NEAR(estimate(r, "EI").value, 4450, 1e-9 * 4450);
+  start.plant.EI = 5000;
+  EXPECT_THROW(fit_parameters(start, d), std::invalid_argument);
+}
+
+TEST(Identify, FittedConfigReadsBackWithTheEstimates) {
+  SimulationConfig cfg = experiment();
+  FitResult r;
+  r.fitted = cfg.plant;
+  r.fitted.EI = 4321.125;
+  r.fitted.tip_mass = 1.0 / 3.0;
+  ParameterEstimate e;
+  e.name = "EI";
+  e.value = 4321.125;
+  r.parameters.push_back(e);
+  const SimulationConfig back = load_config_string(fitted_config_yaml(cfg, r, "run.csv"));
+  EXPECT_EQ(back.plant.EI, 4321.125);
+  EXPECT_EQ(back.plant.tip_mass, 1.0 / 3.0);
+  EXPECT_EQ(back.inputs.type, "multisine");
+  EXPECT_EQ(back.discretization.nodes, 6);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Run-data reader
+
+class IdentifyData : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = make_temp_dir("iddata"); }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string file(const std::string& text) {
+    const fs::path p = dir_ / "run.csv";
+    write_file(p, text);
+    return p.string();
+  }
+  fs::path dir_;
+};
+
+TEST_F(IdentifyData, ReadsTheColumnsByName) {
+  const std::string p = file("t,theta,theta_d,w_tip,tau,F_b,w3_tip,w_tip_hat\n0,0,0,0,1,2,0,nan\n0.1,0.5,1,0.01,3,4,0.2,nan\n");
+  const RunData d = read_run_data(p, true);
+  EXPECT_EQ(d.t, (std::vector<double>{0, 0.1}));
+  EXPECT_EQ(d.theta, (std::vector<double>{0, 0.5}));
+  EXPECT_EQ(d.w_tip, (std::vector<double>{0, 0.01}));
+  EXPECT_EQ(d.tau, (std::vector<double>{1, 3}));
+  EXPECT_EQ(d.F_b, (std::vector<double>{2, 4}));
+  EXPECT_EQ(d.w3_tip, (std::vector<double>{0, 0.2}));
+  EXPECT_TRUE(read_run_data(p, false).w3_tip.empty());
+}
+
+TEST_F(IdentifyData, MissingColumnNamesFileLineAndColumn) {
+  const std::string p = file("t,theta,tau,F_b\n0,0,0,0\n0.1,0,0,0\n");
+  try {
+    read_run_data(p, false);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(e.file(), p);
+    EXPECT_EQ(e.line(), 1);
+    EXPECT_EQ(e.column(), "w_tip");
+    EXPECT_NE(m.find(p + ":1:"), std::string::npos) << m;
+    EXPECT_NE(m.find("missing column(s): w_tip"), std::string::npos) << m;
+  }
+  // w3_tip only when asked for
+  const std::string q = file("t,theta,w_tip,tau,F_b\n0,0,0,0,0\n0.1,0,0,0,0\n");
+  EXPECT_NO_THROW(read_run_data(q, false));
+  try {
+    read_run_data(q, true);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.column(), "w3_tip");
+  }
+}
+
+TEST_F(IdentifyData, NonMonotonicTimeNamesTheLine) {
+  const std::string p = file("t,theta,w_tip,tau,F_b\n0,0,0,0,0\n0.1,0,0,0,0\n\n0.1,0,0,0,0\n");
+  try {
+    read_run_data(p, false);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(e.line(), 5) << m;  // the blank line 4 counts
+    EXPECT_EQ(e.column(), "t");
+    EXPECT_NE(m.find(p + ":5: column t: time must be strictly increasing"), std::string::npos) << m;
+  }
+}
+
+TEST_F(IdentifyData, NonNumericCellNamesLineAndColumn) {
+  const std::string p = file("t,theta,w_tip,tau,F_b\n0,0,0,0,0\n0.1,0,abc,0,0\n");
+  try {
+    read_run_data(p, false);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(e.column(), "w_tip");
+    EXPECT_NE(m.find(p + ":3: column w_tip: not a finite number: 'abc'"), std::string::npos) << m;
+  }
+  // a non-finite value in a used column as well; a NaN in an unused one is fine
+  EXPECT_THROW(read_run_data(file("t,theta,w_tip,tau,F_b\n0,0,0,0,0\n0.1,nan,0,0,0\n"), false), DataError);
+  EXPECT_NO_THROW(read_run_data(file("t,theta,w_tip,tau,F_b,u_ob\n0,0,0,0,0,nan\n0.1,0,0,0,0,nan\n"), false));
+  // the input table shares the reader
+  EXPECT_THROW(InputTable::read(file("t,tau,F_b\n0,1,x\n")), DataError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Excitation
+
+TEST(Excitation, ChirpValuesAtHandComputedPhases) {
+  // f0 = 0, f1 = 4 Hz over 1 s: phi(t) = 2 pi * 2 t^2
+  ChirpConfig c;
+  c.amplitude_tau = 3.0;
+  c.amplitude_F_b = -0.5;
+  c.f0 = 0.0;
+  c.f1 = 4.0;
+  c.duration = 1.0;
+  const Excitation e = Excitation::chirp(c, 0.25, 0.125);
+  double tau = 0, F = 0;
+  e.at(0.0, tau, F);
+  EXPECT_DOUBLE_EQ(tau, 0.25);
+  EXPECT_DOUBLE_EQ(F, 0.125);
+  e.at(std::sqrt(1.0 / 8.0), tau, F);  // phi = pi / 2
+  EXPECT_NEAR(tau, 0.25 + 3.0, 1e-12);
+  EXPECT_NEAR(F, 0.125 - 0.5, 1e-12);
+  e.at(0.25, tau, F);  // phi = pi / 4
+  EXPECT_NEAR(tau, 0.25 + 3.0 * std::sqrt(0.5), 1e-12);
+  e.at(0.5, tau, F);  // phi = pi
+  EXPECT_NEAR(tau, 0.25, 1e-12);
+  e.at(1.5, tau, F);  // after the sweep: the offsets only
+  EXPECT_EQ(tau, 0.25);
+  EXPECT_EQ(F, 0.125);
+  EXPECT_DOUBLE_EQ(e.instantaneous_frequency(0.5), 2.0);
+  EXPECT_EQ(e.max_frequency(), 4.0);
+}
+
+TEST(Excitation, ChirpZeroCrossingsFollowTheLinearSweep) {
+  // frequency measured from the zero crossings of the sampled signal (independent of the
+  // formula): between crossings k and k+1 half a period passes
+  ChirpConfig c;
+  c.f0 = 5.0;
+  c.f1 = 45.0;
+  c.duration = 2.0;
+  const Excitation e = Excitation::chirp(c);
+  const double dt = 1e-6;
+  std::vector<double> crossings;
+  double prev = 0, F = 0;
+  e.at(dt, prev, F);
+  for (double t = 2 * dt; t < c.duration; t += dt) {
+    double v = 0;
+    e.at(t, v, F);
+    if ((prev < 0) != (v < 0)) crossings.push_back(t - dt * v / (v - prev));
+    prev = v;
+  }
+  ASSERT_EQ(crossings.size(), 99u);  // 50 cycles: 100 half periods, the start t = 0 not counted
+  for (std::size_t k = 10; k + 1 < crossings.size(); k += 10) {
+    const double tm = 0.5 * (crossings[k] + crossings[k + 1]);
+    const double f = 0.5 / (crossings[k + 1] - crossings[k]);
+    EXPECT_NEAR(f, 5.0 + 40.0 * tm / 2.0, 1e-3 * f) << "t = " << tm;
+  }
+}
+
+TEST(Excitation, MultisineSpectrumHasTheChosenLines) {
+  MultisineConfig c;
+  c.amplitude_tau = 0.7;
+  c.amplitude_F_b = 0.2;
+  c.frequencies = {2.0, 5.0, 11.0};
+  c.seed = 42;
+  const Excitation e = Excitation::multisine(c, 0.1, -0.3);
+  // one second at 1 kHz: every line falls on a DFT bin
+  const int N = 1000;
+  std::vector<double> tau(N), F(N);
+  for (int i = 0; i < N; ++i) e.at(i * 1e-3, tau[i], F[i]);
+  auto dft = [&](const std::vector<double>& x, int k) {
+    std::complex<double> s = 0;
+    for (int i = 0; i < N; ++i) s += x[i] * std::polar(1.0, -2 * kPi * k * i / N);
+    return s / double(N);
+  };
+  EXPECT_NEAR(dft(tau, 0).real(), 0.1, 1e-12);
+  EXPECT_NEAR(dft(F, 0).real(), -0.3, 1e-12);
+  for (int k = 1; k < 60; ++k) {
+    const bool line = k == 2 || k == 5 || k == 11;
+    EXPECT_NEAR(2 * std::abs(dft(tau, k)), line ? 0.7 : 0.0, 1e-9) << "bin " << k;
+    EXPECT_NEAR(2 * std::abs(dft(F, k)), line ? 0.2 : 0.0, 1e-9) << "bin " << k;
+  }
+  // phases: sin(w t + phi) has DFT phase phi - pi/2
+  for (std::size_t j = 0; j < 3; ++j) {
+    const int k = static_cast<int>(c.frequencies[j]);
+    EXPECT_NEAR(std::remainder(std::arg(dft(tau, k)) - (e.phases_tau()[j] - kPi / 2), 2 * kPi), 0.0, 1e-9);
+  }
+  // same seed, same phases; tau and F_b phases differ
+  const Excitation again = Excitation::multisine(c);
+  EXPECT_EQ(again.phases_tau(), e.phases_tau());
+  EXPECT_NE(e.phases_tau(), e.phases_F_b());
+}
+
+TEST(Excitation, MultisineFrequencyGridFromMinMaxCount) {
+  MultisineConfig c;
+  c.f_min = 2;
+  c.f_max = 20;
+  c.count = 4;
+  EXPECT_EQ(multisine_frequencies(c), (std::vector<double>{2, 8, 14, 20}));
+  c.count = 1;
+  EXPECT_EQ(multisine_frequencies(c), (std::vector<double>{2}));
+  c.frequencies = {3, 7};
+  EXPECT_EQ(multisine_frequencies(c), (std::vector<double>{3, 7}));
+  c.frequencies = {3, -1};
+  EXPECT_THROW(Excitation::multisine(c), std::invalid_argument);
+}
+
+TEST(Excitation, ClosedLoopHoldsTheSignalSampledAtEachPeriod) {
+  SimulationConfig cfg = experiment({"inputs.type=chirp", "inputs.chirp.f0=1", "inputs.chirp.f1=40",
+                                     "inputs.chirp.duration=0.2", "inputs.chirp.amplitude_F_b=0.3", "inputs.tau=0.05"});
+  const Excitation e = Excitation::chirp(cfg.inputs.chirp, 0.05, 0.0);
+  const RunData d = record(cfg);
+  for (std::size_t i = 0; i < d.t.size(); ++i) {
+    double tau = 0, F = 0;
+    e.at(d.t[i], tau, F);
+    ASSERT_EQ(d.tau[i], tau) << d.t[i];
+    ASSERT_EQ(d.F_b[i], F) << d.t[i];
+  }
+  EXPECT_EQ(d.tau.back(), 0.05);  // after the sweep
+}
+
+TEST(Excitation, ConfigErrorsNameTheKey) {
+  auto key_of = [](const std::vector<std::string>& ov) {
+    try {
+      experiment(ov);
+    } catch (const ConfigError& e) {
+      return e.key();
+    }
+    return std::string("<no error>");
+  };
+  EXPECT_EQ(key_of({"inputs.type=sweep"}), "inputs.type");
+  EXPECT_EQ(key_of({"inputs.type=chirp", "inputs.chirp.f1=300"}), "inputs.chirp.f1");  // Nyquist 250 Hz
+  EXPECT_EQ(key_of({"inputs.multisine.f_max=251"}), "inputs.multisine.f_max");
+  EXPECT_EQ(key_of({"inputs.multisine.frequencies=[1, 0]"}), "inputs.multisine.frequencies");
+  EXPECT_EQ(key_of({"inputs.type=file"}), "inputs.type");  // no inputs.file
+  EXPECT_EQ(key_of({"identify.fit=EI,EJ"}), "identify.fit");
+  EXPECT_EQ(key_of({"identify.bounds.EI=[2, 1]"}), "identify.bounds.EI");
+  EXPECT_EQ(key_of({"identify.loss=l1"}), "identify.loss");
+  EXPECT_EQ(key_of({"identify.bounds.EI=[1, 2]"}), "<no error>");
+  // the old keys keep working: type auto with a constant
+  const SimulationConfig c = load_config_string("controller: {type: none}\ninputs: {tau: 2}\n");
+  EXPECT_EQ(c.inputs.type, "auto");
+}
