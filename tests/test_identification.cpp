@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <complex>
+#include <iostream>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -154,6 +155,7 @@ TEST(Identify, OnePercentNoiseEstimatesWithinThreeSigmaAndTwoPercent) {
   start.plant.tip_mass *= 1.3;
   start.plant.hub_inertia *= 1.3;
   const FitResult r = fit_parameters(start, d);
+  std::cout << format_fit_report(r);  // the measured numbers, for the log
   // residual variance: the residuals are normalised by the channel RMS, the noise is 1 % of it
   EXPECT_NEAR(std::sqrt(r.residual_variance), 0.01, 0.002);
   for (const auto& e : r.parameters) {
@@ -184,6 +186,7 @@ TEST(Identify, HubInertiaOfAnEffectivelyLockedHubIsReportedNotIdentifiable) {
   start.identify.bounds.hub_inertia = {100, 1e4};
   start.identify.max_iterations = 5;
   const FitResult r = fit_parameters(start, d);
+  std::cout << format_fit_report(r);
   EXPECT_FALSE(r.all_identifiable);
   EXPECT_FALSE(estimate(r, "hub_inertia").identifiable);
   EXPECT_FALSE(estimate(r, "hub_inertia").note.empty());
