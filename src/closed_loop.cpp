@@ -3,9 +3,11 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "flexarm/beam/shapes.hpp"
+#include "flexarm/control/excitation.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/observer/modal_observer.hpp"
@@ -32,6 +34,16 @@ Reference make_reference(const ReferenceConfig& r) {
 }
 
 namespace {
+std::optional<Excitation> make_loop_excitation(const InputsConfig& in, bool has_controller) {
+  const std::string& ty = in.type;
+  if (ty != "auto" && ty != "constant" && ty != "file" && ty != "chirp" && ty != "multisine")
+    throw std::invalid_argument("inputs.type must be 'auto', 'constant', 'file', 'chirp' or 'multisine' (got '" + ty + "')");
+  if (has_controller) return std::nullopt;
+  if (ty == "chirp") return Excitation::chirp(in.chirp, in.tau, in.F_b);
+  if (ty == "multisine") return Excitation::multisine(in.multisine, in.tau, in.F_b);
+  return std::nullopt;
+}
+
 SampleRecord record(const Plant& p, const Reference& ref) {
   SampleRecord s;
   const ArmInputs<double> u = p.current_inputs();
@@ -125,6 +137,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   PdsController sampled;
   InputTable table;
   if (cfg.controller == "none" && !cfg.inputs.file.empty()) table = InputTable::read(cfg.inputs.file);
+  const std::optional<Excitation> excitation = make_loop_excitation(cfg.inputs, cfg.controller != "none");  // inputs.type chirp | multisine
   if (use_pds && cfg.pds.continuous) {
     cont = std::make_unique<ContinuousPds>(cfg.pds, ref, plant);
     plant.set_feedback(cont.get());
@@ -237,7 +250,9 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
       cmd_tau = c.tau;
       cmd_F = c.F_b;
     } else if (!use_pds) {
-      if (!table.empty()) {
+      if (excitation) {
+        excitation->at(t, cmd_tau, cmd_F);
+      } else if (!table.empty()) {
         table.at(t, cmd_tau, cmd_F);
       } else {
         cmd_tau = cfg.inputs.tau;

@@ -7,6 +7,8 @@
 #include <vector>
 #include "flexarm/control/mpoc.hpp"
 #include "flexarm/model/parameters.hpp"
+#include "flexarm/control/excitation.hpp"
+#include "flexarm/loop/identify_config.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
 #include "flexarm/sensors/sensor_model.hpp"
@@ -39,6 +41,9 @@ struct InputsConfig {
   double tau = 0.0;   ///< inputs.tau [N m] (controller.type none)
   double F_b = 0.0;   ///< inputs.F_b [N]
   std::string file;   ///< inputs.file: CSV table t,tau,F_b (linear interpolation; held after the last row)
+  std::string type = "auto";  ///< inputs.type: auto (file if inputs.file is set, else constant) | constant | file | chirp | multisine
+  ChirpConfig chirp;          ///< inputs.chirp.* (type chirp; offset by tau, F_b)
+  MultisineConfig multisine;  ///< inputs.multisine.* (type multisine; offset by tau, F_b)
 };
 
 struct DisturbanceConfig {
@@ -111,6 +116,7 @@ struct SimulationConfig {
   MetricsSettings metrics;
   InputsConfig inputs;
   DisturbanceConfig disturbance;
+  IdentifyConfig identify;         ///< identify.*: flexarm-sim identify (docs/identification.md)
 };
 
 }  // namespace flexarm
