@@ -282,8 +282,8 @@ def table(title, items, res, label_hdr="setting"):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("level", choices=["quick", "full"])
-    ap.add_argument("--phases", default="ref,ref_zeta,screen,finer,extra,long",
-                    help="comma list, run in this order: ref, ref_zeta, screen (= screen_none,screen_pde), finer, extra, long")
+    ap.add_argument("--phases", default="ref,ref_zeta,screen,finer,extra,extra_pde,long",
+                    help="comma list, run in this order: ref, ref_zeta, screen (= screen_none,screen_pde), finer, extra, extra_pde, long")
     ap.add_argument("--sim", default="/tmp/study/flexarm-sim")
     ap.add_argument("--workdir", default="/tmp/study/runs")
     ap.add_argument("--jobs", type=int, default=1)
@@ -336,13 +336,18 @@ def main():
                   make_params(T=T, observer=o, z1=z1, z2=z2, reg=reg)) for T, o, reg, z1, z2 in EXTRA]
         return [("3. regularisation / separate layers, sampled, 1 s, [0.5, 1]", items)]
 
+    def ph_extra_pde():
+        items = [("T=%s pde %s z1=%g z2=%g" % (fmt_T(T), reg, z1, z2),
+                  make_params(T=T, observer="pde", z1=z1, z2=z2, reg=reg)) for T, reg, z1, z2 in EXTRA_PDE]
+        return [("3b. tanh with the PDE observer, sampled, 1 s, [0.5, 1]", items)]
+
     def ph_long():
         items = [(lab, make_params(T=T, observer=o, z1=z1, z2=z2, reg=reg, t_end=5.0))
                  for lab, T, o, z1, z2, reg in LONG]
         return [("4. 5-s runs, sampled, metrics on [3, 5]", items)]
 
     funcs = {"ref": ph_ref, "ref_zeta": ph_ref_zeta, "screen_none": lambda: ph_screen("none"), "screen_pde": lambda: ph_screen("pde"),
-             "finer": ph_finer, "extra": ph_extra, "long": ph_long}
+             "finer": ph_finer, "extra": ph_extra, "extra_pde": ph_extra_pde, "long": ph_long}
     tables = []
     for ph in phases:
         for name in (("screen_none", "screen_pde") if ph == "screen" else (ph,)):
@@ -375,7 +380,7 @@ def main():
 # the PDE-observer loop is unbounded already at 1e-5 and 5e-6); 1e-4 and 1e-3 kept as spot checks
 SCREEN_SKIP = {"pde": (3e-5, 3e-4)}
 FINER = [(5e-6, "pde", 0.05), (5e-6, "none", 0.05), (2e-5, "none", 0.05),
-         (5e-6, "none", 0.5), (5e-6, "none", 2.0), (2.5e-6, "none", 0.05)]
+         (5e-6, "none", 0.5), (5e-6, "none", 2.0), (2.5e-6, "none", 0.05), (2.5e-6, "pde", 0.05)]
 EXTRA = ([(1e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 0.5), (0.5, 0.05), (0.05, 2.0), (2.0, 0.05))]
          + [(1e-5, "none", "tanh", z, z) for z in (0.05, 0.5)]
          + [(3e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 2.0), (2.0, 0.05))]
@@ -384,6 +389,8 @@ EXTRA = ([(1e-5, "none", "saturation", z1, z2) for z1, z2 in ((0.05, 0.5), (0.5,
 # every sampled PDE-observer setting diverged within 0.2 s in the 1-s runs, so the 5-s runs use
 # exact-state feedback (observer none) at the bounded periods 
 # (a 5-s run at T = 2.5e-6 was started and stopped: ~13 s wall per 0.1 s simulated on the shared machine)
+# tanh was the best layer with exact state at T = 1e-5, so it was also tried with the PDE observer
+EXTRA_PDE = [(1e-5, "tanh", 0.05, 0.05), (5e-6, "tanh", 0.05, 0.05)]
 LONG = [("T=5e-06 none zeta1=zeta2=0.05", 5e-6, "none", 0.05, 0.05, "saturation"),
         ("T=1e-05 none zeta1=zeta2=0.05", 1e-5, "none", 0.05, 0.05, "saturation")]
 
