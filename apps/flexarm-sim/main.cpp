@@ -68,6 +68,10 @@ std::string fmt(const char* f, double v) {
 
 int cmd_run(const RunOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
+  if (cfg.controller == "mpoc" && cfg.loop_mode == "sampled" && cfg.sampling_period > 5e-6)
+    std::cerr << "flexarm-sim: warning: MPOC sampled with T = " << fmt("%g", cfg.sampling_period)
+              << " s; with the light hub the sampled law diverges for T above a few microseconds "
+                 "(docs/mpoc-sampling.md); loop.mode: continuous runs the law in continuous time\n";
   // open the outputs before the (possibly long) run, so that a bad path fails at once
   flexarm::CsvWriter out(o.output, kSampleHeader);
   std::unique_ptr<flexarm::CsvWriter> profile, summary;
