@@ -181,6 +181,9 @@ if(FLEXARM_BUILD_TESTS)
     target_link_libraries(flexarm_realtime_tests PRIVATE flexarm GTest::gtest_main)
     target_include_directories(flexarm_realtime_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     target_compile_options(flexarm_realtime_tests PRIVATE ${FLEXARM_WARNINGS})
+    # Eigen's malloc guard, in this executable only; eigen_guard.hpp keeps it on under NDEBUG.
+    target_compile_definitions(flexarm_realtime_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+    target_compile_options(flexarm_realtime_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime/eigen_guard.hpp)
     gtest_discover_tests(flexarm_realtime_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS unit)
   endif()
 

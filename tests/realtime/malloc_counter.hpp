@@ -1,7 +1,8 @@
 #pragma once
-// Counting of every heap allocation of this executable (malloc level: Eigen's storage and
-// operator new both end there). Implemented in malloc_counter.cpp by interposing glibc's
-// malloc family; elsewhere FLEXARM_MALLOC_COUNTING is 0 and tests skip.
+// Counting of every heap allocation and deallocation of this executable (malloc level: Eigen's
+// storage and operator new both end there; free; and the replaced global operator new/delete,
+// counted separately). Implemented in malloc_counter.cpp by interposing glibc's malloc family;
+// elsewhere FLEXARM_MALLOC_COUNTING is 0 and tests skip.
 #include <atomic>
 #include <cmath>
 
@@ -16,16 +17,28 @@
 
 namespace flexarm_test {
 extern std::atomic<bool> g_malloc_armed;
-extern std::atomic<long> g_mallocs;
+extern std::atomic<long> g_mallocs;   ///< malloc, calloc, realloc, memalign, aligned_alloc, posix_memalign
+extern std::atomic<long> g_frees;     ///< free of a non-null pointer
+extern std::atomic<long> g_news;      ///< replaced global operator new (all forms)
+extern std::atomic<long> g_deletes;   ///< replaced global operator delete of a non-null pointer
 
-/// Counts the allocations made while it is alive.
+/// Counts the allocations (and deallocations) made while it is alive.
 struct MallocArmed {
   MallocArmed() {
     g_mallocs = 0;
+    g_frees = 0;
+    g_news = 0;
+    g_deletes = 0;
     g_malloc_armed = true;
   }
   ~MallocArmed() { g_malloc_armed = false; }
+  /// malloc-level allocations (operator new ends here too)
   long count() const { return g_mallocs.load(); }
+  long frees() const { return g_frees.load(); }
+  long news() const { return g_news.load(); }
+  long deletes() const { return g_deletes.load(); }
+  /// every heap event: allocations, deallocations, operator new and delete
+  long total() const { return count() + frees() + news() + deletes(); }
 };
 
 /// Allocations made by an observer over 1000 steps with a moving measurement plus one rejected
@@ -50,6 +63,6 @@ long observer_step_mallocs(Obs& obs, const Op& op, bool count_reset) {
   (void)obs.step(m, 2.0, -1.0);  // the rejection path too
   (void)obs.w_hat();
   (void)obs.w_tip_hat();
-  return a.count();
+  return a.total();  // allocations, frees, operator new and delete
 }
 }  // namespace flexarm_test

@@ -35,6 +35,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
@@ -54,6 +55,13 @@ struct SensorSettings {
   double gauge_spacing = 0.05;     ///< sensors.gauge_spacing: strain-gauge spacing dl [m], in (0, l)
   double difference_spacing = 0.05;///< sensors.difference_spacing: backward-difference spacing d [m], in (0, l/3)
 };
+
+/// A column vector of doubles with unit inner stride whose data() can be viewed as a VectorXd.
+template <typename V>
+struct is_contiguous_vector
+    : std::integral_constant<bool, std::is_same<typename V::Scalar, double>::value && V::ColsAtCompileTime == 1 &&
+                                       (int(Eigen::internal::traits<V>::Flags) & Eigen::DirectAccessBit) != 0 &&
+                                       int(V::InnerStrideAtCompileTime) == 1> {};
 
 class SensorModel {
  public:
@@ -179,6 +187,17 @@ class SensorModel {
       m.w3_tip *= factor();
     }
     return m;
+  }
+
+  /// The same for contiguous vectors of any size type (VectorXd, Matrix<double, N, 1>, segments,
+  /// Plant::w()): viewed in place (Eigen::Map), so the call itself is noexcept and cannot
+  /// allocate, and the result is bit-identical to the Eigen::Ref overload above. Other
+  /// expressions take the Ref overload (which may evaluate them into a temporary).
+  template <typename V1, typename V2,
+            typename = std::enable_if_t<is_contiguous_vector<V1>::value && is_contiguous_vector<V2>::value>>
+  Measurement measure(double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v) noexcept {
+    return measure(theta, theta_d, Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(w.derived().data(), w.size())),
+                   Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(v.derived().data(), v.size())));
   }
 
   /// Convenience: measure the plant's current state. Throws std::invalid_argument if the
