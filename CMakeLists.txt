@@ -86,15 +86,24 @@ elseif(FLEXARM_BUILD_APPS)
   message(STATUS "flexarm: no apps/flexarm-sim/*.cpp yet, skipping the flexarm-sim target")
 endif()
 
+# Fixed-rate loop demo: build/flexarm-rt (docs/embedding.md)
+if(FLEXARM_BUILD_APPS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/flexarm-rt/main.cpp AND TARGET CLI11::CLI11)
+  find_package(Threads REQUIRED)
+  add_executable(flexarm-rt ${CMAKE_CURRENT_SOURCE_DIR}/apps/flexarm-rt/main.cpp)
+  target_link_libraries(flexarm-rt PRIVATE flexarm CLI11::CLI11 Threads::Threads)
+  target_compile_options(flexarm-rt PRIVATE ${FLEXARM_WARNINGS})
+  set_target_properties(flexarm-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()
+
 # ---------------------------------------------------------------------------------------------
 # Benchmarks
 # ---------------------------------------------------------------------------------------------
-# Observer step latency (bench/observer/): a separate program.
-file(GLOB FLEXARM_OBS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/observer/*.cpp)
-if(FLEXARM_OBS_BENCH_SOURCES)
-  add_executable(flexarm-bench-observer ${FLEXARM_OBS_BENCH_SOURCES})
-  target_link_libraries(flexarm-bench-observer PRIVATE flexarm)
-  target_compile_options(flexarm-bench-observer PRIVATE ${FLEXARM_WARNINGS})
+# Real-time path (bench/rt/, Google Benchmark): build/flexarm-bench (docs/performance.md)
+if(FLEXARM_BUILD_BENCH AND TARGET benchmark::benchmark AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/rt/flexarm_bench.cpp)
+  add_executable(flexarm-bench ${CMAKE_CURRENT_SOURCE_DIR}/bench/rt/flexarm_bench.cpp)
+  target_link_libraries(flexarm-bench PRIVATE flexarm benchmark::benchmark)
+  target_compile_options(flexarm-bench PRIVATE ${FLEXARM_WARNINGS})
+  set_target_properties(flexarm-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
 
 file(GLOB FLEXARM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
@@ -197,4 +206,19 @@ if(FLEXARM_BUILD_TESTS)
       -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_install.cmake)
   set_tests_properties(install_and_consume PROPERTIES LABELS unit TIMEOUT 120)
+
+  # Smoke runs of the demo and the benchmark: sanity only (finite statistics, sample counts),
+  # no timing thresholds (shared machine).
+  if(TARGET flexarm-rt)
+    add_test(NAME flexarm_rt_smoke
+      COMMAND ${CMAKE_COMMAND} -DFLEXARM_RT=$<TARGET_FILE:flexarm-rt>
+        -DFLEXARM_WORK_DIR=${CMAKE_BINARY_DIR}/flexarm_rt_smoke
+        -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_rt_demo.cmake)
+    set_tests_properties(flexarm_rt_smoke PROPERTIES LABELS unit TIMEOUT 60)
+  endif()
+  if(TARGET flexarm-bench)
+    add_test(NAME flexarm_bench_smoke
+      COMMAND flexarm-bench --benchmark_min_time=0.001 "--benchmark_filter=^BM_(LoopStep|ObserverStep_FD|ControllerStep_Fixed)/(8|20)$")
+    set_tests_properties(flexarm_bench_smoke PROPERTIES LABELS unit TIMEOUT 20)
+  endif()
 endif()

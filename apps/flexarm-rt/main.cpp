@@ -1,0 +1,346 @@
+// flexarm-rt: fixed-rate loop demo (docs/embedding.md, "The flexarm-rt demo").
+//
+//   flexarm-rt [--rate HZ] [--duration S] [--csv FILE] [--config FILE.yaml] [--set key=value]...
+//              [--priority P] [--no-rt]
+//
+// One periodic thread wakes on an absolute CLOCK_MONOTONIC schedule (clock_nanosleep with
+// TIMER_ABSTIME) every 1/rate seconds and runs, in this order:
+//   1. the real-time path (RealTimePath: sensor processing, MPOC step -> command, observer
+//      step), timed: "step latency" = wake-up to the end of the observer step, "command
+//      latency" = wake-up to the command being available;
+//   2. the simulated plant, advanced by one period in lock-step with the command (SUNDIALS IDA:
+//      not real-time code; timed separately and not part of the step latency).
+// Statistics (min, median, p99, p99.9, max, mean; microseconds) of the period jitter (actual
+// period between consecutive wake-ups minus the nominal one), the wake-up latency (wake-up time
+// minus the scheduled time), the step latency, the command latency and the plant's advance are
+// printed and, with --csv, written atomically (FILE.tmp, then rename). A period whose plant
+// advance ends after the next deadline is an overrun: the schedule then skips to the next
+// period boundary still ahead (counted as skipped periods) instead of firing back-to-back.
+//
+// The thread asks for SCHED_FIFO (--priority, default 80) and the process for
+// mlockall(MCL_CURRENT | MCL_FUTURE); either may be refused (no CAP_SYS_NICE / CAP_IPC_LOCK, or
+// RLIMIT_RTPRIO = 0, or a container): a note says so and the demo runs under the default policy.
+//
+// Exit codes: 0 success, 1 command line error, 2 configuration error, 3 run-time error.
+#include <CLI/CLI.hpp>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "flexarm/beam/shapes.hpp"
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/continuous_mpoc.hpp"
+#include "flexarm/loop/realtime_path.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
+#include "flexarm/plant/plant.hpp"
+
+using namespace flexarm;
+
+namespace {
+
+constexpr int kExitUsage = 1;
+constexpr int kExitConfig = 2;
+constexpr int kExitRuntime = 3;
+
+/// The demo's default scenario (replaced by --config, refined by --set): the paper's arm with
+/// the PDE observer and the sampled MPOC law at the demo's rate. The sampled law needs a heavier
+/// hub than Table 3's 0.01 kg m^2 at T = 1 ms (docs/mpoc.md: the light hub needs T ~ 10 us), and
+/// the run starts on the reference with an exact initial estimate, so that the plant
+/// integration (not real-time code) stays cheap enough to run in lock-step.
+const char* const kDemoYaml = R"(
+plant: {hub_inertia: 1.0}
+discretization: {method: chebyshev, nodes: 20}
+initial: {theta: 0.62, theta_d: 0.0, w_tip_hat: 0.0}
+observer: {type: pde}
+reference: {type: cosine, amplitude: 0.62, omega: 2.827433388230814}
+loop: {mode: sampled}
+controller: {type: mpoc}
+)";
+
+struct Stats {
+  std::string name;
+  long count = 0;
+  double min = NAN, median = NAN, p99 = NAN, p999 = NAN, max = NAN, mean = NAN;
+};
+
+Stats stats(const std::string& name, std::vector<double> x) {
+  Stats s;
+  s.name = name;
+  s.count = static_cast<long>(x.size());
+  if (x.empty()) return s;
+  std::sort(x.begin(), x.end());
+  // nearest-rank quantile: the smallest value with at least q of the samples at or below it
+  auto q = [&](double p) {
+    const auto r = static_cast<std::size_t>(std::ceil(p * static_cast<double>(x.size())));
+    return x[std::min(x.size() - 1, r == 0 ? 0 : r - 1)];
+  };
+  s.min = x.front();
+  s.median = q(0.5);
+  s.p99 = q(0.99);
+  s.p999 = q(0.999);
+  s.max = x.back();
+  double sum = 0;
+  for (double v : x) sum += v;
+  s.mean = sum / static_cast<double>(x.size());
+  return s;
+}
+
+double ns_between(const timespec& a, const timespec& b) {  // b - a
+  return 1e9 * static_cast<double>(b.tv_sec - a.tv_sec) + static_cast<double>(b.tv_nsec - a.tv_nsec);
+}
+void add_ns(timespec& t, long ns) {
+  t.tv_nsec += ns;
+  while (t.tv_nsec >= 1000000000L) {
+    t.tv_nsec -= 1000000000L;
+    ++t.tv_sec;
+  }
+}
+bool before(const timespec& a, const timespec& b) {
+  return a.tv_sec < b.tv_sec || (a.tv_sec == b.tv_sec && a.tv_nsec < b.tv_nsec);
+}
+
+struct Options {
+  double rate = 1000, duration = 2;
+  std::string csv, config;
+  std::vector<std::string> overrides;
+  int priority = 80;
+  bool no_rt = false;
+};
+
+struct LoopResult {
+  std::vector<double> period_jitter, wake_latency, step_latency, command_latency, plant_advance;  // us
+  long periods = 0, overruns = 0, skipped = 0, faults = 0, observer_rejects = 0;
+  double max_tracking_error = 0, max_abs_tau = 0, max_abs_F = 0;
+  bool commands_finite = true;
+  std::string sched_note, error;
+};
+
+struct LoopArgs {
+  const SimulationConfig* cfg;
+  const Options* opt;
+  LoopResult* out;
+};
+
+template <int N>
+void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
+  const Model model(cfg.plant);
+  const Model nominal(nominal_parameters(cfg));
+  const SpatialOperator<double> op_dyn = make_operator(cfg);
+  typename RealTimePath<N>::Op op;
+  if constexpr (N == Eigen::Dynamic) op = op_dyn;
+  else op = ChebyshevOperator<double, N>(cfg.plant.length);
+  const Reference ref = make_reference(cfg.reference);
+  const double T = cfg.sampling_period;
+  ObserverSettings os = cfg.observer.settings;
+  os.thdd_from_model = cfg.observer.joint_acceleration == "model";
+  os.paper_injection = cfg.observer.injection == "paper";
+  RealTimePath<N> path(nominal, op);
+  path.configure(os, mpoc_settings(cfg), cfg.sensors, T);
+  path.reset(tip_load_shape(op, cfg.w_tip_hat0), tip_load_shape(op, 0.0));
+  Plant plant(model, op_dyn, cfg.integrator);
+  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
+  const ActuatorPath act{cfg.actuators.tau_max, cfg.actuators.F_max, cfg.disturbance.input_ratio, cfg.disturbance.tau,
+                         cfg.disturbance.F_b};
+  ArmInputs<double> u;
+  u.d1 = cfg.disturbance.d1;
+  u.d2 = cfg.disturbance.d2;
+
+  const long n = std::max(1L, std::lround(opt.duration / T));
+  const long period_ns = std::lround(T * 1e9);
+  for (auto* v : {&r.period_jitter, &r.wake_latency, &r.step_latency, &r.command_latency, &r.plant_advance})
+    v->reserve(static_cast<std::size_t>(n));
+  timespec next{}, prev_wake{}, wake{}, t_cmd{}, t_rt{}, t_plant{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  add_ns(next, 2 * period_ns);  // start two periods ahead
+  for (long k = 0; k < n; ++k) {
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+    clock_gettime(CLOCK_MONOTONIC, &wake);
+    // --- deadline-critical part: measurement -> command -> (actuate) -> observer ---
+    const double t = plant.time();
+    const ReferenceSample rs = ref.evaluate(t);
+    const Measurement m = path.measure(plant.theta(), plant.theta_d(), plant.w(), plant.w_t());
+    MpocOutput c = path.command(m, rs);
+    (void)act.apply(c.tau, c.F_b, u.tau, u.F_b);
+    clock_gettime(CLOCK_MONOTONIC, &t_cmd);
+    const ObserverStatus st = path.advance_observer(m, c);
+    clock_gettime(CLOCK_MONOTONIC, &t_rt);
+    // --- not real-time: the simulated arm, in lock-step ---
+    plant.set_inputs(u);
+    plant.advance(T);
+    clock_gettime(CLOCK_MONOTONIC, &t_plant);
+
+    r.wake_latency.push_back(1e-3 * ns_between(next, wake));
+    if (k > 0) r.period_jitter.push_back(1e-3 * (ns_between(prev_wake, wake) - static_cast<double>(period_ns)));
+    r.command_latency.push_back(1e-3 * ns_between(wake, t_cmd));
+    r.step_latency.push_back(1e-3 * ns_between(wake, t_rt));
+    r.plant_advance.push_back(1e-3 * ns_between(t_rt, t_plant));
+    prev_wake = wake;
+    ++r.periods;
+    if (c.fault != 0) ++r.faults;
+    if (st != ObserverStatus::Ok) ++r.observer_rejects;
+    if (!std::isfinite(c.tau) || !std::isfinite(c.F_b)) r.commands_finite = false;
+    r.max_abs_tau = std::max(r.max_abs_tau, std::abs(c.tau));
+    r.max_abs_F = std::max(r.max_abs_F, std::abs(c.F_b));
+    r.max_tracking_error = std::max(r.max_tracking_error, std::abs(plant.theta() - ref.evaluate(plant.time()).r));
+    add_ns(next, period_ns);
+    if (before(next, t_plant)) {  // overrun: skip to the next boundary still ahead
+      ++r.overruns;
+      while (before(next, t_plant)) {
+        add_ns(next, period_ns);
+        ++r.skipped;
+      }
+    }
+  }
+}
+
+void* loop_thread(void* p) {
+  auto* a = static_cast<LoopArgs*>(p);
+  try {
+    const auto& d = a->cfg->discretization;
+    if (d.method == "chebyshev" && d.nodes == 20)
+      run_loop<20>(*a->cfg, *a->opt, *a->out);  // the default size, compile-time
+    else
+      run_loop<Eigen::Dynamic>(*a->cfg, *a->opt, *a->out);
+  } catch (const std::exception& e) {
+    a->out->error = e.what();
+  }
+  return nullptr;
+}
+
+void print_stats(const Stats& s) {
+  std::printf("  %-22s %7ld %10.2f %10.2f %10.2f %10.2f %10.2f %10.2f\n", s.name.c_str(), s.count, s.min, s.median, s.p99,
+              s.p999, s.max, s.mean);
+}
+
+bool write_csv(const std::string& path, const std::vector<Stats>& rows, const LoopResult& r, const Options& o) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) return false;
+    f.precision(9);
+    f << "quantity,unit,count,min,median,p99,p999,max,mean\n";
+    for (const Stats& s : rows)
+      f << s.name << ",us," << s.count << ',' << s.min << ',' << s.median << ',' << s.p99 << ',' << s.p999 << ',' << s.max
+        << ',' << s.mean << '\n';
+    f << "# rate_hz=" << o.rate << " duration_s=" << o.duration << " periods=" << r.periods << " overruns=" << r.overruns
+      << " skipped=" << r.skipped << " faults=" << r.faults << " observer_rejects=" << r.observer_rejects << '\n';
+    if (!f.flush()) return false;
+  }
+  return std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  CLI::App app{"flexarm-rt: observer + MPOC controller in a fixed-rate thread, with the simulated arm in lock-step"};
+  app.add_option("--rate", opt.rate, "loop rate [Hz]")->check(CLI::Range(1.0, 100000.0))->capture_default_str();
+  app.add_option("--duration", opt.duration, "run time [s]")->check(CLI::Range(1e-3, 3600.0))->capture_default_str();
+  app.add_option("--csv", opt.csv, "write the statistics to this CSV file (atomically)");
+  app.add_option("--config", opt.config, "YAML configuration (docs/config.md); default: the demo scenario")->check(CLI::ExistingFile);
+  app.add_option("--set", opt.overrides, "override a configuration key: key=value (repeatable)");
+  app.add_option("--priority", opt.priority, "SCHED_FIFO priority of the loop thread")->check(CLI::Range(1, 99))->capture_default_str();
+  app.add_flag("--no-rt", opt.no_rt, "do not ask for SCHED_FIFO and mlockall");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitUsage;
+  }
+
+  SimulationConfig cfg;
+  try {
+    char period[64];
+    std::snprintf(period, sizeof period, "sampling.period=%.17g", 1.0 / opt.rate);
+    std::vector<std::string> ov = {period};
+    ov.insert(ov.end(), opt.overrides.begin(), opt.overrides.end());
+    cfg = opt.config.empty() ? load_config_string(kDemoYaml, ov, "flexarm-rt demo scenario") : load_config(opt.config, ov);
+    if (cfg.controller != "mpoc" || cfg.observer.type != "pde" || cfg.loop_mode != "sampled")
+      throw std::invalid_argument("flexarm-rt runs controller.type mpoc, observer.type pde, loop.mode sampled");
+    if (std::abs(cfg.sampling_period * opt.rate - 1.0) > 1e-6)
+      throw std::invalid_argument("sampling.period must be 1 / --rate");
+    cfg.sampling_period = 1.0 / opt.rate;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "flexarm-rt: configuration error: %s\n", e.what());
+    return kExitConfig;
+  }
+
+  // Real-time setup: lock memory, then a SCHED_FIFO thread. Both may be refused.
+  std::string mlock_note = "mlockall: not requested (--no-rt)";
+  if (!opt.no_rt) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
+      mlock_note = "mlockall(MCL_CURRENT | MCL_FUTURE): ok (pages locked)";
+    else
+      mlock_note = std::string("NOTE: mlockall(MCL_CURRENT | MCL_FUTURE) not permitted (") + std::strerror(errno) +
+                   "): page faults may add latency";
+  }
+  LoopResult res;
+  LoopArgs args{&cfg, &opt, &res};
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setstacksize(&attr, 8 << 20);
+  std::string sched_note = "scheduling: default policy (--no-rt)";
+  bool fifo = false;
+  if (!opt.no_rt) {
+    sched_param sp{};
+    sp.sched_priority = opt.priority;
+    pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
+    pthread_attr_setschedpolicy(&attr, SCHED_FIFO);
+    pthread_attr_setschedparam(&attr, &sp);
+    fifo = true;
+  }
+  pthread_t th;
+  int rc = pthread_create(&th, &attr, loop_thread, &args);
+  if (rc != 0 && fifo) {  // EPERM: no permission for SCHED_FIFO; run under the default policy
+    sched_note = std::string("NOTE: SCHED_FIFO priority ") + std::to_string(opt.priority) + " not permitted (" +
+                 std::strerror(rc) + "): running under SCHED_OTHER, expect larger jitter";
+    pthread_attr_setinheritsched(&attr, PTHREAD_INHERIT_SCHED);
+    fifo = false;
+    rc = pthread_create(&th, &attr, loop_thread, &args);
+  } else if (fifo) {
+    sched_note = "scheduling: SCHED_FIFO priority " + std::to_string(opt.priority);
+  }
+  pthread_attr_destroy(&attr);
+  if (rc != 0) {
+    std::fprintf(stderr, "flexarm-rt: cannot start the loop thread: %s\n", std::strerror(rc));
+    return kExitRuntime;
+  }
+  pthread_join(th, nullptr);
+  if (!res.error.empty()) {
+    std::fprintf(stderr, "flexarm-rt: run-time error after %ld periods: %s\n", res.periods, res.error.c_str());
+    return kExitRuntime;
+  }
+
+  const std::vector<Stats> rows = {stats("period_jitter", res.period_jitter), stats("wake_latency", res.wake_latency),
+                                   stats("step_latency", res.step_latency), stats("command_latency", res.command_latency),
+                                   stats("plant_advance", res.plant_advance)};
+  std::printf("flexarm-rt: %g Hz for %g s, %s %d nodes, N %s\n", opt.rate, opt.duration, cfg.discretization.method.c_str(),
+              cfg.discretization.nodes,
+              (cfg.discretization.method == "chebyshev" && cfg.discretization.nodes == 20) ? "fixed (20)" : "dynamic");
+  std::printf("  %s\n  %s\n", sched_note.c_str(), mlock_note.c_str());
+  std::printf("  step latency = sensor + MPOC + observer (wake-up to end of observer step); command latency = wake-up\n"
+              "  to command; plant_advance = simulated arm (IDA, not real-time), run after the real-time part\n");
+  std::printf("  %-22s %7s %10s %10s %10s %10s %10s %10s   [us]\n", "quantity", "count", "min", "median", "p99", "p99.9",
+              "max", "mean");
+  for (const Stats& s : rows) print_stats(s);
+  std::printf("  periods %ld, overruns %ld (skipped %ld periods), controller faults %ld, observer rejections %ld\n",
+              res.periods, res.overruns, res.skipped, res.faults, res.observer_rejects);
+  std::printf("  max |theta - theta_r| = %.3g rad, max |tau| = %.3g N m, max |F_b| = %.3g N, commands %s\n",
+              res.max_tracking_error, res.max_abs_tau, res.max_abs_F, res.commands_finite ? "finite" : "NOT FINITE");
+  if (!opt.csv.empty() && !write_csv(opt.csv, rows, res, opt)) {
+    std::fprintf(stderr, "flexarm-rt: cannot write %s\n", opt.csv.c_str());
+    return kExitRuntime;
+  }
+  return res.commands_finite ? 0 : kExitRuntime;
+}
