@@ -1,0 +1,179 @@
+// flexarm-bench: Google Benchmark timings of the real-time path (docs/performance.md).
+//
+//   BM_ObserverStep/N     PdeObserver::step (PD injection, model thdd, 1 substep, T = 1 ms)
+//   BM_ControllerStep/N   MpocController::step (adaptation off), on the observer's estimate
+//   BM_LoopStep/N         RealTimePath::step: sensor processing (noisy, strain-gauge w''') +
+//                         MPOC step + observer step, i.e. everything a control period runs
+//   ..._FD/N              the same with the finite-difference operator
+//   ..._Fixed/N           compile-time size (N = 20, the default, and 24)
+//   BM_PlantAdvance/N     the simulation plant (IDA, rtol 1e-8): Plant::advance(1 ms) under a
+//                         smooth open-loop torque; counter sim_s_per_wall_s = simulated seconds
+//                         per wall second (not real-time code: for sizing the flexarm-rt demo)
+//
+// Chebyshev N in {8, 16, 20, 24, 32, 48, 64} (dynamic size), FD N in {8, ..., 64}. The
+// measurements cycle through 1000 precomputed samples of a synthetic moving arm so that the
+// data are not constant; each benchmark reports the mean time per call (use
+// --benchmark_repetitions=K --benchmark_report_aggregates_only=true for medians).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "flexarm/beam/shapes.hpp"
+#include "flexarm/control/reference.hpp"
+#include "flexarm/loop/realtime_path.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
+#include "flexarm/operators/finite_difference_operator.hpp"
+#include "flexarm/plant/plant.hpp"
+
+using namespace flexarm;
+
+namespace {
+
+constexpr double kT = 1e-3;
+constexpr int kSamples = 1000;
+
+enum class Method { Chebyshev, FD };
+
+SpatialOperator<double> make_op(Method m, int n) {
+  if (m == Method::Chebyshev) return ChebyshevOperator<double>(1.0, n);
+  return FiniteDifferenceOperator<double>(1.0, n);
+}
+
+/// Synthetic arm states (hub on the paper's cosine, beam in the tip-load shape with an
+/// oscillating amplitude) and the references at the same instants.
+struct Samples {
+  std::vector<double> theta, theta_d;
+  std::vector<Eigen::VectorXd> w, v;
+  std::vector<ReferenceSample> ref;
+  explicit Samples(const SpatialOperator<double>& op) {
+    const Eigen::VectorXd shape = tip_load_shape(op, 1.0);
+    const Reference r = Reference::cosine(0.62, 0.9 * M_PI);
+    for (int k = 0; k < kSamples; ++k) {
+      const double t = k * kT;
+      theta.push_back(0.62 * std::cos(2.827 * t));
+      theta_d.push_back(-0.62 * 2.827 * std::sin(2.827 * t));
+      w.push_back(0.01 * std::sin(12.0 * t) * shape);
+      v.push_back(0.12 * std::cos(12.0 * t) * shape);
+      ref.push_back(r.evaluate(t));
+    }
+  }
+};
+
+SensorSettings bench_sensors() {
+  SensorSettings s;
+  s.type = "noisy";
+  s.w3 = "strain_gauge";
+  return s;
+}
+
+template <int N>
+struct Fixture {
+  Samples samples;
+  RealTimePath<N> path;
+  std::vector<Measurement> meas;
+  Fixture(const SpatialOperator<double, N>& op, const SpatialOperator<double>& op_dyn) : samples(op_dyn), path(Model{}, op) {
+    path.configure(ObserverSettings{}, MpocSettings{}, bench_sensors(), kT);
+    path.reset(tip_load_shape(op, 0.0), tip_load_shape(op, 0.0));
+    for (int k = 0; k < kSamples; ++k)
+      meas.push_back(path.measure(samples.theta[k], samples.theta_d[k], samples.w[k], samples.v[k]));
+    for (int k = 0; k < 2 * kSamples; ++k) step(k);  // warm-up
+  }
+  void step(int k) {
+    const int i = k % kSamples;
+    benchmark::DoNotOptimize(path.step(samples.theta[i], samples.theta_d[i], samples.w[i], samples.v[i], samples.ref[i]));
+  }
+};
+
+template <int N>
+void observer_bench(benchmark::State& st, Fixture<N>& f) {
+  int k = 0;
+  for (auto _ : st) {
+    const int i = k++ % kSamples;
+    benchmark::DoNotOptimize(f.path.observer().step(f.meas[i], 1.0, 0.5));
+  }
+}
+template <int N>
+void controller_bench(benchmark::State& st, Fixture<N>& f) {
+  int k = 0;
+  auto& obs = f.path.observer();
+  for (auto _ : st) {
+    const int i = k++ % kSamples;
+    benchmark::DoNotOptimize(
+        f.path.controller().step(f.meas[i], f.samples.ref[i], obs.w_hat(), obs.v_hat(), obs.injection(f.meas[i])));
+  }
+}
+template <int N>
+void loop_bench(benchmark::State& st, Fixture<N>& f) {
+  int k = 0;
+  for (auto _ : st) f.step(k++);
+}
+
+template <void (*Body)(benchmark::State&, Fixture<Eigen::Dynamic>&)>
+void dynamic_bench(benchmark::State& st, Method m) {
+  const int n = static_cast<int>(st.range(0));
+  const SpatialOperator<double> op = make_op(m, n);
+  Fixture<Eigen::Dynamic> f(op, op);
+  Body(st, f);
+  st.counters["N"] = n;
+}
+
+template <int N, void (*Body)(benchmark::State&, Fixture<N>&)>
+void fixed_bench(benchmark::State& st) {
+  const ChebyshevOperator<double, N> op(1.0);
+  Fixture<N> f(op, ChebyshevOperator<double>(1.0, N));
+  Body(st, f);
+  st.counters["N"] = N;
+}
+
+void BM_ObserverStep(benchmark::State& st) { dynamic_bench<observer_bench<Eigen::Dynamic>>(st, Method::Chebyshev); }
+void BM_ControllerStep(benchmark::State& st) { dynamic_bench<controller_bench<Eigen::Dynamic>>(st, Method::Chebyshev); }
+void BM_LoopStep(benchmark::State& st) { dynamic_bench<loop_bench<Eigen::Dynamic>>(st, Method::Chebyshev); }
+void BM_ObserverStep_FD(benchmark::State& st) { dynamic_bench<observer_bench<Eigen::Dynamic>>(st, Method::FD); }
+void BM_ControllerStep_FD(benchmark::State& st) { dynamic_bench<controller_bench<Eigen::Dynamic>>(st, Method::FD); }
+void BM_LoopStep_FD(benchmark::State& st) { dynamic_bench<loop_bench<Eigen::Dynamic>>(st, Method::FD); }
+
+void sizes(benchmark::internal::Benchmark* b) {
+  for (int n : {8, 16, 20, 24, 32, 48, 64}) b->Arg(n);
+}
+
+/// The plant alone: Plant::advance(1 ms) from rest at theta = 0 with gravity and
+/// tau = 0.5 sin(2 pi t). Counter: simulated seconds per wall second.
+void BM_PlantAdvance(benchmark::State& st, Method m) {
+  const int n = static_cast<int>(st.range(0));
+  const SpatialOperator<double> op = make_op(m, n);
+  Plant plant(Model{}, op);
+  plant.set_state(0.0, 0.0, 0.0);
+  ArmInputs<double> u;
+  long advances = 0;
+  for (auto _ : st) {
+    u.tau = 0.5 * std::sin(2 * M_PI * plant.time());
+    plant.set_inputs(u);
+    plant.advance(kT);
+    ++advances;
+  }
+  st.counters["sim_s_per_wall_s"] = benchmark::Counter(static_cast<double>(advances) * kT, benchmark::Counter::kIsRate);
+  st.counters["ida_steps_per_sim_s"] = plant.stats().steps / plant.time();
+  st.counters["N"] = n;
+}
+void BM_PlantAdvance_Chebyshev(benchmark::State& st) { BM_PlantAdvance(st, Method::Chebyshev); }
+void BM_PlantAdvance_FD(benchmark::State& st) { BM_PlantAdvance(st, Method::FD); }
+
+}  // namespace
+
+BENCHMARK(BM_ObserverStep)->Apply(sizes);
+BENCHMARK(BM_ControllerStep)->Apply(sizes);
+BENCHMARK(BM_LoopStep)->Apply(sizes);
+BENCHMARK(BM_ObserverStep_FD)->Apply(sizes);
+BENCHMARK(BM_ControllerStep_FD)->Apply(sizes);
+BENCHMARK(BM_LoopStep_FD)->Apply(sizes);
+BENCHMARK(fixed_bench<20, observer_bench<20>>)->Name("BM_ObserverStep_Fixed/20");
+BENCHMARK(fixed_bench<20, controller_bench<20>>)->Name("BM_ControllerStep_Fixed/20");
+BENCHMARK(fixed_bench<20, loop_bench<20>>)->Name("BM_LoopStep_Fixed/20");
+BENCHMARK(fixed_bench<24, observer_bench<24>>)->Name("BM_ObserverStep_Fixed/24");
+BENCHMARK(fixed_bench<24, controller_bench<24>>)->Name("BM_ControllerStep_Fixed/24");
+BENCHMARK(fixed_bench<24, loop_bench<24>>)->Name("BM_LoopStep_Fixed/24");
+BENCHMARK(BM_PlantAdvance_Chebyshev)->Name("BM_PlantAdvance")->Arg(8)->Arg(20)->Arg(32)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlantAdvance_FD)->Name("BM_PlantAdvance_FD")->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
