@@ -4,6 +4,7 @@
 # min <= median <= p99 <= p99.9 <= max.
 #
 #   cmake -DFLEXARM_RT=path/to/flexarm-rt -DFLEXARM_WORK_DIR=dir -P cmake/test_rt_demo.cmake
+cmake_policy(SET CMP0057 NEW)  # if(IN_LIST) in script mode
 foreach(var FLEXARM_RT FLEXARM_WORK_DIR)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "test_rt_demo.cmake: -D${var}=... is required")
