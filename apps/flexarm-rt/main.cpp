@@ -311,6 +311,13 @@ int main(int argc, char** argv) {
   } else if (fifo) {
     sched_note = "scheduling: SCHED_FIFO priority " + std::to_string(opt.priority);
   }
+  if (rc != 0 && !opt.no_rt && mlock_note.rfind("mlockall(", 0) == 0) {
+    // e.g. EAGAIN: the locked 8 MiB stack exceeds RLIMIT_MEMLOCK; unlock and try once more
+    munlockall();
+    mlock_note = std::string("NOTE: memory unlocked again: the loop thread could not start with locked memory (") +
+                 std::strerror(rc) + ")";
+    rc = pthread_create(&th, &attr, loop_thread, &args);
+  }
   pthread_attr_destroy(&attr);
   if (rc != 0) {
     std::fprintf(stderr, "flexarm-rt: cannot start the loop thread: %s\n", std::strerror(rc));
