@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
   LoopArgs args{&cfg, &opt, &res};
   pthread_attr_t attr;
   pthread_attr_init(&attr);
-  pthread_attr_setstacksize(&attr, 8 << 20);
+  pthread_attr_setstacksize(&attr, 1 << 20);  // the loop's objects need ~100 kB
   std::string sched_note = "scheduling: default policy (--no-rt)";
   bool fifo = false;
   if (!opt.no_rt) {
@@ -301,23 +301,25 @@ int main(int argc, char** argv) {
     fifo = true;
   }
   pthread_t th;
+  const bool locked = mlock_note.rfind("mlockall(", 0) == 0;
+  auto unlock_if_eagain = [&](int e) {
+    if (e != EAGAIN || !locked) return false;  // the locked stack exceeds RLIMIT_MEMLOCK
+    munlockall();
+    mlock_note = std::string("NOTE: memory unlocked again: the loop thread could not start with locked memory (") +
+                 std::strerror(e) + "): page faults may add latency";
+    return true;
+  };
   int rc = pthread_create(&th, &attr, loop_thread, &args);
-  if (rc != 0 && fifo) {  // EPERM: no permission for SCHED_FIFO; run under the default policy
+  if (unlock_if_eagain(rc)) rc = pthread_create(&th, &attr, loop_thread, &args);
+  if (rc == EPERM && fifo) {  // no permission for SCHED_FIFO: run under the default policy
     sched_note = std::string("NOTE: SCHED_FIFO priority ") + std::to_string(opt.priority) + " not permitted (" +
                  std::strerror(rc) + "): running under SCHED_OTHER, expect larger jitter";
     pthread_attr_setinheritsched(&attr, PTHREAD_INHERIT_SCHED);
     fifo = false;
     rc = pthread_create(&th, &attr, loop_thread, &args);
-  } else if (fifo) {
-    sched_note = "scheduling: SCHED_FIFO priority " + std::to_string(opt.priority);
+    if (unlock_if_eagain(rc)) rc = pthread_create(&th, &attr, loop_thread, &args);
   }
-  if (rc != 0 && !opt.no_rt && mlock_note.rfind("mlockall(", 0) == 0) {
-    // e.g. EAGAIN: the locked 8 MiB stack exceeds RLIMIT_MEMLOCK; unlock and try once more
-    munlockall();
-    mlock_note = std::string("NOTE: memory unlocked again: the loop thread could not start with locked memory (") +
-                 std::strerror(rc) + ")";
-    rc = pthread_create(&th, &attr, loop_thread, &args);
-  }
+  if (rc == 0 && fifo) sched_note = "scheduling: SCHED_FIFO priority " + std::to_string(opt.priority);
   pthread_attr_destroy(&attr);
   if (rc != 0) {
     std::fprintf(stderr, "flexarm-rt: cannot start the loop thread: %s\n", std::strerror(rc));
