@@ -7,14 +7,17 @@
 //   ..._FD/N              the same with the finite-difference operator
 //   ..._Fixed/N           compile-time size (N = 20, the default, and 24)
 //   BM_PlantAdvance/N     the simulation plant (IDA, rtol 1e-8): Plant::advance(1 ms) under a
-//                         smooth open-loop torque; counter sim_s_per_wall_s = simulated seconds
-//                         per wall second (not real-time code: for sizing the flexarm-rt demo)
+//                         smooth open-loop torque; counters sim_s_per_wall_s = simulated seconds
+//                         per wall second, sim_s_per_cpu_s per CPU second of the thread (not
+//                         real-time code: for sizing the flexarm-rt demo)
 //
 // Chebyshev N in {8, 16, 20, 24, 32, 48, 64} (dynamic size), FD N in {8, ..., 64}. The
 // measurements cycle through 1000 precomputed samples of a synthetic moving arm so that the
 // data are not constant; each benchmark reports the mean time per call (use
 // --benchmark_repetitions=K --benchmark_report_aggregates_only=true for medians).
 #include <benchmark/benchmark.h>
+
+#include <time.h>
 
 #include <cmath>
 #include <vector>
@@ -146,13 +149,19 @@ void BM_PlantAdvance(benchmark::State& st, Method m) {
   plant.set_state(0.0, 0.0, 0.0);
   ArmInputs<double> u;
   long advances = 0;
+  timespec c0{}, c1{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
   for (auto _ : st) {
     u.tau = 0.5 * std::sin(2 * M_PI * plant.time());
     plant.set_inputs(u);
     plant.advance(kT);
     ++advances;
   }
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+  const double cpu_s = static_cast<double>(c1.tv_sec - c0.tv_sec) + 1e-9 * static_cast<double>(c1.tv_nsec - c0.tv_nsec);
+  // registered with UseRealTime(): kIsRate divides by the wall time of the timed loop
   st.counters["sim_s_per_wall_s"] = benchmark::Counter(static_cast<double>(advances) * kT, benchmark::Counter::kIsRate);
+  st.counters["sim_s_per_cpu_s"] = cpu_s > 0 ? static_cast<double>(advances) * kT / cpu_s : 0.0;
   st.counters["ida_steps_per_sim_s"] = plant.stats().steps / plant.time();
   st.counters["N"] = n;
 }
@@ -173,7 +182,7 @@ BENCHMARK(fixed_bench<20, loop_bench<20>>)->Name("BM_LoopStep_Fixed/20");
 BENCHMARK(fixed_bench<24, observer_bench<24>>)->Name("BM_ObserverStep_Fixed/24");
 BENCHMARK(fixed_bench<24, controller_bench<24>>)->Name("BM_ControllerStep_Fixed/24");
 BENCHMARK(fixed_bench<24, loop_bench<24>>)->Name("BM_LoopStep_Fixed/24");
-BENCHMARK(BM_PlantAdvance_Chebyshev)->Name("BM_PlantAdvance")->Arg(8)->Arg(20)->Arg(32)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PlantAdvance_FD)->Name("BM_PlantAdvance_FD")->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlantAdvance_Chebyshev)->Name("BM_PlantAdvance")->Arg(8)->Arg(20)->Arg(32)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlantAdvance_FD)->Name("BM_PlantAdvance_FD")->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();
