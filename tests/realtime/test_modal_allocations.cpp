@@ -1,12 +1,11 @@
 // Heap-allocation accounting for ModalObserver::step() and reset().
 //
-// Eigen's dynamic-size storage and temporaries are allocated with std::malloc, not with
-// operator new, so they are invisible to the operator new/delete counters of
-// test_allocations.cpp. This file counts at the C level instead: on glibc it interposes
+// Counting is at the C level (malloc_counter.cpp; Eigen's storage is allocated with malloc,
+// and operator new ends there too): on glibc the counter interposes
 // malloc, calloc, realloc and the aligned variants for the whole executable and forwards them
 // to glibc's own allocator (__libc_malloc, ...). Everything, operator new included (it calls
-// malloc), is counted while this file's counter is armed. Memory still comes from and returns
-// to glibc's allocator, so free() needs no replacement. Other platforms: the tests skip.
+// malloc), is counted while the counter is armed (free is counted too). Memory still comes from
+// and returns to glibc's allocator. Other platforms: the tests skip.
 #include <gtest/gtest.h>
 
 #include <atomic>
