@@ -4,6 +4,8 @@
 //   flexarm-sim modes CONFIG.yaml [--count K] [-o FILE.csv] [--set key=value]...
 //   flexarm-sim identify CONFIG.yaml --data RUN.csv -o FITTED.yaml [--fit EI,rho_A,...] [--use-w3]
 //               [--loss none|huber|cauchy] [--loss-scale X] [--set key=value]...
+//   flexarm-sim sweep SPEC.yaml -d OUTDIR [--jobs N] [--shard K/N] [--resume]   (docs/sweeps.md)
+//   flexarm-sim merge OUTDIR_OR_SUMMARY... -o summary.csv
 //   flexarm-sim --version | --help
 //
 // Exit codes: 0 success, 1 command line error, 2 configuration error, 3 run-time error
@@ -24,8 +26,12 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/io/csv_writer.hpp"
+#include "flexarm/io/run_output.hpp"
+#include "flexarm/io/sweep.hpp"
 #include "flexarm/identify/identification.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/metrics.hpp"
@@ -53,13 +59,6 @@ struct ModesOptions {
   std::vector<std::string> overrides;
 };
 
-const std::vector<std::string> kSampleHeader = {"t",   "theta", "theta_d", "theta_r", "w_tip",   "w_tip_d",
-                                                "tau", "F_b",   "energy",  "w3_tip",  "w2_root", "input_power",
-                                                "w_tip_hat", "w_tip_hat_d", "u_ob", "V_ob", "z_l2",
-                                                "e1", "e2", "V", "V_t", "V_f", "delta1", "delta2", "xi0",
-                                                "s_hat_M", "s_hat_s1", "s_hat_s2", "s_hat_m",
-                                                "controller_fault", "saturated", "observer_status"};
-
 std::string fmt(const char* f, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
@@ -72,53 +71,19 @@ int cmd_run(const RunOptions& o) {
     std::cerr << "flexarm-sim: warning: MPOC sampled with T = " << fmt("%g", cfg.sampling_period)
               << " s; with the light hub the sampled law diverges for T above a few microseconds "
                  "(docs/mpoc-sampling.md); loop.mode: continuous runs the law in continuous time\n";
-  // open the outputs before the (possibly long) run, so that a bad path fails at once
-  flexarm::CsvWriter out(o.output, kSampleHeader);
-  std::unique_ptr<flexarm::CsvWriter> profile, summary;
-  if (!o.summary.empty()) summary = std::make_unique<flexarm::CsvWriter>(o.summary, flexarm::Metrics::names());
-  flexarm::MetricsAccumulator metrics(cfg.metrics);
-  if (!o.profile.empty()) profile = std::make_unique<flexarm::CsvWriter>(o.profile, std::vector<std::string>{"t", "xi", "w", "w_hat"});
-
-  long calls = 0;
-  const auto wall0 = std::chrono::steady_clock::now();
-  double t_last = 0;
-  const std::function<void(const flexarm::SampleRecord&, const flexarm::LoopView&)> on_sample =
-      [&](const flexarm::SampleRecord& s, const flexarm::LoopView& view) {
-    const flexarm::Plant& plant = view.plant;
-    metrics.add(s);
-    out.row({s.t, s.theta, s.theta_d, s.theta_r, s.w_tip, s.w_tip_d, s.tau, s.F_b, s.energy, s.w3_tip, s.w2_root,
-             s.input_power, s.w_tip_hat, s.w_tip_hat_d, s.u_ob, s.V_ob, s.z_l2, s.e1, s.e2, s.V, s.V_t, s.V_f,
-             s.delta1, s.delta2, s.xi0, s.s_hat_M, s.s_hat_s1, s.s_hat_s2, s.s_hat_m, double(s.controller_fault),
-             double(s.saturated), double(s.observer_status)});
-    t_last = s.t;
-    if (profile && calls % cfg.profile_every == 0) {
-      const auto& xi = plant.beam().op().xi_all;
-      const auto w = plant.w();
-      // xi_all[0] = 0 is the clamped root (w = 0, not an unknown), xi_all[j] carries w[j-1]
-      for (Eigen::Index j = 0; j < xi.size(); ++j) {
-        const double w_hat = view.w_hat ? (j == 0 ? 0.0 : (*view.w_hat)(j - 1)) : std::nan("");
-        profile->row({s.t, xi(j), j == 0 ? 0.0 : w(j - 1), w_hat});
-      }
-    }
-    ++calls;
-  };
-  flexarm::run_closed_loop(cfg, on_sample);
-  const flexarm::Metrics m = metrics.result();
-  if (summary) summary->row(m.values());
-  out.commit();
-  if (profile) profile->commit();
-  if (summary) summary->commit();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  std::cout << "flexarm-sim: wrote " << out.rows() << " rows to " << o.output;
-  if (profile) std::cout << " and " << profile->rows() << " profile rows to " << o.profile;
-  std::cout << " (simulated " << fmt("%.6g", t_last) << " s in " << fmt("%.3f", wall) << " s wall time)\n";
+  // the outputs are opened before the (possibly long) run, so that a bad path fails at once
+  const flexarm::RunOutcome r = flexarm::run_to_csv(cfg, {o.output, o.profile, o.summary});
+  const flexarm::Metrics& m = r.metrics;
+  std::cout << "flexarm-sim: wrote " << r.rows << " rows to " << o.output;
+  if (!o.profile.empty()) std::cout << " and " << r.profile_rows << " profile rows to " << o.profile;
+  std::cout << " (simulated " << fmt("%.6g", r.t_last) << " s in " << fmt("%.3f", r.wall_s) << " s wall time)\n";
   // the paper's error measures (Table 4 / Figure 6; NaN where a quantity does not exist)
   std::cout << "metrics on [" << fmt("%g", cfg.metrics.t_from) << ", " << fmt("%g", cfg.metrics.t_to) << "] s (" << m.samples
             << " samples): ATEM e1 " << fmt("%.4g", m.atem_e1) << ", ATEM theta-theta_r " << fmt("%.4g", m.atem_theta)
             << " rad, ATEM w_hat(l) " << fmt("%.4g", m.atem_w_tip_hat) << " m, ATEM w(l) " << fmt("%.4g", m.atem_w_tip)
             << " m, MIM tau " << fmt("%.5g", m.mim_tau) << " N m, MIM F_b " << fmt("%.5g", m.mim_F_b) << " N; t_c "
             << fmt("%.4g", m.t_c) << " s, max |tau| on (0, t_c] " << fmt("%.5g", m.mim_tau_tc) << " N m\n";
-  if (summary) std::cout << "flexarm-sim: wrote the metrics to " << o.summary << "\n";
+  if (!o.summary.empty()) std::cout << "flexarm-sim: wrote the metrics to " << o.summary << "\n";
   return 0;
 }
 
@@ -158,28 +123,6 @@ struct IdentifyOptions {
   std::vector<std::string> overrides;
 };
 
-/// Writes text to path via path.tmp + rename (no partial file on failure).
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::filesystem::remove(tmp);
-      throw std::runtime_error("I/O error while writing '" + tmp + "'");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
-  }
-}
-
 int cmd_identify(const IdentifyOptions& o) {
   // the flags are identify.* keys: the loader checks them and names them in messages
   std::vector<std::string> ov = o.overrides;
@@ -207,7 +150,7 @@ int cmd_identify(const IdentifyOptions& o) {
             << std::flush;
   const flexarm::FitResult r = flexarm::fit_parameters(cfg, data);
   std::cout << r.brief_report << "\n" << flexarm::format_fit_report(r);
-  write_atomically(o.output, flexarm::fitted_config_yaml(cfg, r, o.data));
+  flexarm::write_text_atomically(o.output, flexarm::fitted_config_yaml(cfg, r, o.data));
   std::cout << "flexarm-sim: wrote " << o.output << "\n";
   if (!r.all_identifiable) {
     for (const auto& e : r.parameters)
@@ -237,6 +180,88 @@ CLI::App* add_identify_command(CLI::App& app, IdentifyOptions& io) {
   return c;
 }
 
+
+// ---- sweep / merge (docs/sweeps.md) --------------------------------------------------------
+struct SweepCliOptions {
+  std::string spec, outdir, shard;
+  int jobs = 1;
+  bool resume = false;
+};
+
+struct MergeOptions {
+  std::vector<std::string> inputs;
+  std::string output;
+};
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--";
+  const long t = std::lround(s);
+  char buf[32];
+  if (t >= 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%02ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+int cmd_sweep(const SweepCliOptions& o) {
+  flexarm::SweepOptions so;
+  so.outdir = o.outdir;
+  so.jobs = o.jobs;
+  so.resume = o.resume;
+  if (!o.shard.empty()) {
+    int k = 0, n = 0;
+    char tail = 0;
+    if (std::sscanf(o.shard.c_str(), "%d/%d%c", &k, &n, &tail) != 2 || n < 1 || k < 1 || k > n)
+      return report(("--shard '" + o.shard + "': expected K/N with 1 <= K <= N, e.g. --shard 2/4").c_str(), kExitUsage);
+    so.shard_k = k;
+    so.shard_n = n;
+  }
+  // everything is validated before anything is written
+  const flexarm::SweepSpec spec = flexarm::load_sweep_spec(o.spec);
+  const std::vector<flexarm::SweepCase> cases = flexarm::expand_sweep(spec);
+  const std::vector<flexarm::SimulationConfig> configs = flexarm::load_sweep_configs(spec, cases);
+  const bool tty = ::isatty(2) != 0;
+  std::cerr << "flexarm-sim sweep: " << cases.size() << " cases (" << spec.keys().size() << " swept keys)";
+  if (so.shard_n > 1) std::cerr << ", shard " << so.shard_k << "/" << so.shard_n;
+  std::cerr << ", " << so.jobs << (so.jobs == 1 ? " job" : " jobs") << ", output " << o.outdir << "\n";
+  const auto progress = [&](const flexarm::SweepProgress& p) {
+    const double eta = p.done > 0 ? p.elapsed / p.done * (p.total - p.done) : NAN;
+    if (tty) {
+      const int width = 30, fill = p.total > 0 ? p.done * width / p.total : width;
+      std::string bar(std::size_t(fill), '#');
+      bar.resize(std::size_t(width), '.');
+      std::fprintf(stderr, "\r[%s] %d/%d cases%s, elapsed %s, ETA %s   ", bar.c_str(), p.done, p.total,
+                   p.failed ? (", " + std::to_string(p.failed) + " failed").c_str() : "", hms(p.elapsed).c_str(),
+                   hms(eta).c_str());
+      if (!p.ok) std::fprintf(stderr, "\n%s failed: %s\n", p.last->name.c_str(), p.message.c_str());
+      if (p.done == p.total) std::fprintf(stderr, "\n");
+      std::fflush(stderr);
+    } else {
+      std::fprintf(stderr, "case %d/%d done in %.1f s (%s %s)%s%s\n", p.done, p.total, p.seconds, p.last->name.c_str(),
+                   p.ok ? "ok" : "failed", p.ok ? "" : ": ", p.ok ? "" : p.message.c_str());
+    }
+  };
+  const flexarm::SweepReport r = flexarm::run_sweep(spec, cases, configs, so, progress);
+  std::cout << "flexarm-sim sweep: " << r.cases << " cases";
+  if (r.skipped) std::cout << " (" << r.skipped << " already done, skipped)";
+  std::cout << ", " << r.run << " run, " << r.failed << " failed; wrote " << r.summary_path << " and " << r.log_path << "\n";
+  return r.failed ? kExitRuntime : 0;
+}
+
+int cmd_merge(const MergeOptions& o) {
+  std::string text;
+  try {
+    text = flexarm::merge_sweep_summaries(o.inputs);
+  } catch (const flexarm::SweepError& e) {
+    return report(e.what(), kExitConfig);
+  }
+  flexarm::write_text_atomically(o.output, text);
+  std::size_t rows = 0;
+  for (char c : text) rows += c == '\n';
+  std::cout << "flexarm-sim merge: wrote " << (rows - 1) << " cases to " << o.output << "\n";
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -281,6 +306,22 @@ int main(int argc, char** argv) {
   IdentifyOptions io;
   CLI::App* identify = add_identify_command(app, io);
 
+
+  SweepCliOptions so;
+  CLI::App* sweep = app.add_subcommand("sweep", "Run a parameter sweep (docs/sweeps.md): one run per grid case plus summary.csv");
+  sweep->add_option("spec", so.spec, "sweep spec (YAML: base, set, grid.cartesian / grid.zip)")->required();
+  sweep->add_option("-d,--dir", so.outdir, "output directory (case_NNNN.csv, case_NNNN.summary.csv, summary.csv, cases.log)")->required();
+  sweep->add_option("-j,--jobs", so.jobs, "cases run in parallel (default 1)")->check(CLI::PositiveNumber);
+  sweep->add_option("--shard", so.shard, "run only the cases with index % N == K-1 and write summary_shard_K_of_N.csv");
+  sweep->add_flag("--resume", so.resume, "skip cases whose CSV and per-case summary already exist");
+  sweep->footer("Exit codes: 0 ok, 1 command line error, 2 bad spec or case config (nothing written), 3 a case failed\n"
+                "(summary.csv written, status column and cases.log say which) or I/O error.");
+
+  MergeOptions mgo;
+  CLI::App* merge = app.add_subcommand("merge", "Merge the summaries of sweep shards into one summary CSV sorted by case index");
+  merge->add_option("inputs", mgo.inputs, "shard output directories or summary CSV files")->required();
+  merge->add_option("-o,--output", mgo.output, "merged summary CSV")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -291,7 +332,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << "\n\n";
-    const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : &app;
+    const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : sweep->parsed() ? sweep : merge->parsed() ? merge : &app;
     std::cerr << which->help();
     return kExitUsage;
   }
@@ -300,6 +341,8 @@ int main(int argc, char** argv) {
     if (run->parsed()) return cmd_run(ro);
     if (modes->parsed()) return cmd_modes(mo);
     if (identify->parsed()) return cmd_identify(io);
+    if (sweep->parsed()) return cmd_sweep(so);
+    if (merge->parsed()) return cmd_merge(mgo);
     return report("no subcommand (use run or modes; see --help)", kExitUsage);
   } catch (const flexarm::ConfigError& e) {
     return report(e.what(), kExitConfig);

@@ -1,0 +1,121 @@
+#pragma once
+/// @file sweep.hpp
+/// Parameter sweeps (`flexarm-sim sweep`, docs/sweeps.md): a YAML spec names a base config, keys
+/// set for every case and a grid of swept keys; every case is one closed-loop run whose outputs
+/// go to OUTDIR/<name>.csv, and whose metrics row goes to OUTDIR/<name>.summary.csv; the rows
+/// are assembled (sorted by case index) into OUTDIR/summary.csv.
+///
+///   base: nominal.yaml                # relative to the spec file
+///   set: {simulation.t_end: 2.0}      # applied to every case
+///   grid:
+///     cartesian: {plant.EI: [4000, 4500]}
+///     zip: {controller.mpoc.lambda_theta: [3, 4], controller.mpoc.c_f: [0.05, 0.05]}
+///
+/// Case order: the axes are the cartesian keys in file order, then the zip block as one axis; the
+/// last axis varies fastest (as nested loops in that order).
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/simulation_config.hpp"
+
+namespace flexarm {
+
+/// Run-time errors of a sweep or a merge (I/O, inconsistent summaries). Spec errors are ConfigError.
+class SweepError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One value of a swept key as written in the spec.
+struct SweepValue {
+  std::string text;      ///< the scalar as written (summary column)
+  std::string override;  ///< the value as an override (quoted strings stay strings)
+  int line = 0, column = 0;
+};
+
+struct SweepAxis {
+  bool zip = false;
+  std::vector<std::string> keys;                 ///< one key (cartesian) or the zipped keys
+  std::vector<std::vector<SweepValue>> values;   ///< values[k][i]: key k, position i
+  std::size_t size() const { return values.empty() ? 0 : values.front().size(); }
+};
+
+struct SweepSpec {
+  std::string path;                     ///< spec file (messages)
+  std::string base;                     ///< base config, resolved against the spec's directory
+  std::vector<std::string> set;         ///< key=value overrides of every case
+  std::vector<int> set_lines;           ///< line of each set entry
+  std::vector<SweepAxis> axes;          ///< cartesian keys (file order), then the zip block
+  /// the swept keys in summary column order (the axes' keys in axis order)
+  std::vector<std::string> keys() const;
+};
+
+struct SweepCase {
+  int index = 0;
+  std::string name;                     ///< case_0007
+  std::vector<std::string> values;      ///< swept values as written, in keys() order
+  std::vector<std::string> overrides;   ///< set + swept key=value, what load_config gets
+};
+
+/// Parses a spec file. Throws ConfigError "spec.yaml:LINE:COL: key: problem" on a bad spec
+/// (unknown key, zip lists of different lengths, empty list, non-scalar value, missing base).
+SweepSpec load_sweep_spec(const std::string& path);
+/// As load_sweep_spec from text; base is resolved against base_dir.
+SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, const std::string& base_dir);
+
+/// The cases of the spec in index order (product of the axis sizes; one case without a grid).
+std::vector<SweepCase> expand_sweep(const SweepSpec& spec);
+/// "case_" + index zero-padded to max(4, digits of count - 1).
+std::string sweep_case_name(int index, int count);
+/// Loads the config of every case (validation before anything runs). A ConfigError on a swept
+/// or set key is rethrown pointing at the spec's line; otherwise it names the case.
+std::vector<SimulationConfig> load_sweep_configs(const SweepSpec& spec, const std::vector<SweepCase>& cases);
+
+/// summary.csv header: case,name,<swept keys>,<Metrics::names()>,status
+std::vector<std::string> sweep_summary_header(const SweepSpec& spec);
+
+struct SweepOptions {
+  std::string outdir;
+  int jobs = 1;
+  int shard_k = 1, shard_n = 1;  ///< run cases with index % shard_n == shard_k - 1
+  bool resume = false;           ///< skip cases whose CSV and per-case summary exist (and match the spec)
+};
+
+struct SweepProgress {
+  int done = 0, total = 0, failed = 0;  ///< cases finished in this invocation / to run / failed so far
+  const SweepCase* last = nullptr;      ///< the case just finished
+  bool ok = true;
+  std::string message;                  ///< error message when !ok
+  double seconds = 0;                   ///< wall time of that case
+  double elapsed = 0;                   ///< since the start of the sweep
+};
+
+struct SweepReport {
+  int cases = 0;    ///< cases of this shard
+  int skipped = 0;  ///< already done (--resume)
+  int run = 0, failed = 0;
+  std::string summary_path, log_path;
+};
+
+/// Name of the summary written by a shard: summary.csv (1/1) or summary_shard_K_of_N.csv.
+std::string sweep_summary_name(int shard_k, int shard_n);
+
+/// Runs the cases of the shard with opts.jobs threads, writes per-case files and the summary.
+/// The configs must come from load_sweep_configs(spec, cases). progress is called (serialised)
+/// after every case. Results do not depend on opts.jobs.
+SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases,
+                      const std::vector<SimulationConfig>& configs, const SweepOptions& opts,
+                      const std::function<void(const SweepProgress&)>& progress = {});
+
+/// Merges summary CSVs (files, or directories: their summary_shard_*_of_*.csv, else summary.csv):
+/// identical headers, no duplicate case index; returns the CSV text sorted by case index.
+/// Throws SweepError naming the file.
+std::string merge_sweep_summaries(const std::vector<std::string>& inputs);
+
+/// Writes text to path via path.tmp + rename (no partial file on failure). Throws SweepError.
+void write_text_atomically(const std::string& path, const std::string& text);
+
+}  // namespace flexarm
