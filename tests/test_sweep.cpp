@@ -282,15 +282,20 @@ TEST_F(SweepCli, BadGridKeyExitsWith2NamingTheKeyAndWritesNothing) {
 }
 
 TEST_F(SweepCli, FailedCaseIsReportedInStatusAndLog) {
-  // a tiny integrator step budget makes the second case fail at run time
-  write_file(dir_ / "f.yaml", "base: base.yaml\ngrid:\n  cartesian:\n    inputs.tau: [1.0, 1.0e12]\n");
+  // one internal step per sample period is not enough: the second case fails at run time
+  write_file(dir_ / "f.yaml", "base: base.yaml\ngrid:\n  cartesian:\n    integrator.max_steps: [500, 1]\n");
   const Result r = sim("sweep f.yaml -d out");
-  if (r.code == 0) GTEST_SKIP() << "the huge torque did not make the integration fail";
   EXPECT_EQ(r.code, 3) << r.err;
   const std::string s = file("out/summary.csv");
   EXPECT_NE(s.find(",ok\n"), std::string::npos) << s;
   EXPECT_NE(s.find(",failed\n"), std::string::npos) << s;
   EXPECT_NE(file("out/cases.log").find("case_0001 failed: "), std::string::npos);
   EXPECT_FALSE(fs::exists(dir_ / "out" / "case_0001.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "case_0001.csv.tmp"));
+  // --resume retries the failed case (it fails again) and keeps the good one
+  const Result again = sim("sweep f.yaml -d out --resume");
+  EXPECT_EQ(again.code, 3) << again.err;
+  EXPECT_NE(again.out.find("1 already done, skipped"), std::string::npos) << again.out;
+  EXPECT_EQ(file("out/summary.csv"), s);
 }
 #endif
