@@ -59,6 +59,7 @@ target_compile_features(flexarm PUBLIC cxx_std_17)
 target_include_directories(flexarm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+find_package(Threads REQUIRED)  # std::thread in the sweep runner
 target_link_libraries(flexarm
   PUBLIC
     Eigen3::Eigen
@@ -67,7 +68,8 @@ target_link_libraries(flexarm
     SUNDIALS::sunlinsoldense_shared
     SUNDIALS::sunmatrixdense_shared
   PRIVATE
-    yaml-cpp)
+    yaml-cpp
+    Threads::Threads)
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
 
 # ---------------------------------------------------------------------------------------------
