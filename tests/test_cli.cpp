@@ -23,6 +23,9 @@ namespace {
 using flexarm::test_support::make_temp_dir;
 using flexarm::test_support::read_file;
 using flexarm::test_support::write_file;
+using flexarm::test_support::CommandResult;
+using flexarm::test_support::run_binary;
+using flexarm::test_support::shell_quote;
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
@@ -38,11 +41,6 @@ std::vector<double> cells(const std::string& line) {
   return out;
 }
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 const char* kHeader =
     "t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power,w_tip_hat,w_tip_hat_d,u_ob,V_ob,z_l2,"
@@ -57,29 +55,14 @@ const char* kShortConfig =
     "inputs:\n  tau: 1.0\n";
 
 #ifdef FLEXARM_SIM_PATH
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using Result = CommandResult;
 
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override { dir_ = make_temp_dir("cli"); }
   void TearDown() override { fs::remove_all(dir_); }
   /// runs `flexarm-sim ARGS` in the temp dir
-  Result sim(const std::string& args) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = "cd " + quote(dir_.string()) + " && " + quote(FLEXARM_SIM_PATH) + " " + args + " >" +
-                            quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null";
-    const int st = std::system(cmd.c_str());
-    Result r;
-    r.code = (st != -1 && WIFEXITED(st)) ? WEXITSTATUS(st) : -1;
-    r.out = read_file(out);
-    r.err = read_file(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-  }
+  Result sim(const std::string& args) { return run_binary(dir_, FLEXARM_SIM_PATH, args); }
   fs::path dir_;
 };
 #define FLEXARM_REQUIRE_SIM()
@@ -224,7 +207,7 @@ TEST_F(Cli, UsageErrorsExitWithCode1) {
 
 #ifdef FLEXARM_SOURCE_DIR
 TEST_F(Cli, ModesMatchTheCharacteristicEquation) {
-  const std::string cfg = quote(std::string(FLEXARM_SOURCE_DIR) + "/configs/default.yaml");
+  const std::string cfg = shell_quote(std::string(FLEXARM_SOURCE_DIR) + "/configs/default.yaml");
   const Result r = sim("modes " + cfg + " -o modes.csv");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("clamped"), std::string::npos) << r.out;

@@ -2,6 +2,7 @@
 // Small helpers shared by the tests.
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <sys/wait.h>
 
 #include <cmath>
 #include <filesystem>
@@ -34,6 +35,34 @@ inline std::string read_file(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+/// Single-quote a string for /bin/sh.
+inline std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+/// Exit code and output of a command-line run.
+struct CommandResult {
+  int code = -1;
+  std::string out, err;
+};
+
+/// Runs `BINARY ARGS` in directory dir (stdin closed), capturing stdout and stderr.
+inline CommandResult run_binary(const std::filesystem::path& dir, const std::string& binary, const std::string& args) {
+  const std::filesystem::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = "cd " + shell_quote(dir.string()) + " && " + shell_quote(binary) + " " + args + " >" +
+                          shell_quote(out.string()) + " 2>" + shell_quote(err.string()) + " </dev/null";
+  const int st = std::system(cmd.c_str());
+  CommandResult r;
+  r.code = (st != -1 && WIFEXITED(st)) ? WEXITSTATUS(st) : -1;
+  r.out = read_file(out);
+  r.err = read_file(err);
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
 }
 
 /// Smooth open-loop inputs evaluated inside the plant residual (no ZOH restarts):

@@ -18,6 +18,9 @@ namespace fs = std::filesystem;
 using flexarm::test_support::make_temp_dir;
 using flexarm::test_support::read_file;
 using flexarm::test_support::write_file;
+using flexarm::test_support::CommandResult;
+using flexarm::test_support::run_binary;
+using flexarm::test_support::shell_quote;
 
 namespace {
 
@@ -39,11 +42,6 @@ const char* kSpec =
 
 flexarm::SweepSpec parse(const std::string& yaml) { return flexarm::parse_sweep_spec(yaml, "spec.yaml", "/cfg"); }
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 }  // namespace
 
@@ -152,10 +150,7 @@ TEST(SweepSpec, Table4SpecHasTheEightPaperColumns) {
 
 #ifdef FLEXARM_SIM_PATH
 namespace {
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using Result = CommandResult;
 
 class SweepCli : public ::testing::Test {
  protected:
@@ -165,19 +160,7 @@ class SweepCli : public ::testing::Test {
     write_file(dir_ / "spec.yaml", kSpec);
   }
   void TearDown() override { fs::remove_all(dir_); }
-  Result sim(const std::string& args) {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = "cd " + quote(dir_.string()) + " && " + quote(FLEXARM_SIM_PATH) + " " + args + " >" +
-                            quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null";
-    const int st = std::system(cmd.c_str());
-    Result r;
-    r.code = (st != -1 && WIFEXITED(st)) ? WEXITSTATUS(st) : -1;
-    r.out = read_file(out);
-    r.err = read_file(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-  }
+  Result sim(const std::string& args) { return run_binary(dir_, FLEXARM_SIM_PATH, args); }
   std::string file(const std::string& rel) { return read_file(dir_ / rel); }
   fs::path dir_;
 };
