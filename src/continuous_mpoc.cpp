@@ -5,6 +5,23 @@
 
 namespace flexarm {
 
+namespace {
+// Forward differences over every component of y: f(yw, k, h) is called with yw = y + h e_k
+// (the law has kinks at the boundary layer's edges, so one-sided differences suffice).
+template <typename F>
+void forward_columns(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd& yw, F&& f) {
+  yw = y;
+  const double eps = std::sqrt(std::numeric_limits<double>::epsilon());
+  for (int k = 0; k < y.size(); ++k) {
+    const double h = eps * std::max(1e-3, std::abs(y(k)));
+    const double keep = yw(k);
+    yw(k) = keep + h;
+    f(yw, k, h);
+    yw(k) = keep;
+  }
+}
+}  // namespace
+
 ContinuousMpoc::ContinuousMpoc(MpocController<double>& controller, PdeObserver<double>* observer, const Reference& ref,
                                const Plant& plant, const ActuatorPath& actuators)
     : ctl_(controller), obs_(observer), ref_(ref), plant_(plant), act_(actuators) {
@@ -37,11 +54,7 @@ ReducedParameters<double> ContinuousMpoc::params_at(const Eigen::Ref<const Eigen
 
 MpocOutput ContinuousMpoc::law_at(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& u_ob) {
   const int n = n_;
-  Measurement m;
-  m.theta = y(0);
-  m.theta_d = y(n + 1);
-  m.w_tip = y(n);
-  m.w_tip_d = y(2 * n + 1);
+  const Measurement m = measurement_from_state(plant_.beam().op(), y);
   if (nobs_) {
     w_ = y.segment(base_, n);
     v_ = y.segment(base_ + n, n);
@@ -67,20 +80,13 @@ void ContinuousMpoc::inputs(double t, const Eigen::Ref<const Eigen::VectorXd>& y
                             double* dF) {
   plant_inputs(t, y, tau, F_b);
   if (!dtau && !dF) return;
-  // forward differences of the law (it has kinks at the boundary layer's edges)
-  yw_ = y;
-  const double eps = std::sqrt(std::numeric_limits<double>::epsilon());
-  for (int k = 0; k < y.size(); ++k) {
-    const double h = eps * std::max(1e-3, std::abs(y(k)));
-    const double keep = yw_(k);
-    yw_(k) = keep + h;
+  forward_columns(y, yw_, [&](const Eigen::VectorXd& yp, int k, double h) {
     double tp = 0, fp = 0;
-    plant_inputs(t, yw_, tp, fp);
-    yw_(k) = keep;
+    plant_inputs(t, yp, tp, fp);
     // The Plant adds dF to the tip rows itself (J rows get -dF), so gradients are the raw ones.
     if (dtau) dtau[k] = (tp - tau) / h;
     if (dF) dF[k] += (fp - F_b) / h;
-  }
+  });
 }
 
 void ContinuousMpoc::rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> zdot) {
@@ -90,11 +96,7 @@ void ContinuousMpoc::rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, E
   double tc = o.tau, fc = o.F_b, tp = 0, fp = 0;
   act_.apply(tc, fc, tp, fp);  // the observer is driven by the (saturated) command, not the disturbance
   if (nobs_) {
-    Measurement m;
-    m.theta = y(0);
-    m.theta_d = y(n + 1);
-    m.w_tip = y(n);
-    m.w_tip_d = y(2 * n + 1);
+    const Measurement m = measurement_from_state(plant_.beam().op(), y);
     zdot.head(n) = v_;
     obs_->rhs(m, tc, fc, w_, v_, vd_);
     zdot.segment(n, n) = vd_;
@@ -114,17 +116,11 @@ void ContinuousMpoc::aux_rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& 
                              Eigen::MatrixXd* dz) {
   rhs(t, y, zdot);
   if (!dz) return;
-  yw_ = y;
   zw_ = zdot;
-  const double eps = std::sqrt(std::numeric_limits<double>::epsilon());
-  for (int k = 0; k < y.size(); ++k) {
-    const double h = eps * std::max(1e-3, std::abs(y(k)));
-    const double keep = yw_(k);
-    yw_(k) = keep + h;
-    rhs(t, yw_, zw2_);
-    yw_(k) = keep;
+  forward_columns(y, yw_, [&](const Eigen::VectorXd& yp, int k, double h) {
+    rhs(t, yp, zw2_);
     dz->col(k) = (zw2_ - zw_) / h;
-  }
+  });
 }
 
 MpocOutput ContinuousMpoc::evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* w_hat,

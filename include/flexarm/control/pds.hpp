@@ -75,12 +75,7 @@ class ContinuousPds : public ContinuousFeedback {
     const int n = plant_.dofs();
     const ReferenceSample r = ref_.evaluate(t);
     const auto& S = plant_.beam().op().stiffness;
-    Measurement m;
-    m.theta = y(0);
-    m.theta_d = y(n + 1);
-    m.w_tip = y(n);
-    m.w_tip_d = y(2 * n + 1);
-    m.w3_tip = -S.row(n - 1).dot(y.segment(1, n));
+    const Measurement m = measurement_from_state(plant_.beam().op(), y);
     const double z = aux_size() ? y(2 * n + 2) : 0.0;
     const PdsCommand c = pds_law(g_, m, r, z);
     tau = c.tau;

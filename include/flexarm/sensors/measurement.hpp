@@ -16,6 +16,20 @@ struct Measurement {
   double theta_dd = std::nan("");
 };
 
+/// The exact measurement from a plant state vector y = [theta, w(N), thd, v(N), ...] (what a law
+/// evaluated inside the plant residual sees). RT-safe.
+template <typename Vec>
+Measurement measurement_from_state(const SpatialOperator<double>& op, const Vec& y) noexcept {
+  const int n = op.dofs();
+  Measurement m;
+  m.theta = y(0);
+  m.theta_d = y(n + 1);
+  m.w_tip = y(n);
+  m.w_tip_d = y(2 * n + 1);
+  m.w3_tip = op.tip_third_derivative(y.segment(1, n));
+  return m;
+}
+
 struct ExactSensor {
   /// Not RT-relevant (simulation side). Reads the plant outputs.
   static Measurement measure(const Plant& p) {
