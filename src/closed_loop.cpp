@@ -146,7 +146,8 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   const ActuatorPath actuators{cfg.actuators.tau_max, cfg.actuators.F_max, cfg.disturbance.input_ratio, cfg.disturbance.tau,
                                cfg.disturbance.F_b};
   // What the sampled controller and the observer measure (exact, or the paper's noise model and
-  // a w'''(l) estimator). The continuous laws read the plant's exact quantities inside the residual.
+  // a w'''(l) estimator). The continuous laws read the plant's exact quantities inside the residual;
+  // the continuous MPOC multiplies them by the sensor's noise factors, held per sample.
   SensorModel sensor(op, cfg.sensors);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
   // Observer: the same beam equations, driven by the measurements (faulty initial estimate).
@@ -232,12 +233,18 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   // Table 2 at t = nT: one measurement, the command, the observer step over [nT, (n+1)T],
   // then the plant advances.
   Measurement meas;
+  const bool held_noise = continuous_mpoc && cfg.sensors.type == "noisy";
   auto command = [&](double t) {
-    meas = sensor.measure(plant);
     if (continuous_mpoc) {
       plant.set_inputs(u);  // only d1, d2: tau and F_b come from the law inside the residual
+      if (held_noise) {
+        // this sample's noise factors, held over [t, t + T] on the law's exact inputs
+        cmpoc->hold_noise(sensor.draw_noise());
+        plant.restart_history();
+      }
       return;
     }
+    meas = sensor.measure(plant);
     if (use_mpoc) {
       // without an observer: exact-state feedback from the plant's own beam state
       if (pde) mout = mpoc->step(meas, ref.evaluate(t), pde->w_hat(), pde->v_hat(), pde->injection(meas));

@@ -623,8 +623,9 @@ class Validator {
             "'continuous' supports observer.type 'pde' or 'none' (the modal observer is sampled only)");
     require(c_.loop_mode == "sampled" || c_.observer.injection == "pd", "loop.mode",
             "'continuous' supports only observer.injection 'pd' (the paper variant is explicit, sampled only)");
-    require(c_.loop_mode == "sampled" || c_.sensors.type == "exact", "loop.mode",
-            "'continuous' reads the plant's exact outputs: use sensors.type 'exact'");
+    require(c_.loop_mode == "sampled" || c_.sensors.w3 == "exact", "loop.mode",
+            "'continuous' reads the plant's exact outputs (with sample-and-hold noise for sensors.type 'noisy'): "
+            "use sensors.w3 'exact'");
     require(std::isfinite(c_.uncertainty.percent) && c_.uncertainty.percent > -90 && c_.uncertainty.percent < 900,
             "uncertainty.percent", "must be in (-90, 900) (got " + format_number(c_.uncertainty.percent) + ")");
     require(std::isfinite(c_.actuators.tau_max) && c_.actuators.tau_max >= 0, "actuators.tau_max",

@@ -52,9 +52,15 @@ ReducedParameters<double> ContinuousMpoc::params_at(const Eigen::Ref<const Eigen
   return p;
 }
 
+Measurement ContinuousMpoc::measured(const Eigen::Ref<const Eigen::VectorXd>& y) const {
+  Measurement m = measurement_from_state(plant_.beam().op(), y);
+  if (noisy_) apply_noise(m, noise_);
+  return m;
+}
+
 MpocOutput ContinuousMpoc::law_at(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& u_ob) {
   const int n = n_;
-  const Measurement m = measurement_from_state(plant_.beam().op(), y);
+  const Measurement m = measured(y);
   if (nobs_) {
     w_ = y.segment(base_, n);
     v_ = y.segment(base_ + n, n);
@@ -96,7 +102,7 @@ void ContinuousMpoc::rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, E
   double tc = o.tau, fc = o.F_b, tp = 0, fp = 0;
   act_.apply(tc, fc, tp, fp);  // the observer is driven by the (saturated) command, not the disturbance
   if (nobs_) {
-    const Measurement m = measurement_from_state(plant_.beam().op(), y);
+    const Measurement m = measured(y);
     zdot.head(n) = v_;
     obs_->rhs(m, tc, fc, w_, v_, vd_);
     zdot.segment(n, n) = vd_;

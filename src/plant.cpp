@@ -183,6 +183,11 @@ void Plant::set_full_state(double t, const Eigen::VectorXd& y) {
   consistent_yp();
 }
 
+void Plant::restart_history() {
+  need_reinit_ = true;
+  consistent_yp();
+}
+
 void Plant::set_inputs(const ArmInputs<double>& u) {
   if (u.tau != held_.tau || u.F_b != held_.F_b || u.d1 != held_.d1 || u.d2 != held_.d2) {
     held_ = u;
@@ -273,8 +278,10 @@ void Plant::advance(double dt) {
   Ida& I = *ida_;
   const double tout = t_ + dt;
   // Held (sampled) inputs may change at tout: stop exactly there (re-armed every sample).
-  // A continuous feedback law has no jumps: IDA steps freely and interpolates the output.
-  if (!law_) check_flag(IDASetStopTime(I.mem, tout), "IDASetStopTime");
+  // A continuous feedback law has no jumps: IDA steps freely and interpolates the output
+  // (unless it holds sampled values, jumps_at_samples()).
+  const bool stop = !law_ || law_->jumps_at_samples();
+  if (stop) check_flag(IDASetStopTime(I.mem, tout), "IDASetStopTime");
   double tret = t_;
   long nst0 = 0, nre0 = 0, nje0 = 0;
   IDAGetNumSteps(I.mem, &nst0);
@@ -286,7 +293,7 @@ void Plant::advance(double dt) {
     if (flag < 0) break;
     if (flag == IDA_TSTOP_RETURN) break;
   }
-  if (flag >= 0 && law_) tret = tout;  // IDA_NORMAL returned the interpolated y(tout)
+  if (flag >= 0 && !stop) tret = tout;  // IDA_NORMAL returned the interpolated y(tout)
   long nst = 0, nre = 0, nje = 0;
   IDAGetNumSteps(I.mem, &nst);
   IDAGetNumResEvals(I.mem, &nre);

@@ -426,3 +426,80 @@ TEST(MpocLoop, SaturationAndInputDisturbance) {
     EXPECT_LT(worst, 1e-9) << mode << ": plant inputs != (1 + ratio) command + additive";
   }
 }
+
+// Figure 7 in the continuous mode: the law sees the exact outputs times the noise factors held
+// over the sample (ContinuousMpoc::hold_noise), i.e. exactly the law evaluated on the scaled
+// measurement q_hat = f q.
+TEST(MpocNoise, HeldFactorsScaleTheLawsMeasurement) {
+  const Model model;
+  const SpatialOperator<double> op = ChebyshevOperator<double>(1.0, 12);
+  Plant plant(model, op);
+  MpocController<double> ctl(model, op), ref_ctl(model, op);
+  ctl.configure(MpocSettings{}, 1e-3);
+  ref_ctl.configure(MpocSettings{}, 1e-3);
+  const Reference ref = Reference::cosine(0.22, 1.9 * M_PI);
+  ContinuousMpoc law(ctl, nullptr, ref, plant, ActuatorPath{});
+  plant.set_feedback(&law);
+  const State x = some_state(op);
+  plant.set_state(0.0, x.theta, x.thd, x.w, x.v);
+  const double t = 0.013;
+  const MpocOutput exact = law.evaluate(t, plant.state());
+  EXPECT_FALSE(law.jumps_at_samples());
+  const NoiseFactors f{1.07, 0.91, 1.13, 0.88, 1.21};
+  law.hold_noise(f);
+  EXPECT_TRUE(law.jumps_at_samples());
+  const MpocOutput noisy = law.evaluate(t, plant.state());
+  // independent: the controller on the scaled measurement (w_hat, v_hat: the exact beam state)
+  const Measurement m0 = measurement_from_state(op, plant.state());
+  const MpocOutput expect = ref_ctl.evaluate(f.theta * m0.theta, f.theta_d * m0.theta_d, plant.w(), plant.w_t(), 0.0,
+                                             ref.evaluate(t), ref_ctl.nominal());
+  EXPECT_EQ(noisy.tau, expect.tau);
+  EXPECT_EQ(noisy.F_b, expect.F_b);
+  EXPECT_EQ(noisy.e1, expect.e1);
+  EXPECT_NE(noisy.tau, exact.tau);
+}
+
+// Closed loop, continuous, sample-and-hold noise: bias 1 and sigma 0 give the noise-free run
+// (to the integrator's tolerance: the noisy path stops and restarts every sample); the same seed
+// gives the same run bit for bit, another seed another run; with the paper's noise and the 0.02 u
+// disturbance, started on the reference, the inputs stay finite and the tracking error bounded.
+TEST(MpocNoise, ContinuousLoopWithHeldNoise) {
+  auto run = [](const std::string& type, double bias, double sigma, std::uint64_t seed) {
+    SimulationConfig cfg;
+    cfg.controller = "mpoc";
+    cfg.loop_mode = "continuous";
+    cfg.observer.type = "pde";
+    cfg.discretization.nodes = 10;
+    cfg.t_end = 0.05;
+    cfg.sensors.type = type;
+    cfg.sensors.bias = bias;
+    cfg.sensors.sigma = sigma;
+    cfg.sensors.seed = seed;
+    cfg.disturbance.input_ratio = sigma > 0 ? 0.02 : 0.0;
+    if (sigma > 0) cfg.theta0 = 0.62;  // on the reference: what remains is the noise's effect
+    std::vector<SampleRecord> out;
+    run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) { out.push_back(r); });
+    return out;
+  };
+  const auto exact = run("exact", 1, 0, 1), unit = run("noisy", 1, 0, 1);
+  ASSERT_EQ(exact.size(), unit.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < exact.size(); ++k) worst = std::max(worst, std::abs(exact[k].theta - unit[k].theta));
+  EXPECT_LT(worst, 1e-6) << "bias 1, sigma 0 vs exact: max |theta difference|";
+  const auto a = run("noisy", 0.95, 0.1, 5), b = run("noisy", 0.95, 0.1, 5), c = run("noisy", 0.95, 0.1, 6);
+  ASSERT_EQ(a.size(), b.size());
+  bool same = true, differs = false;
+  double max_e = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    same = same && a[k].theta == b[k].theta && a[k].tau == b[k].tau && a[k].F_b == b[k].F_b;
+    differs = differs || a[k].tau != c[k].tau;
+    ASSERT_TRUE(std::isfinite(a[k].tau) && std::isfinite(a[k].F_b)) << "t = " << a[k].t;
+    max_e = std::max(max_e, std::abs(a[k].theta - a[k].theta_r));
+  }
+  EXPECT_TRUE(same) << "same seed, different run";
+  EXPECT_TRUE(differs) << "another seed, same run";
+  // started on the reference: the error stays of the order of the noise (the 0.95 bias alone
+  // makes the law track 0.95 theta = theta_r, i.e. ~0.05 theta_r = 0.03 rad)
+  EXPECT_LT(max_e, 0.1) << "max |theta - theta_r| over the run";
+  std::printf("held noise: bias 1/sigma 0 vs exact max|dtheta| %.2e rad; noisy max|e| %.3g rad\n", worst, max_e);
+}

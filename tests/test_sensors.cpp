@@ -27,6 +27,7 @@ inline int eigen_assert_failures = 0;
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <limits>
 #include <string>
 #include <vector>
@@ -378,6 +379,46 @@ TEST(SensorNoise, SameSeedSameSequenceDifferentSeedsDiffer) {
   const Measurement ma = a.measure(1.0, 1.0, w, v), md = d.measure(1.0, 1.0, w, v);
   EXPECT_EQ(ma.theta, md.theta);
   EXPECT_EQ(ma.w3_tip, md.w3_tip);
+}
+
+// draw_noise() (the continuous loop's sample-and-hold noise) draws the factors measure() applies,
+// in the same order: measure(q) == apply_noise(exact q, draw_noise()) bit for bit, sample by sample,
+// against an independent std::mt19937_64 + normal_distribution with the documented order.
+TEST(SensorNoise, DrawNoiseIsTheFactorsOfMeasure) {
+  const ChebyshevOperator<double> op(1.0, 12);
+  SensorSettings s;
+  s.type = "noisy";
+  s.seed = 9;
+  SensorModel a, b, exact;
+  a.configure(op, s);
+  b.configure(op, s);
+  exact.configure(op, SensorSettings{});
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::VectorXd w = nodal(op, [](double x) { return 1e-3 * x * x * (3 - x); });
+  const Eigen::VectorXd v = nodal(op, [](double x) { return 2e-3 * x * x; });
+  for (int i = 0; i < 200; ++i) {
+    const Measurement q = exact.measure(0.3 + 0.01 * i, -1.2, w, v);
+    Measurement held = q;
+    const NoiseFactors f = b.draw_noise();
+    apply_noise(held, f);
+    const Measurement m = a.measure(0.3 + 0.01 * i, -1.2, w, v);
+    EXPECT_EQ(m.theta, held.theta);
+    EXPECT_EQ(m.theta_d, held.theta_d);
+    EXPECT_EQ(m.w_tip, held.w_tip);
+    EXPECT_EQ(m.w_tip_d, held.w_tip_d);
+    EXPECT_EQ(m.w3_tip, held.w3_tip);
+    const double expect[5] = {0.95 + 0.1 * normal(rng), 0.95 + 0.1 * normal(rng), 0.95 + 0.1 * normal(rng),
+                              0.95 + 0.1 * normal(rng), 0.95 + 0.1 * normal(rng)};
+    EXPECT_EQ(f.theta, expect[0]);
+    EXPECT_EQ(f.theta_d, expect[1]);
+    EXPECT_EQ(f.w_tip, expect[2]);
+    EXPECT_EQ(f.w_tip_d, expect[3]);
+    EXPECT_EQ(f.w3_tip, expect[4]);
+  }
+  const NoiseFactors one = exact.draw_noise();  // exact sensor: no noise, all ones
+  EXPECT_EQ(one.theta, 1.0);
+  EXPECT_EQ(one.w3_tip, 1.0);
 }
 
 TEST(SensorNoise, BiasAndStandardDeviationOfEachChannel) {

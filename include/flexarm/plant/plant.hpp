@@ -56,6 +56,10 @@ class ContinuousFeedback {
   /// inputs at time t; when dtau/dF are non-null, also their gradients w.r.t. y (length y.size())
   virtual void inputs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& tau, double& F_b,
                       double* dtau, double* dF) = 0;
+  /// true when the law holds sampled values (sample-and-hold measurement noise) that jump at the
+  /// end of every advance(): the plant then stops exactly there, and the caller announces each
+  /// jump with Plant::restart_history(). false: the law is continuous in t, IDA steps freely.
+  virtual bool jumps_at_samples() const { return false; }
   /// whether auxiliary state k is a rate (excluded from the position-only local error test)
   virtual bool aux_is_rate(int /*k*/) const { return false; }
   /// auxiliary state derivatives z' = f(t, y); gradient rows d f_i / d y into dz (aux_size x y.size()) if non-null
@@ -80,6 +84,9 @@ class Plant {
   void set_inputs(const ArmInputs<double>& u);
   /// Continuous feedback law (nullptr: use the held inputs). The plant does not own it.
   void set_feedback(ContinuousFeedback* law);
+  /// The residual jumps at time() (a feedback law's held values changed): recompute the
+  /// consistent derivatives and restart the BDF history at the next advance().
+  void restart_history();
   /// Integrate from time() to time() + dt. Throws IntegrationError on failure.
   void advance(double dt);
 

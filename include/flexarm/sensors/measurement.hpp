@@ -16,6 +16,21 @@ struct Measurement {
   double theta_dd = std::nan("");
 };
 
+/// Multiplicative measurement noise of one sample, q_hat = f q per quantity (Section 5:
+/// f = bias + sigma N(0, 1)); all ones = no noise. Drawn by SensorModel::draw_noise().
+struct NoiseFactors {
+  double theta = 1, theta_d = 1, w_tip = 1, w_tip_d = 1, w3_tip = 1;
+};
+
+/// m <- f m, quantity by quantity. RT-safe.
+inline void apply_noise(Measurement& m, const NoiseFactors& f) noexcept {
+  m.theta *= f.theta;
+  m.theta_d *= f.theta_d;
+  m.w_tip *= f.w_tip;
+  m.w_tip_d *= f.w_tip_d;
+  m.w3_tip *= f.w3_tip;
+}
+
 /// The exact measurement from a plant state vector y = [theta, w(N), thd, v(N), ...] (what a law
 /// evaluated inside the plant residual sees). RT-safe.
 template <typename Vec>

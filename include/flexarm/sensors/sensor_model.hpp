@@ -179,13 +179,7 @@ class SensorModel {
         m.w3_tip = (bd_[0].dot(w) - 3.0 * bd_[1].dot(w) + 3.0 * bd_[2].dot(w) - bd_[3].dot(w)) * inv_d3_;
         break;
     }
-    if (noisy_) {
-      m.theta *= factor();
-      m.theta_d *= factor();
-      m.w_tip *= factor();
-      m.w_tip_d *= factor();
-      m.w3_tip *= factor();
-    }
+    if (noisy_) apply_noise(m, draw_noise());
     return m;
   }
 
@@ -212,6 +206,16 @@ class SensorModel {
     Measurement m = measure(p.theta(), p.theta_d(), p.w(), p.w_t());
     m.theta_dd = p.theta_dd();
     return m;
+  }
+
+  /// The next sample's noise factors (all ones for sensors.type exact, no draw then), in the
+  /// fixed order theta, theta_d, w_tip, w_tip_d, w3 that measure() uses: measure() is
+  /// apply_noise(exact, draw_noise()). The continuous loop holds them over one sampling period
+  /// (sample-and-hold noise on the law's exact inputs). Real-time safe.
+  NoiseFactors draw_noise() noexcept {
+    if (!noisy_) return {};
+    // a braced list is evaluated left to right: the draws keep their order
+    return NoiseFactors{factor(), factor(), factor(), factor(), factor()};
   }
 
   /// Restart the noise sequence from `seed` (as after configure()). Real-time safe.

@@ -1,0 +1,149 @@
+#!/usr/bin/python3
+"""Plot flexarm-sim sweep results: Table 4 as a figure, Figures 6 and 8 of the paper.
+
+usage:
+  tools/plot_sweep.py table4  SWEEP_DIR -o table4.png     configs/paper/table4.yaml's sweep
+  tools/plot_sweep.py figure6 SWEEP_DIR -o fig6.png       configs/paper/figure6.yaml (c_delta)
+  tools/plot_sweep.py figure8 SWEEP_DIR -o fig8.png       configs/paper/figure8.yaml (uncertainty %)
+
+SWEEP_DIR is a `flexarm-sim sweep -d` output directory (its summary.csv, and for figure8 the
+per-case CSVs) or, for table4 and figure6, a summary CSV file itself. Headless (Agg).
+
+Table 4: our ATEM / MIM beside the paper's published values (the numbers printed in the
+paper's Table 4, copied below), one panel per metric, lambda columns and c_f columns apart.
+The ATEM panels are logarithmic: ours and the paper's differ by orders of magnitude
+(docs/paper-reproduction.md says why).
+"""
+import argparse
+import csv
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+# The paper's Table 4: columns lambda = 3, 4, 5, 6 (c_f = 0.05), then c_f = 0.03 .. 0.06 (lambda = 5).
+PAPER_TABLE4 = {
+    "atem_e1": [0.0674, 0.0457, 0.0312, 0.021, 0.0275, 0.0292, 0.0312, 0.0675],
+    "atem_w_tip_hat": [0.0092, 0.0062, 0.0043, 0.0029, 0.0073, 0.0058, 0.0043, 0.0030],
+    "mim_tau": [547.33, 547.08, 546.92, 546.95, 546.31, 547.23, 546.92, 545.07],
+    "mim_F_b": [86.22, 86.17, 86.15, 86.16, 86.18, 86.18, 86.15, 86.08],
+}
+TABLE4_LABELS = {
+    "atem_e1": ("ATEM e1 (joint angle)", True),
+    "atem_w_tip_hat": ("ATEM w_hat(l) [m]", True),
+    "mim_tau": ("MIM tau [N m]", False),
+    "mim_F_b": ("MIM F_b [N]", False),
+}
+
+
+def read_summary(path):
+    if os.path.isdir(path):
+        path = os.path.join(path, "summary.csv")
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        sys.exit(f"plot_sweep.py: {path}: {e.strerror}")
+    if not rows:
+        sys.exit(f"plot_sweep.py: {path}: no cases")
+    return path, rows
+
+
+def column(rows, path, key):
+    if key not in rows[0]:
+        sys.exit(f"plot_sweep.py: {path}: missing column '{key}' (columns: {', '.join(rows[0])})")
+    return np.array([float(r[key]) if r[key] not in ("", "nan") else np.nan for r in rows])
+
+
+def table4(a):
+    path, rows = read_summary(a.sweep)
+    if len(rows) != 8:
+        sys.exit(f"plot_sweep.py: {path}: Table 4 needs the 8 cases of configs/paper/table4.yaml (got {len(rows)})")
+    lam = column(rows, path, "controller.mpoc.lambda_theta")
+    cf = column(rows, path, "controller.mpoc.c_f")
+    fig, ax = plt.subplots(2, 4, figsize=(14, 6))
+    for j, (key, (label, log)) in enumerate(TABLE4_LABELS.items()):
+        ours = column(rows, path, key)
+        paper = np.array(PAPER_TABLE4[key])
+        for i, (x, sl, xlabel) in enumerate(((lam, slice(0, 4), "lambda_theta = lambda_omega (c_f = 0.05)"),
+                                             (cf, slice(4, 8), "c_f (lambda = 5)"))):
+            axis = ax[i, j]
+            axis.plot(x[sl], ours[sl], "o-", label="flexarm")
+            axis.plot(x[sl], paper[sl], "s--", label="paper")
+            if log:
+                axis.set_yscale("log")
+            axis.set_title(label, fontsize=9)
+            axis.set_xlabel(xlabel, fontsize=8)
+            axis.grid(True, alpha=0.3)
+            axis.legend(fontsize=7)
+    return fig
+
+
+def figure6(a):
+    path, rows = read_summary(a.sweep)
+    x = column(rows, path, a.x or "controller.mpoc.c_delta1")
+    tc = column(rows, path, "t_c")
+    mim = column(rows, path, "mim_tau_tc")
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    ax[0].plot(x, tc * 1e3, "o-")
+    ax[0].set_ylabel("(a) convergence time t_c [ms]")
+    ax[1].plot(x, mim, "o-")
+    ax[1].set_ylabel("(b) max |tau| on (0, t_c) [N m]")
+    for axis in ax:
+        axis.set_xlabel("c_delta")
+        axis.grid(True, alpha=0.3)
+    return fig
+
+
+def read_run(path):
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    data = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def figure8(a):
+    if not os.path.isdir(a.sweep):
+        sys.exit("plot_sweep.py: figure8 needs the sweep directory (it reads the per-case CSVs)")
+    path, rows = read_summary(a.sweep)
+    key = a.x or "uncertainty.percent"
+    column(rows, path, key)
+    fig, ax = plt.subplots(2, 1, figsize=(9, 7))
+    for r in rows:
+        if r.get("status") != "ok":
+            continue
+        run = os.path.join(a.sweep, r["name"] + ".csv")
+        if not os.path.exists(run):
+            sys.exit(f"plot_sweep.py: {run}: missing (the case CSV of {r['name']})")
+        d = read_run(run)
+        label = f"{r[key]} %" if key == "uncertainty.percent" else f"{key} = {r[key]}"
+        ax[0].semilogy(d["t"], np.abs(d["theta"] - d["theta_r"]) + 1e-16, label=label, lw=0.8)
+        ax[1].plot(d["t"], d["w_tip"], label=label, lw=0.8)
+    ax[0].set_ylabel("(a) |theta - theta_r| [rad]")
+    ax[1].set_ylabel("(b) w(l) [m]")
+    for axis in ax:
+        axis.set_xlabel("t [s]")
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize=8, loc="upper right")
+    return fig
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("kind", choices=["table4", "figure6", "figure8"])
+    ap.add_argument("sweep", help="sweep output directory (or summary CSV for table4 / figure6)")
+    ap.add_argument("-o", "--output", required=True)
+    ap.add_argument("--x", help="swept key for the x axis / the legend (figure6, figure8)")
+    a = ap.parse_args()
+    fig = {"table4": table4, "figure6": figure6, "figure8": figure8}[a.kind](a)
+    fig.tight_layout()
+    fig.savefig(a.output, dpi=110)
+    print(f"plot_sweep.py: wrote {a.output}")
+
+
+if __name__ == "__main__":
+    main()
