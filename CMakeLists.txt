@@ -240,6 +240,15 @@ if(FLEXARM_BUILD_TESTS)
         -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_rt_demo.cmake)
     set_tests_properties(flexarm_rt_smoke PROPERTIES LABELS unit TIMEOUT 60)
   endif()
+  # The plot scripts (tools/plot_run.py, tools/plot_sweep.py) on small runs and sweeps: every
+  # figure layout writes a non-empty PNG (Debian python3-matplotlib, installed by `make deps`).
+  find_program(FLEXARM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(FLEXARM_PYTHON3 AND TARGET flexarm-sim)
+    add_test(NAME plot_scripts_smoke
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/tools/plot_smoke.sh $<TARGET_FILE:flexarm-sim>
+        ${CMAKE_CURRENT_SOURCE_DIR} ${FLEXARM_PYTHON3})
+    set_tests_properties(plot_scripts_smoke PROPERTIES LABELS unit TIMEOUT 180)
+  endif()
   if(TARGET flexarm-bench)
     add_test(NAME flexarm_bench_smoke
       COMMAND flexarm-bench --benchmark_min_time=0.001 "--benchmark_filter=^BM_(LoopStep|ObserverStep_FD|ControllerStep_Fixed)/(8|20)$")

@@ -1,8 +1,9 @@
 # flexarm -- convenience targets for a Debian 12 machine.
 #
-#   make demo       install missing packages, build, run configs/default.yaml (+ plot)
+#   make demo       install missing packages, build, run configs/paper/nominal.yaml (+ Figures 3-5 as PNG)
 #   make test       install missing packages, build, run the unit tests (ctest label `unit`)
 #   make test-long  build, run the long tests (ctest label `long`)
+#   make paper      build, reproduce every table and figure of the paper into out/paper (~25 min)
 #   make deps       only install missing Debian packages
 #   make build      deps + configure + build into ./build
 #   make clean      remove ./build and ./out
@@ -19,7 +20,7 @@ DEB_PACKAGES := libeigen3-dev libsundials-dev libceres-dev libcli11-dev libyaml-
 
 export DEBIAN_FRONTEND := noninteractive
 
-.PHONY: all deps build test test-long demo clean
+.PHONY: all deps build test test-long demo paper clean
 
 all: build
 
@@ -71,11 +72,16 @@ demo: build
 	  echo "demo: tools/plot_run.py not found, skipping the plot"; \
 	elif [ -x $(PYTHON) ] && $(PYTHON) -c 'import numpy, matplotlib' >/dev/null 2>&1; then \
 	  echo "$(PYTHON) tools/plot_run.py out/nominal.csv --profile out/nominal_profile.csv -o out/nominal.png"; \
-	  $(PYTHON) tools/plot_run.py out/nominal.csv --profile out/nominal_profile.csv -o out/nominal.png; \
+	  $(PYTHON) tools/plot_run.py out/nominal.csv --profile out/nominal_profile.csv -o out/nominal.png && \
+	  echo "$(PYTHON) tools/plot_run.py out/nominal.csv --figure all --profile out/nominal_profile.csv -o out/nominal" && \
+	  $(PYTHON) tools/plot_run.py out/nominal.csv --figure all --profile out/nominal_profile.csv -o out/nominal; \
 	else \
 	  echo "demo: $(PYTHON) with numpy + matplotlib not available, skipping the plot"; \
 	fi
-	@echo "==> make demo: wrote out/nominal.csv, out/nominal_profile.csv$$( [ -f out/nominal.png ] && echo ', out/nominal.png')"
+	@echo "==> make demo: wrote out/nominal.csv, out/nominal_profile.csv$$( [ -f out/nominal.png ] && echo ', out/nominal.png, out/nominal_fig3.png, out/nominal_fig4.png, out/nominal_fig5.png (the paper'"'"'s Figures 3-5)')"
+
+paper: build
+	bash tools/reproduce_paper.sh -j $(JOBS) -b $(BUILD_DIR) out/paper
 
 clean:
 	rm -rf $(BUILD_DIR) out

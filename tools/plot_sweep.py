@@ -65,6 +65,8 @@ def table4(a):
         sys.exit(f"plot_sweep.py: {path}: Table 4 needs the 8 cases of configs/paper/table4.yaml (got {len(rows)})")
     lam = column(rows, path, "controller.mpoc.lambda_theta")
     cf = column(rows, path, "controller.mpoc.c_f")
+    if a.text:
+        write_table4_text(a.text, rows, path)
     fig, ax = plt.subplots(2, 4, figsize=(14, 6))
     for j, (key, (label, log)) in enumerate(TABLE4_LABELS.items()):
         ours = column(rows, path, key)
@@ -81,6 +83,21 @@ def table4(a):
             axis.grid(True, alpha=0.3)
             axis.legend(fontsize=7)
     return fig
+
+
+def write_table4_text(out, rows, path):
+    """Table 4 in full as Markdown: one row per metric, paper and flexarm beside each other."""
+    lam = column(rows, path, "controller.mpoc.lambda_theta")
+    cf = column(rows, path, "controller.mpoc.c_f")
+    head = [f"lambda {x:g}" for x in lam[:4]] + [f"c_f {x:g}" for x in cf[4:]]
+    lines = ["| measure | source | " + " | ".join(head) + " |", "|---|---|" + "---|" * 8]
+    for key, (label, _) in TABLE4_LABELS.items():
+        ours = column(rows, path, key)
+        lines.append(f"| {label} | paper | " + " | ".join(f"{v:g}" for v in PAPER_TABLE4[key]) + " |")
+        lines.append(f"| | flexarm | " + " | ".join(f"{v:.3g}" for v in ours) + " |")
+    with open(out, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print(f"plot_sweep.py: wrote {out}")
 
 
 def figure6(a):
@@ -137,6 +154,7 @@ def main():
     ap.add_argument("kind", choices=["table4", "figure6", "figure8"])
     ap.add_argument("sweep", help="sweep output directory (or summary CSV for table4 / figure6)")
     ap.add_argument("-o", "--output", required=True)
+    ap.add_argument("--text", help="table4: also write Table 4 (paper beside flexarm) as Markdown to this file")
     ap.add_argument("--x", help="swept key for the x axis / the legend (figure6, figure8)")
     a = ap.parse_args()
     fig = {"table4": table4, "figure6": figure6, "figure8": figure8}[a.kind](a)
