@@ -233,18 +233,23 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   // Table 2 at t = nT: one measurement, the command, the observer step over [nT, (n+1)T],
   // then the plant advances.
   Measurement meas;
-  const bool held_noise = continuous_mpoc && cfg.sensors.type == "noisy";
+  const bool held_noise = cfg.sensors.type == "noisy" && (continuous_mpoc || (use_pds && cfg.pds.continuous));
   auto command = [&](double t) {
+    if (held_noise) {
+      // a continuous law: this sample's noise factors, held over [t, t + T] on its exact inputs
+      // (and the same factors in the sampled observer's measurement)
+      const NoiseFactors f = sensor.draw_noise();
+      if (cmpoc) cmpoc->hold_noise(f);
+      else cont->hold_noise(f);
+      plant.restart_history();
+      if (!cmpoc) meas = sensor.measure(plant, f);
+    } else if (!continuous_mpoc) {
+      meas = sensor.measure(plant);
+    }
     if (continuous_mpoc) {
       plant.set_inputs(u);  // only d1, d2: tau and F_b come from the law inside the residual
-      if (held_noise) {
-        // this sample's noise factors, held over [t, t + T] on the law's exact inputs
-        cmpoc->hold_noise(sensor.draw_noise());
-        plant.restart_history();
-      }
       return;
     }
-    meas = sensor.measure(plant);
     if (use_mpoc) {
       // without an observer: exact-state feedback from the plant's own beam state
       if (pde) mout = mpoc->step(meas, ref.evaluate(t), pde->w_hat(), pde->v_hat(), pde->injection(meas));

@@ -4,10 +4,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "flexarm/control/pds.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/linear_analysis.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
 
 using namespace flexarm;
 
@@ -122,4 +124,51 @@ TEST(PdsController, NonFiniteMeasurementHoldsTheLastFiniteCommand) {
   EXPECT_EQ(held.tau, first.tau);
   EXPECT_EQ(held.F_b, first.F_b);
   static_assert(noexcept(c.step(m, r)), "step() must be noexcept");
+}
+
+// Continuous PDS with sample-and-hold noise (ContinuousPds::hold_noise): the law is pds_law on
+// the scaled measurement f q, and the analytic gradients the plant's Newton iteration uses match
+// central differences of that law with the factors on (a wrong factor in a gradient would not
+// change the solution, only the convergence, so it is checked directly).
+TEST(PdsNoise, HeldFactorsInLawAndGradients) {
+  const Model model;
+  const SpatialOperator<double> op = ChebyshevOperator<double>(1.0, 10);
+  Plant plant(model, op);
+  PdsConfig g;  // the paper's gains
+  g.ki = 30;    // exercise the integral's state too
+  const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
+  ContinuousPds law(g, ref, plant);
+  plant.set_feedback(&law);
+  const int n = op.dofs();
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(2 * n + 3);
+  for (int k = 0; k < y.size(); ++k) y(k) = 0.01 * std::sin(1.0 + 0.7 * k);
+  const NoiseFactors f{1.07, 0.91, 1.13, 0.88, 1.21};
+  law.hold_noise(f);
+  EXPECT_TRUE(law.jumps_at_samples());
+  const double t = 0.2;
+  std::vector<double> dtau(y.size(), 0.0), dF(y.size(), 0.0);
+  double tau = 0, F = 0;
+  law.inputs(t, y, tau, F, dtau.data(), dF.data());
+  Measurement m = measurement_from_state(op, y);
+  apply_noise(m, f);
+  const PdsCommand c = pds_law(g, m, ref.evaluate(t), y(2 * n + 2));
+  EXPECT_EQ(tau, c.tau);
+  EXPECT_EQ(F, c.F_b);
+  for (int k = 0; k < y.size(); ++k) {
+    const double h = 1e-6;
+    Eigen::VectorXd yp = y, ym = y;
+    yp(k) += h;
+    ym(k) -= h;
+    double tp, Fp, tm, Fm;
+    law.inputs(t, yp, tp, Fp, nullptr, nullptr);
+    law.inputs(t, ym, tm, Fm, nullptr, nullptr);
+    const double scale_t = 1 + std::abs(dtau[k]), scale_F = 1 + std::abs(dF[k]);
+    EXPECT_NEAR((tp - tm) / (2 * h), dtau[k], 1e-5 * scale_t) << "d tau / d y(" << k << ")";
+    EXPECT_NEAR((Fp - Fm) / (2 * h), dF[k], 1e-5 * scale_F) << "d F_b / d y(" << k << ")";
+  }
+  Eigen::VectorXd z(1);
+  Eigen::MatrixXd dz = Eigen::MatrixXd::Zero(1, y.size());
+  law.aux_rhs(t, y, z, &dz);
+  EXPECT_DOUBLE_EQ(z(0), f.theta * y(0) - ref.evaluate(t).r);  // the integral of the measured error
+  EXPECT_DOUBLE_EQ(dz(0, 0), f.theta);
 }

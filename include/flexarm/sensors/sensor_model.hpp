@@ -158,6 +158,25 @@ class SensorModel {
   /// of the measured quantities and stays NaN.
   Measurement measure(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
                       const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
+    Measurement m = noise_free(theta, theta_d, w, v);
+    if (noisy_) apply_noise(m, draw_noise());
+    return m;
+  }
+
+  /// The measurement of the plant's current state with given noise factors (no draw): the
+  /// sample-and-hold noise of the continuous loops, where the law and the observer must see the
+  /// same factors. Allocation-free; throws like measure(const Plant&).
+  Measurement measure(const Plant& p, const NoiseFactors& f) {
+    check(p);
+    Measurement m = noise_free(p.theta(), p.theta_d(), p.w(), p.w_t());
+    apply_noise(m, f);
+    m.theta_dd = p.theta_dd();
+    return m;
+  }
+
+ private:
+  Measurement noise_free(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
+                         const Eigen::Ref<const Eigen::VectorXd>& v) const noexcept {
     Measurement m;
     if (!configured_ || w.size() != n_ || v.size() != n_) {
       const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -179,9 +198,16 @@ class SensorModel {
         m.w3_tip = (bd_[0].dot(w) - 3.0 * bd_[1].dot(w) + 3.0 * bd_[2].dot(w) - bd_[3].dot(w)) * inv_d3_;
         break;
     }
-    if (noisy_) apply_noise(m, draw_noise());
     return m;
   }
+  void check(const Plant& p) const {
+    if (!configured_) throw std::invalid_argument("SensorModel::measure: configure() was not called");
+    if (p.dofs() != n_)
+      throw std::invalid_argument("SensorModel::measure: plant has " + std::to_string(p.dofs()) +
+                                  " nodes, the sensor was configured for " + std::to_string(n_));
+  }
+
+ public:
 
   /// The same for contiguous vectors of any size type (VectorXd, Matrix<double, N, 1>, segments,
   /// Plant::w()): viewed in place (Eigen::Map), so the call itself is noexcept and cannot
@@ -199,10 +225,7 @@ class SensorModel {
   /// Like ExactSensor it also passes the plant's joint acceleration through in theta_dd,
   /// exactly (no noise, no draw), for the observer's `joint_acceleration: measured` option.
   Measurement measure(const Plant& p) {
-    if (!configured_) throw std::invalid_argument("SensorModel::measure: configure() was not called");
-    if (p.dofs() != n_)
-      throw std::invalid_argument("SensorModel::measure: plant has " + std::to_string(p.dofs()) +
-                                  " nodes, the sensor was configured for " + std::to_string(n_));
+    check(p);
     Measurement m = measure(p.theta(), p.theta_d(), p.w(), p.w_t());
     m.theta_dd = p.theta_dd();
     return m;
