@@ -9,6 +9,12 @@ plant:                      # physical parameters, paper Table 3 (SI units)
   tip_mass: 2.0             # payload M at the tip [kg], > 0
   hub_inertia: 0.01         # hub inertia I_h [kg m^2], > 0
   gravity: 9.81             # gravitational acceleration g [m/s^2], >= 0 (0 = no gravity)
+  # model extensions beyond the paper (docs/model.md), all off by default
+  distributed_gravity: false  # rho A g cos(theta) on the beam's own mass in (12)
+  kelvin_voigt: 0           # Kelvin-Voigt coefficient c_kv [s]: moment EI (w'' + c_kv w_t''), >= 0 (0 = off)
+  air_damping: 0            # viscous damping c_a [N s/m^2] on w_t, per unit length, >= 0 (0 = off)
+  geometric_stiffening: false # centrifugal axial force on the bending (Kane, Ryan and Banerjee 1987)
+  hub: free                 # free | prescribed (theta(t) = the reference; controller.type none)
 
 discretization:
   method: chebyshev         # chebyshev (spectral collocation) | fd (finite differences)
@@ -43,6 +49,7 @@ observer:                   # PDE partial-state observer (21)-(26), docs/observe
   joint_acceleration: model # model: thdd from (21) with the observer's states | measured
   injection: pd             # pd | paper (our reading of (31)-(32), docs/observer.md)
   epsilon: 0.1              # paper injection: boundary layer of its 1/z_t(l) term [m/s]
+  internal_model: plant     # extensions in the observer's model: plant | paper | own (internal_model.*)
   rho_inf: 0.5              # generalised-alpha damping at infinite frequency, [0, 1]
   substeps: 1               # integration steps per sample period
 
@@ -54,9 +61,16 @@ sensors:                    # what the observer and a sampled controller measure
   w3: exact                 # w'''(l): exact | strain_gauge | backward_difference (Remark 3)
   gauge_spacing: 0.05       # strain-gauge spacing dl [m]
   difference_spacing: 0.05  # backward-difference spacing d [m]
+  delay: 0                  # measurement delay [samples], >= 0
+  quantisation:             # LSB per channel (0 = none): q = lsb round(q / lsb)
+    theta: 0                # [rad]
+    theta_d: 0              # [rad/s]
+    w_tip: 0                # [m]
+    w_tip_d: 0              # [m/s]
+    w3: 0                   # [1/m^2]
 
 reference:                  # joint-angle reference theta_r(t)
-  type: cosine              # cosine | constant | quintic
+  type: cosine              # cosine | constant | quintic | spin_up
   amplitude: 0.62           # cosine: a_r [rad] in theta_r = a_r cos(omega t)
   omega: 2.827433388230814  # cosine: omega_r [rad/s] (0.9 pi)
   value: 0.0                # constant: theta_r [rad]
@@ -64,9 +78,12 @@ reference:                  # joint-angle reference theta_r(t)
   target: 0.5               # quintic: final angle theta_1 [rad]
   t0: 0.0                   # quintic: start time of the move [s]
   duration: 1.0             # quintic: length of the move [s], > 0
+  spin_rate: 4.0            # spin_up: final rate Omega_s [rad/s]
+  spin_time: 15.0           # spin_up: spin-up time T_s [s], > 0
 
 controller:
   type: pds                 # none (open loop, see inputs) | pds (the paper's PDS baseline) | mpoc (configs/paper/nominal.yaml)
+  internal_model: plant     # extensions in MPOC's reduced form: plant | paper | own (internal_model.*)
   pds:                      # PDS gains (paper Section 5)
     kp: 50000               # hub proportional gain k_p [N m/rad]
     kd: 2000                # hub derivative gain k_d [N m s/rad]
@@ -105,6 +122,14 @@ uncertainty:
 actuators:                  # saturation (0 = unlimited); CSV column `saturated`
   tau_max: 0                # [N m]
   F_max: 0                  # [N]
+  tau_rate_max: 0           # slew limit per sample [N m/s] (0 = none; sampled laws only)
+  F_rate_max: 0             # [N/s]
+
+internal_model:             # the observer's / controller's `own` model extensions (docs/model.md)
+  distributed_gravity: false
+  kelvin_voigt: 0
+  air_damping: 0
+  geometric_stiffening: false
 
 inputs:                     # open-loop inputs, used with controller.type none
   tau: 0.0                  # constant hub torque tau [N m]

@@ -30,7 +30,8 @@ Reference make_reference(const ReferenceConfig& r) {
   if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega);
   if (r.type == "constant") return Reference::constant(r.value);
   if (r.type == "quintic") return Reference::quintic(r.start, r.target, r.t0, r.duration);
-  throw std::invalid_argument("reference.type must be 'cosine', 'constant' or 'quintic' (got '" + r.type + "')");
+  if (r.type == "spin_up") return Reference::spin_up(r.spin_rate, r.spin_time);
+  throw std::invalid_argument("reference.type must be 'cosine', 'constant', 'quintic' or 'spin_up' (got '" + r.type + "')");
 }
 
 namespace {
@@ -43,6 +44,29 @@ std::optional<Excitation> make_loop_excitation(const InputsConfig& in, bool has_
   if (ty == "multisine") return Excitation::multisine(in.multisine, in.tau, in.F_b);
   return std::nullopt;
 }
+
+// actuators.tau_rate_max / F_rate_max: per-sample slew limit on the (saturated) command,
+// |u_k - u_{k-1}| <= rate T, the actuators starting from u = 0. Returns bits 4 (tau), 8 (F_b).
+struct RateLimiter {
+  double tau_rate = 0, F_rate = 0, T = 0, last_tau = 0, last_F = 0;
+  bool active() const noexcept { return tau_rate > 0 || F_rate > 0; }
+  static int limit(double& u, double& last, double rate, double T, int bit) noexcept {
+    int b = 0;
+    if (rate > 0) {
+      const double d = rate * T;
+      if (u > last + d) {
+        u = last + d;
+        b = bit;
+      } else if (u < last - d) {
+        u = last - d;
+        b = bit;
+      }
+    }
+    last = u;
+    return b;
+  }
+  int apply(double& tau, double& F) noexcept { return limit(tau, last_tau, tau_rate, T, 4) | limit(F, last_F, F_rate, T, 8); }
+};
 
 SampleRecord record(const Plant& p, const Reference& ref) {
   SampleRecord s;
@@ -130,9 +154,22 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     throw std::invalid_argument("loop.mode must be 'sampled' or 'continuous' (got '" + cfg.loop_mode + "')");
   if (cfg.loop_mode == "continuous" && !use_mpoc)
     throw std::invalid_argument("loop.mode: 'continuous' is for controller.type 'mpoc'");
-  // The controller's and observer's model: the plant's, or off by uncertainty.percent.
-  const Model nominal(nominal_parameters(cfg));
+  // The controller's and observer's model: the plant's, or off by uncertainty.percent, with the
+  // extension switches of observer.internal_model / controller.internal_model (docs/model.md).
+  const Model nominal(apply_internal_model(nominal_parameters(cfg), cfg, cfg.observer.internal_model));
+  const Model nominal_ctl(apply_internal_model(nominal_parameters(cfg), cfg, cfg.controller_internal_model));
   Plant plant(model, op, cfg.integrator);
+  if (cfg.hub != "free" && cfg.hub != "prescribed")
+    throw std::invalid_argument("plant.hub must be 'free' or 'prescribed' (got '" + cfg.hub + "')");
+  if (cfg.hub == "prescribed") {
+    if (cfg.controller != "none") throw std::invalid_argument("plant.hub: 'prescribed' needs controller.type 'none'");
+    plant.set_prescribed_hub([ref](double t, double& th, double& thd, double& thdd) {
+      const ReferenceSample r = ref.evaluate(t);
+      th = r.r;
+      thd = r.rd;
+      thdd = r.rdd;
+    });
+  }
   std::unique_ptr<ContinuousPds> cont;
   PdsController sampled;
   InputTable table;
@@ -145,6 +182,9 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   if (use_pds) sampled.configure(cfg.pds, cfg.sampling_period);
   const ActuatorPath actuators{cfg.actuators.tau_max, cfg.actuators.F_max, cfg.disturbance.input_ratio, cfg.disturbance.tau,
                                cfg.disturbance.F_b};
+  RateLimiter rate{cfg.actuators.tau_rate_max, cfg.actuators.F_rate_max, cfg.sampling_period};
+  if (rate.active() && (continuous_mpoc || (use_pds && cfg.pds.continuous)))
+    throw std::invalid_argument("actuators.tau_rate_max / F_rate_max act per sample: not with a law inside the plant residual");
   // What the sampled controller and the observer measure (exact, or the paper's noise model and
   // a w'''(l) estimator). The continuous laws read the plant's exact quantities inside the residual.
   SensorModel sensor(op, cfg.sensors);
@@ -172,7 +212,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     throw std::invalid_argument("loop.mode: 'continuous' supports only observer.injection 'pd'");
   std::unique_ptr<MpocController<double>> mpoc;
   if (use_mpoc) {
-    mpoc = std::make_unique<MpocController<double>>(nominal, op);
+    mpoc = std::make_unique<MpocController<double>>(nominal_ctl, op);
     mpoc->configure(mpoc_settings(cfg), cfg.sampling_period);
   }
   std::unique_ptr<ContinuousMpoc> cmpoc;
@@ -209,6 +249,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
       r.saturated = saturated;
     } else {
       clear_mpoc_record(r);
+      r.saturated = saturated;
     }
     if (has_observer) {
       const int n = op.dofs();
@@ -259,7 +300,13 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
         cmd_F = cfg.inputs.F_b;
       }
     }
-    if (!(use_pds && cfg.pds.continuous)) saturated = actuators.apply(cmd_tau, cmd_F, u.tau, u.F_b);
+    if (!(use_pds && cfg.pds.continuous)) {
+      saturated = actuators.apply(cmd_tau, cmd_F, u.tau, u.F_b);
+      if (rate.active()) {  // slew limit on the saturated command, then the disturbance again
+        saturated |= rate.apply(cmd_tau, cmd_F);
+        actuators.apply(cmd_tau, cmd_F, u.tau, u.F_b);
+      }
+    }
     plant.set_inputs(u);
   };
   auto estimate = [&]() {

@@ -45,6 +45,11 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("plant.tip_mass", Real, plant.tip_mass),
       FLEXARM_FIELD("plant.hub_inertia", Real, plant.hub_inertia),
       FLEXARM_FIELD("plant.gravity", Real, plant.gravity),
+      FLEXARM_FIELD("plant.distributed_gravity", Bool, plant.distributed_gravity),
+      FLEXARM_FIELD("plant.kelvin_voigt", Real, plant.kelvin_voigt),
+      FLEXARM_FIELD("plant.air_damping", Real, plant.air_damping),
+      FLEXARM_FIELD("plant.geometric_stiffening", Bool, plant.geometric_stiffening),
+      FLEXARM_FIELD("plant.hub", String, hub),
       FLEXARM_FIELD("discretization.method", String, discretization.method),
       FLEXARM_FIELD("discretization.nodes", Int, discretization.nodes),
       FLEXARM_FIELD("integrator.rtol", Real, integrator.rtol),
@@ -69,6 +74,7 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("observer.joint_acceleration", String, observer.joint_acceleration),
       FLEXARM_FIELD("observer.injection", String, observer.injection),
       FLEXARM_FIELD("observer.epsilon", Real, observer.settings.epsilon),
+      FLEXARM_FIELD("observer.internal_model", String, observer.internal_model),
       FLEXARM_FIELD("sensors.type", String, sensors.type),
       FLEXARM_FIELD("sensors.seed", Seed, sensors.seed),
       FLEXARM_FIELD("sensors.bias", Real, sensors.bias),
@@ -76,6 +82,12 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("sensors.w3", String, sensors.w3),
       FLEXARM_FIELD("sensors.gauge_spacing", Real, sensors.gauge_spacing),
       FLEXARM_FIELD("sensors.difference_spacing", Real, sensors.difference_spacing),
+      FLEXARM_FIELD("sensors.delay", Int, sensors.delay),
+      FLEXARM_FIELD("sensors.quantisation.theta", Real, sensors.lsb_theta),
+      FLEXARM_FIELD("sensors.quantisation.theta_d", Real, sensors.lsb_theta_d),
+      FLEXARM_FIELD("sensors.quantisation.w_tip", Real, sensors.lsb_w_tip),
+      FLEXARM_FIELD("sensors.quantisation.w_tip_d", Real, sensors.lsb_w_tip_d),
+      FLEXARM_FIELD("sensors.quantisation.w3", Real, sensors.lsb_w3),
       FLEXARM_FIELD("reference.type", String, reference.type),
       FLEXARM_FIELD("reference.amplitude", Real, reference.amplitude),
       FLEXARM_FIELD("reference.omega", Real, reference.omega),
@@ -84,7 +96,10 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("reference.target", Real, reference.target),
       FLEXARM_FIELD("reference.t0", Real, reference.t0),
       FLEXARM_FIELD("reference.duration", Real, reference.duration),
+      FLEXARM_FIELD("reference.spin_rate", Real, reference.spin_rate),
+      FLEXARM_FIELD("reference.spin_time", Real, reference.spin_time),
       FLEXARM_FIELD("controller.type", String, controller),
+      FLEXARM_FIELD("controller.internal_model", String, controller_internal_model),
       FLEXARM_FIELD("controller.pds.kp", Real, pds.kp),
       FLEXARM_FIELD("controller.pds.kd", Real, pds.kd),
       FLEXARM_FIELD("controller.pds.ki", Real, pds.ki),
@@ -114,6 +129,12 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("uncertainty.percent", Real, uncertainty.percent),
       FLEXARM_FIELD("actuators.tau_max", Real, actuators.tau_max),
       FLEXARM_FIELD("actuators.F_max", Real, actuators.F_max),
+      FLEXARM_FIELD("actuators.tau_rate_max", Real, actuators.tau_rate_max),
+      FLEXARM_FIELD("actuators.F_rate_max", Real, actuators.F_rate_max),
+      FLEXARM_FIELD("internal_model.distributed_gravity", Bool, internal_model.distributed_gravity),
+      FLEXARM_FIELD("internal_model.kelvin_voigt", Real, internal_model.kelvin_voigt),
+      FLEXARM_FIELD("internal_model.air_damping", Real, internal_model.air_damping),
+      FLEXARM_FIELD("internal_model.geometric_stiffening", Bool, internal_model.geometric_stiffening),
       FLEXARM_FIELD("inputs.tau", Real, inputs.tau),
       FLEXARM_FIELD("inputs.F_b", Real, inputs.F_b),
       FLEXARM_FIELD("inputs.file", Path, inputs.file),
@@ -544,9 +565,11 @@ class Validator {
     require(c_.profile_every >= 1, "simulation.profile_every", "must be >= 1 (got " + std::to_string(c_.profile_every) + ")");
 
     const auto& r = c_.reference;
-    require(r.type == "cosine" || r.type == "constant" || r.type == "quintic", "reference.type",
-            "must be 'cosine', 'constant' or 'quintic' (got '" + r.type + "')");
+    require(r.type == "cosine" || r.type == "constant" || r.type == "quintic" || r.type == "spin_up", "reference.type",
+            "must be 'cosine', 'constant', 'quintic' or 'spin_up' (got '" + r.type + "')");
     require(r.duration > 0, "reference.duration", "must be > 0 (got " + format_number(r.duration) + ")");
+    require(r.spin_time > 0, "reference.spin_time", "must be > 0 (got " + format_number(r.spin_time) + ")");
+    check_extensions();
 
     const auto& ob = c_.observer;
     require(ob.type == "pde" || ob.type == "modal" || ob.type == "none", "observer.type",
@@ -639,6 +662,47 @@ class Validator {
             "must be in (0, 1) (got " + format_number(c_.metrics.tc_fraction) + ")");
     require(std::isfinite(c_.disturbance.input_ratio) && std::abs(c_.disturbance.input_ratio) < 1, "disturbance.input_ratio",
             "must be in (-1, 1) (got " + format_number(c_.disturbance.input_ratio) + ")");
+  }
+
+  // model extensions, prescribed hub, internal models, rate limits, sensor delay and quantisation (docs/model.md)
+  void check_extensions() const {
+    require(c_.hub == "free" || c_.hub == "prescribed", "plant.hub", "must be 'free' or 'prescribed' (got '" + c_.hub + "')");
+    require(c_.hub == "free" || c_.controller == "none", "plant.hub",
+            "'prescribed' moves the hub along the reference: use controller.type 'none'");
+    require(c_.hub == "free" || c_.inputs.tau == 0, "inputs.tau", "must be 0 with plant.hub 'prescribed' (the hub torque is an output)");
+    const auto& im = c_.internal_model;
+    require(im.kelvin_voigt >= 0, "internal_model.kelvin_voigt", "must be >= 0 (got " + format_number(im.kelvin_voigt) + ")");
+    require(im.air_damping >= 0, "internal_model.air_damping", "must be >= 0 (got " + format_number(im.air_damping) + ")");
+    for (const auto& [key, v] : {std::pair<const char*, const std::string*>{"observer.internal_model", &c_.observer.internal_model},
+                                 {"controller.internal_model", &c_.controller_internal_model}})
+      require(*v == "plant" || *v == "paper" || *v == "own", key, "must be 'plant', 'paper' or 'own' (got '" + *v + "')");
+    const Parameters ob = apply_internal_model(c_.plant, c_, c_.observer.internal_model);
+    require(c_.observer.type != "modal" || !ob.has_extensions(), "observer.internal_model",
+            "the modal observer has only the paper's model: use 'paper' (or observer.type 'pde')");
+    require(c_.observer.type != "pde" || c_.observer.injection == "pd" || !ob.has_extensions(), "observer.internal_model",
+            "the paper's injection (observer.injection 'paper') runs with the paper's model only: use 'paper'");
+    const auto& a = c_.actuators;
+    require(a.tau_rate_max >= 0, "actuators.tau_rate_max", "must be >= 0 (0: unlimited) (got " + format_number(a.tau_rate_max) + ")");
+    require(a.F_rate_max >= 0, "actuators.F_rate_max", "must be >= 0 (0: unlimited) (got " + format_number(a.F_rate_max) + ")");
+    const bool in_residual = (c_.controller == "mpoc" && c_.loop_mode == "continuous") || (c_.controller == "pds" && c_.pds.continuous);
+    if (in_residual) {
+      const char* why = "acts per sample: not with a law inside the plant residual (loop.mode continuous, controller.pds.continuous)";
+      require(a.tau_rate_max == 0, "actuators.tau_rate_max", why);
+      require(a.F_rate_max == 0, "actuators.F_rate_max", why);
+    }
+    const auto& se = c_.sensors;
+    require(se.delay >= 0 && se.delay <= 100000, "sensors.delay", "must be in [0, 100000] samples (got " + std::to_string(se.delay) + ")");
+    const std::pair<const char*, double> lsb[] = {{"sensors.quantisation.theta", se.lsb_theta},
+                                                  {"sensors.quantisation.theta_d", se.lsb_theta_d},
+                                                  {"sensors.quantisation.w_tip", se.lsb_w_tip},
+                                                  {"sensors.quantisation.w_tip_d", se.lsb_w_tip_d},
+                                                  {"sensors.quantisation.w3", se.lsb_w3}};
+    for (const auto& [key, v] : lsb) require(v >= 0, key, "must be >= 0 (0: no quantisation) (got " + format_number(v) + ")");
+    if (c_.loop_mode == "continuous" && c_.controller == "mpoc") {
+      require(se.delay == 0, "sensors.delay", "the continuous loop reads the plant's exact outputs: use 0 (or loop.mode sampled)");
+      for (const auto& [key, v] : lsb)
+        require(v == 0, key, "the continuous loop reads the plant's exact outputs: use 0 (or loop.mode sampled)");
+    }
   }
 
   // inputs.type and its signals, identify.* (docs/config.md, docs/identification.md)

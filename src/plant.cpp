@@ -132,6 +132,7 @@ Plant::Plant(const Model& model, const Op& op, const IntegratorSettings& setting
 Plant::~Plant() = default;
 
 void Plant::set_feedback(ContinuousFeedback* law) {
+  if (law && hub_motion_) throw std::invalid_argument("Plant::set_feedback: not with a prescribed hub motion");
   law_ = law;
   const int naux = law ? law->aux_size() : 0;
   if (naux != naux_ || size_ == 0) {
@@ -162,9 +163,19 @@ void Plant::set_feedback(ContinuousFeedback* law) {
   need_reinit_ = true;
 }
 
+void Plant::set_prescribed_hub(HubMotion motion) {
+  if (motion && law_) throw std::invalid_argument("Plant::set_prescribed_hub: not with a continuous feedback law");
+  hub_motion_ = std::move(motion);
+  need_reinit_ = true;
+}
+
 void Plant::set_state(double t, double theta, double theta_d, const Eigen::VectorXd& w, const Eigen::VectorXd& v) {
   if ((w.size() != 0 && w.size() != n_) || (v.size() != 0 && v.size() != n_))
     throw std::invalid_argument("Plant::set_state: w and v must have one value per unknown node");
+  if (hub_motion_) {
+    double thdd = 0;
+    hub_motion_(t, theta, theta_d, thdd);
+  }
   t_ = t;
   y_.setZero();
   y_(0) = theta;
@@ -196,7 +207,11 @@ ArmInputs<double> Plant::inputs_at(double t, const Eigen::Ref<const Eigen::Vecto
   return u;
 }
 
-ArmInputs<double> Plant::current_inputs() const { return inputs_at(t_, y_, nullptr, nullptr); }
+ArmInputs<double> Plant::current_inputs() const {
+  ArmInputs<double> u = inputs_at(t_, y_, nullptr, nullptr);
+  if (hub_motion_) u.tau = hub_torque_;
+  return u;
+}
 
 void Plant::consistent_yp() {
   const ArmInputs<double> u = inputs_at(t_, y_, nullptr, nullptr);
@@ -204,7 +219,20 @@ void Plant::consistent_yp() {
   yp_.segment(1, n_) = y_.segment(n_ + 2, n_);
   double thdd = 0;
   Eigen::VectorXd vd(n_);
-  beam_.accelerations(y_(0), y_(n_ + 1), y_.segment(1, n_), y_.segment(n_ + 2, n_), u, thdd, vd);
+  if (hub_motion_) {
+    double th = 0, thd = 0;
+    hub_motion_(t_, th, thd, thdd);
+    beam_.node_accelerations(y_(0), y_(n_ + 1), y_.segment(1, n_), y_.segment(n_ + 2, n_), u, thdd, vd);
+    // the torque the hub equation takes: its residual with tau = 0
+    ArmInputs<double> u0 = u;
+    u0.tau = 0;
+    double rth = 0;
+    beam_.residual(y_(0), y_(n_ + 1), y_.segment(1, n_), y_.segment(n_ + 2, n_), thdd, vd, u0, rth, rw_);
+    hub_torque_ = rth;
+  } else {
+    beam_.accelerations(y_(0), y_(n_ + 1), y_.segment(1, n_), y_.segment(n_ + 2, n_), u, thdd, vd);
+    hub_torque_ = u.tau;
+  }
   yp_(n_ + 1) = thdd;
   yp_.segment(n_ + 2, n_) = vd;
   if (naux_ > 0) {
@@ -322,6 +350,11 @@ int Plant::residual(double t, const double* yraw, const double* ypraw, double* r
   double rth = 0;
   beam_.residual(y(0), y(n + 1), y.segment(1, n), y.segment(n + 2, n), yp(n + 1), yp.segment(n + 2, n), u, rth, rw_);
   r(n + 1) = rth;
+  if (hub_motion_) {  // prescribed hub: thdd = thdd_p(t) replaces (11)
+    double th = 0, thd = 0, thdd = 0;
+    hub_motion_(t, th, thd, thdd);
+    r(n + 1) = yp(n + 1) - thdd;
+  }
   r.segment(n + 2, n) = rw_;
   if (naux_ > 0) {
     Eigen::VectorXd zd(naux_);
@@ -345,6 +378,10 @@ int Plant::jacobian(double t, double cj, const double* yraw, const double* ypraw
   beam_.residual_jacobian(y(0), y(n + 1), y.segment(1, n), y.segment(n + 2, n), yp(n + 1), yp.segment(n + 2, n), cj, Jb_);
   // beam rows: residual rows n+1 (theta eq) and n+2.. (node eqs), columns [theta, w, thd, v]
   J.block(n + 1, 0, n + 1, 2 * n + 2) = Jb_;
+  if (hub_motion_) {
+    J.row(n + 1).setZero();
+    J(n + 1, n + 1) = cj;
+  }
   if (law_) {
     grad_tau_.setZero();
     grad_F_.setZero();

@@ -113,3 +113,50 @@ TEST(RealTime, MpocStepDoesNotAllocateAndSizesAgree) {
   static_assert(noexcept(fixed.step(m, ReferenceSample{}, wf, vf, 0.0)), "step() must be noexcept");
   static_assert(noexcept(dyn.step(m, ReferenceSample{}, wd, vd, 0.0)), "step() must be noexcept");
 }
+
+// The model extensions of docs/model.md (every switch on) in the observer's and MPOC's internal
+// model, and the sensor's delay line and quantisation: still no allocation in step()/measure().
+TEST(RealTime, ModelExtensionsAndSensorDelayDoNotAllocate) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+  Parameters p;
+  p.distributed_gravity = true;
+  p.kelvin_voigt = 1e-3;
+  p.air_damping = 2.0;
+  p.geometric_stiffening = true;
+  const Model model(p);
+  for (int method = 0; method < 2; ++method) {
+    const SpatialOperator<double> op = method == 0 ? SpatialOperator<double>(ChebyshevOperator<double>(1.0, 20))
+                                                   : SpatialOperator<double>(FiniteDifferenceOperator<double>(1.0, 32));
+    PdeObserver<double> obs(model, op);
+    obs.configure(ObserverSettings{}, 1e-3);
+    EXPECT_EQ(steps_allocations(obs, op), 0) << op.method;
+  }
+  const ChebyshevOperator<double, 20> op_fixed(1.0);
+  PdeObserver<double, 20> obs_fixed(model, op_fixed);
+  obs_fixed.configure(ObserverSettings{}, 1e-3);
+  EXPECT_EQ(steps_allocations(obs_fixed, op_fixed), 0);
+  MpocController<double, 20> ctl(model, op_fixed);
+  ctl.configure(MpocSettings{}, 1e-3);
+  SensorSettings ss;
+  ss.type = "noisy";
+  ss.delay = 3;
+  ss.lsb_theta = 1e-4;
+  ss.lsb_w3 = 0.01;
+  SensorModel sensor(SpatialOperator<double>(ChebyshevOperator<double>(1.0, 20)), ss);
+  Eigen::Matrix<double, 20, 1> w = op_fixed.xi.cwiseAbs2() * 0.01, v = op_fixed.xi * 0.02;
+  long allocs = 0;
+  double sum = 0;
+  {
+    flexarm_test::MallocArmed a;
+    for (int k = 0; k < 100; ++k) {
+      const Measurement m = sensor.measure(0.1 + 1e-3 * k, 0.4, w, v);
+      const MpocOutput o = ctl.step(m, ReferenceSample{0.2, 0.1, 0.0}, w, v, 0.01);
+      sum += o.tau + m.theta;
+    }
+    allocs = a.count();
+  }
+  EXPECT_EQ(allocs, 0);
+  EXPECT_TRUE(std::isfinite(sum));
+}

@@ -75,6 +75,11 @@ struct BeamKinematics {
   Scalar qv2{0};      ///< sum_{j<N} q_j v_j^2            (int w_t^2)
   Scalar qwv_in{0};   ///< sum_{j<N} q_j w_j v_j          (int w w_t)
   Scalar qxv_in{0};   ///< sum_{j<N} q_j xi_j v_j         (I_xi = int xi w_t)
+  // model extensions (docs/model.md; add_extension_terms), evaluated with the beam's own parameters
+  bool has_ext{false};
+  Scalar ext_m11{0};  ///< change of M(0,0): -2 Phi (geometric stiffening)
+  Scalar ext_h1{0};   ///< e_h - sum_{j<N} xi_j e_j
+  Scalar ext_h2{0};   ///< e_N / mu_N
 };
 
 /// Sums of a beam state. Sw is a caller-owned workspace of size N (RT: no allocation).
@@ -107,6 +112,27 @@ BeamKinematics<Scalar> beam_kinematics(const SpatialOperator<Scalar, N>& op, Sca
   return k;
 }
 
+/// Adds the beam's extension terms (distributed gravity, damping, geometric stiffening) to the
+/// sums: with node forces e_j and hub torque e_h on the left side (BeamDynamics::extension_terms),
+/// eliminating the interior node accelerations as for the paper's terms gives
+/// h1 += e_h - sum_{j<N} xi_j e_j, M(0,0) += -2 Phi, h2 += e_N / mu_N. e is a workspace of size N.
+/// Nothing changes when the beam has no extension. RT-safe.
+template <typename Scalar, int N, typename V1, typename V2, typename V3>
+void add_extension_terms(const BeamDynamics<Scalar, N>& beam, BeamKinematics<Scalar>& k, const Eigen::MatrixBase<V1>& w,
+                         const Eigen::MatrixBase<V2>& v, const Eigen::MatrixBase<V3>& e_ws) noexcept {
+  if (!beam.has_extensions()) return;
+  auto& e = const_cast<Eigen::MatrixBase<V3>&>(e_ws);
+  Scalar eh = 0, dI = 0;
+  beam.extension_terms(k.theta, k.thd, w, v, e, eh, dI);
+  const int n = beam.dofs();
+  Scalar sx = 0;
+  for (int j = 0; j < n - 1; ++j) sx += beam.op().xi(j) * e(j);
+  k.has_ext = true;
+  k.ext_m11 = dI;
+  k.ext_h1 = eh - sx;
+  k.ext_h2 = e(n - 1) / beam.tip_inertia();
+}
+
 /// Assemble the reduced form from the sums and parameters. O(1), RT-safe.
 template <typename Scalar>
 ReducedForm<Scalar> reduced_form(const BeamKinematics<Scalar>& k, const ReducedParameters<Scalar>& p) noexcept {
@@ -123,6 +149,11 @@ ReducedForm<Scalar> reduced_form(const BeamKinematics<Scalar>& k, const ReducedP
            (Scalar(0.5) * p.m + p.M) * p.g * p.l * cos(k.theta) - p.M * p.g * k.w_tip * sin(k.theta);
   // tip row (13) divided by mu_N: the shear coefficient EI / mu_N = s2 M / mu_N
   r.h(1) = -k.w_tip * k.thd * k.thd + (p.M / muN) * p.g * cos(k.theta) - (p.s2 * p.M / muN) * k.w3 + k.u_ob;
+  if (k.has_ext) {
+    r.M(0, 0) += k.ext_m11;
+    r.h(0) += k.ext_h1;
+    r.h(1) += k.ext_h2;
+  }
   return r;
 }
 
@@ -132,7 +163,8 @@ template <typename Scalar, int N, typename V1, typename V2>
 ReducedForm<Scalar> reduced_form(const BeamDynamics<Scalar, N>& beam, Scalar theta, Scalar thd,
                                  const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v) {
   typename BeamDynamics<Scalar, N>::DofVector Sw(beam.dofs());
-  const BeamKinematics<Scalar> k = beam_kinematics(beam.op(), theta, thd, w, v, Sw);
+  BeamKinematics<Scalar> k = beam_kinematics(beam.op(), theta, thd, w, v, Sw);
+  add_extension_terms(beam, k, w, v, Sw);  // Sw reused as the workspace
   return reduced_form(k, ReducedParameters<Scalar>::from_model(beam.model()));
 }
 

@@ -153,7 +153,7 @@ class MpocController {
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 
   /// The controller's nominal model and operator (the estimate's grid). Not RT.
-  MpocController(const Model& nominal, const Op& op) : model_(nominal), op_(op) {}
+  MpocController(const Model& nominal, const Op& op) : model_(nominal), op_(op), beam_(nominal, op) {}
 
   /// Validate, allocate and reset for the sample period T. Throws std::invalid_argument. Not RT.
   void configure(const MpocSettings& s, Scalar T) {
@@ -185,7 +185,7 @@ class MpocController {
   template <typename V1, typename V2>
   MpocOutput evaluate(Scalar theta, Scalar thd, const Eigen::MatrixBase<V1>& w_hat, const Eigen::MatrixBase<V2>& v_hat,
                       Scalar u_ob, const ReferenceSample& ref, const ReducedParameters<Scalar>& p) noexcept {
-    const BeamKinematics<Scalar> k = beam_kinematics(op_, theta, thd, w_hat, v_hat, Sw_, u_ob);
+    const BeamKinematics<Scalar> k = kin(theta, thd, w_hat, v_hat, u_ob);
     w2_.noalias() = op_.D[2] * w_hat;
     const Scalar bend = op_.weights.dot(w2_.cwiseAbs2());
     return law(k, p, ref, bend);
@@ -220,7 +220,7 @@ class MpocController {
                            std::isfinite(ref.rd) && std::isfinite(ref.rdd) && std::isfinite(double(u_ob)) &&
                            w_hat.allFinite() && v_hat.allFinite();
     if (finite_in) {
-      const BeamKinematics<Scalar> k = beam_kinematics(op_, Scalar(m.theta), Scalar(m.theta_d), w_hat, v_hat, Sw_, u_ob);
+      const BeamKinematics<Scalar> k = kin(Scalar(m.theta), Scalar(m.theta_d), w_hat, v_hat, u_ob);
       w2_.noalias() = op_.D[2] * w_hat;
       out = law(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()));
       if (std::isfinite(out.tau) && std::isfinite(out.F_b)) {
@@ -297,12 +297,22 @@ class MpocController {
   const Op& op() const noexcept { return op_; }
   /// workspace access for continuous-loop callers that evaluate the kinematics themselves
   BeamKinematics<Scalar> kinematics(Scalar theta, Scalar thd, const DofVector& w, const DofVector& v, Scalar u_ob) noexcept {
-    return beam_kinematics(op_, theta, thd, w, v, Sw_, u_ob);
+    return kin(theta, thd, w, v, u_ob);
   }
 
  private:
+  // the sums of the state, with the internal model's extension terms (docs/model.md) when it has any
+  template <typename V1, typename V2>
+  BeamKinematics<Scalar> kin(Scalar theta, Scalar thd, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v,
+                             Scalar u_ob) noexcept {
+    BeamKinematics<Scalar> k = beam_kinematics(op_, theta, thd, w, v, Sw_, u_ob);
+    add_extension_terms(beam_, k, w, v, Sw_);  // Sw_ is free again: reused as the workspace
+    return k;
+  }
+
   Model model_;
   Op op_;
+  BeamDynamics<Scalar, N> beam_;  ///< the internal model's beam equations (extension terms only)
   MpocSettings s_;
   Scalar T_{1e-3};
   ReducedParameters<Scalar> nominal_, params_;

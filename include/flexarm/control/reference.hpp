@@ -2,7 +2,9 @@
 /// @file reference.hpp
 /// Joint-angle references theta_r(t) with their first two derivatives.
 /// cosine: theta_r = a_r cos(omega_r t) (paper Section 5); constant; quintic point-to-point move
-/// (zero velocity and acceleration at both ends). evaluate() is RT-safe.
+/// (zero velocity and acceleration at both ends); spin_up: the spin-up manoeuvre of Kane, Ryan and
+/// Banerjee (1987), theta = (W/Ts) (t^2/2 + (Ts/(2 pi))^2 (cos(2 pi t/Ts) - 1)) for t < Ts and
+/// W (t - Ts/2) after (rate W reached at Ts with zero jerk at both ends). evaluate() is RT-safe.
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -15,13 +17,18 @@ struct ReferenceSample {
 
 class Reference {
  public:
-  enum class Type { Cosine, Constant, Quintic };
+  enum class Type { Cosine, Constant, Quintic, SpinUp };
   static Reference cosine(double amplitude, double omega) { return Reference(Type::Cosine, amplitude, omega, 0, 0, 0, 1); }
   static Reference constant(double value) { return Reference(Type::Constant, 0, 0, value, 0, 0, 1); }
   /// move from `start` to `target` during [t0, t0 + duration]
   static Reference quintic(double start, double target, double t0, double duration) {
     if (!(duration > 0)) throw std::invalid_argument("reference.duration must be > 0");
     return Reference(Type::Quintic, 0, 0, start, target, t0, duration);
+  }
+  /// spin up to the rate `rate` [rad/s] during [0, duration] (Kane, Ryan and Banerjee 1987)
+  static Reference spin_up(double rate, double duration) {
+    if (!(duration > 0)) throw std::invalid_argument("reference.spin_time must be > 0");
+    return Reference(Type::SpinUp, 0, rate, 0, 0, 0, duration);
   }
   Type type() const noexcept { return type_; }
 
@@ -46,6 +53,19 @@ class Reference {
         s.r = v0_ + d * p;
         s.rd = inside ? d * dp / T_ : 0.0;
         s.rdd = inside ? d * ddp / (T_ * T_) : 0.0;
+        break;
+      }
+      case Type::SpinUp: {
+        const double pi = 3.14159265358979323846, k = w_ / T_, c = T_ / (2 * pi);
+        if (t < T_) {
+          s.r = k * (0.5 * t * t + c * c * (std::cos(t / c) - 1));
+          s.rd = k * (t - c * std::sin(t / c));
+          s.rdd = k * (1 - std::cos(t / c));
+        } else {
+          s.r = w_ * (t - 0.5 * T_);
+          s.rd = w_;
+          s.rdd = 0;
+        }
         break;
       }
     }

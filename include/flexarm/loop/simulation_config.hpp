@@ -29,6 +29,8 @@ struct ReferenceConfig {
   double target = 0.5;          ///< reference.target theta_1 [rad] (quintic)
   double t0 = 0.0;              ///< reference.t0 [s] (quintic move start)
   double duration = 1.0;        ///< reference.duration [s] (quintic move length)
+  double spin_rate = 4.0;       ///< reference.spin_rate [rad/s] (spin_up: final rate Omega_s)
+  double spin_time = 15.0;      ///< reference.spin_time [s] (spin_up: duration T_s of the spin-up)
 };
 
 struct PdsConfig {
@@ -69,10 +71,22 @@ struct UncertaintyConfig {
   double percent = 0.0;
 };
 
-/// Actuator saturation (actuators.*; 0 = unlimited). The CSV column `saturated` records when it acts.
+/// Actuator saturation and rate limits (actuators.*; 0 = unlimited). The CSV column `saturated`
+/// records when they act (bits: 1 tau_max, 2 F_max, 4 tau_rate_max, 8 F_rate_max).
 struct ActuatorConfig {
   double tau_max = 0.0;  ///< actuators.tau_max [N m]
   double F_max = 0.0;    ///< actuators.F_max [N]
+  double tau_rate_max = 0.0;  ///< actuators.tau_rate_max [N m/s]: |tau_k - tau_{k-1}| <= tau_rate_max T (sampled loop)
+  double F_rate_max = 0.0;    ///< actuators.F_rate_max [N/s]
+};
+
+/// The extension switches of the observer's and controller's own model (internal_model.*),
+/// used by observer.internal_model / controller.internal_model = own (docs/model.md).
+struct InternalModelConfig {
+  bool distributed_gravity = false;   ///< internal_model.distributed_gravity
+  double kelvin_voigt = 0.0;          ///< internal_model.kelvin_voigt [s]
+  double air_damping = 0.0;           ///< internal_model.air_damping [N s/m^2]
+  bool geometric_stiffening = false;  ///< internal_model.geometric_stiffening
 };
 
 /// Observer selection and gains (observer.*).
@@ -82,6 +96,7 @@ struct ObserverConfig {
   ObserverSettings settings;            ///< observer.kp, observer.kd, observer.rho_inf, observer.substeps
   std::string joint_acceleration = "model";  ///< observer.joint_acceleration: model | measured
   std::string injection = "pd";               ///< observer.injection: pd | paper (observer.epsilon)
+  std::string internal_model = "plant";       ///< observer.internal_model: plant | paper | own (docs/model.md)
 };
 
 /// Interval and threshold of the paper's error measures (loop/metrics.hpp).
@@ -92,7 +107,8 @@ struct MetricsSettings {
 };
 
 struct SimulationConfig {
-  Parameters plant;                ///< plant.rho_A, plant.EI, plant.length, plant.tip_mass, plant.hub_inertia, plant.gravity
+  Parameters plant;                ///< plant.rho_A, plant.EI, plant.length, plant.tip_mass, plant.hub_inertia, plant.gravity, extensions
+  std::string hub = "free";        ///< plant.hub: free | prescribed (theta(t) = the reference, controller none)
   DiscretizationConfig discretization;
   IntegratorSettings integrator;   ///< integrator.rtol, integrator.atol, integrator.max_order, integrator.max_steps
   double sampling_period = 1e-3;   ///< sampling.period T [s]
@@ -106,6 +122,8 @@ struct SimulationConfig {
   SensorSettings sensors;          ///< sensors.*: what the observer and a sampled controller measure
   ReferenceConfig reference;
   std::string controller = "pds";  ///< controller.type: none | pds | mpoc
+  std::string controller_internal_model = "plant";  ///< controller.internal_model: plant | paper | own (MPOC)
+  InternalModelConfig internal_model;  ///< internal_model.*: the switches of the `own` internal model
   PdsConfig pds;
   MpocConfig mpoc;
   /// loop.mode: sampled (Table 2: observer and controller once per period T, zero-order hold) |
@@ -118,5 +136,24 @@ struct SimulationConfig {
   DisturbanceConfig disturbance;
   IdentifyConfig identify;         ///< identify.*: flexarm-sim identify (docs/identification.md)
 };
+
+/// An internal model's extension switches (observer.internal_model, controller.internal_model):
+/// "plant" keeps those of p (the plant's), "paper" switches every extension off, "own" takes
+/// internal_model.*. The physical parameters of p are kept (uncertainty.percent applies to them).
+inline Parameters apply_internal_model(Parameters p, const SimulationConfig& cfg, const std::string& which) {
+  if (which == "paper") {
+    p.distributed_gravity = false;
+    p.kelvin_voigt = 0;
+    p.air_damping = 0;
+    p.geometric_stiffening = false;
+  } else if (which == "own") {
+    const InternalModelConfig& im = cfg.internal_model;
+    p.distributed_gravity = im.distributed_gravity;
+    p.kelvin_voigt = im.kelvin_voigt;
+    p.air_damping = im.air_damping;
+    p.geometric_stiffening = im.geometric_stiffening;
+  }
+  return p;
+}
 
 }  // namespace flexarm

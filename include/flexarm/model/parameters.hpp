@@ -22,6 +22,15 @@ struct Parameters {
   double tip_mass = 2.0;     ///< payload M [kg]
   double hub_inertia = 0.01; ///< hub inertia I_h [kg m^2]
   double gravity = 9.81;     ///< gravitational acceleration g [m/s^2] (0 switches gravity off)
+  // Model extensions beyond the paper (issue 9, docs/model.md). All off by default: the paper's model.
+  bool distributed_gravity = false;   ///< plant.distributed_gravity: rho A g cos(theta) in (12) and its potential
+  double kelvin_voigt = 0.0;          ///< plant.kelvin_voigt c_kv [s]: bending moment EI (w'' + c_kv w_t'') (0 = off)
+  double air_damping = 0.0;           ///< plant.air_damping c_a [N s/m^2]: viscous force c_a w_t per unit length (0 = off)
+  bool geometric_stiffening = false;  ///< plant.geometric_stiffening: centrifugal axial force on the bending (foreshortening)
+  /// true when any extension is switched on
+  bool has_extensions() const noexcept {
+    return distributed_gravity || kelvin_voigt != 0.0 || air_damping != 0.0 || geometric_stiffening;
+  }
 };
 
 /// Immutable, validated parameter model (Pinocchio-style `Model`): derived quantities are
@@ -38,6 +47,8 @@ class Model {
     check(p.hub_inertia, "plant.hub_inertia", false);
     if (!std::isfinite(p.gravity) || p.gravity < 0.0)
       throw ParameterError("plant.gravity must be finite and >= 0 (got " + fmt(p.gravity) + ")");
+    check(p.kelvin_voigt, "plant.kelvin_voigt", true);
+    check(p.air_damping, "plant.air_damping", true);
   }
   const Parameters& parameters() const noexcept { return p_; }
   double rho_A() const noexcept { return p_.rho_A; }
@@ -46,6 +57,10 @@ class Model {
   double tip_mass() const noexcept { return p_.tip_mass; }
   double hub_inertia() const noexcept { return p_.hub_inertia; }
   double gravity() const noexcept { return p_.gravity; }
+  bool distributed_gravity() const noexcept { return p_.distributed_gravity; }
+  double kelvin_voigt() const noexcept { return p_.kelvin_voigt; }
+  double air_damping() const noexcept { return p_.air_damping; }
+  bool geometric_stiffening() const noexcept { return p_.geometric_stiffening; }
   /// beam mass m = rho A l
   double beam_mass() const noexcept { return p_.rho_A * p_.length; }
   /// s1 = EI / (rho A)

@@ -98,6 +98,8 @@ class PdeObserver {
     DofMatrix D = (Scalar(1) - af_) * beta_ * T_ * T_ * K_;  // T_ = T / substeps
     for (int j = 0; j < n; ++j) D(j, j) += (Scalar(1) - am_) * beam_.node_masses()(j);
     D(n - 1, n - 1) += (Scalar(1) - af_) * gamma_ * T_ * cd_;
+    // beam damping of the internal model (docs/model.md): implicit like the tip damper
+    if (beam_.has_damping()) D += (Scalar(1) - af_) * gamma_ * T_ * beam_.damping_matrix();
     lu_.compute(D);
     mu_xi_ = beam_.node_masses().cwiseProduct(beam_.op().xi);
     y_ = lu_.solve(mu_xi_);
@@ -106,6 +108,7 @@ class PdeObserver {
     a_.setZero(n);
     r_.setZero(n);
     tmp_.setZero(n);
+    ext_.setZero(n);
     thdd_ = 0;
     start_ = true;
     configured_ = true;
@@ -170,14 +173,25 @@ class PdeObserver {
       r_(n - 1) -= M * (u_ob_ + Scalar(s_.kd) * (Scalar(m.w_tip_d) - v_(n - 1)));
     else
       r_(n - 1) += M * Scalar(s_.kp) * Scalar(m.w_tip);
-    const Scalar mthth = Scalar(md.hub_inertia()) + mu_xi_.dot(beam_.op().xi) + mu.dot(w_.cwiseAbs2());
+    Scalar mthth = Scalar(md.hub_inertia()) + mu_xi_.dot(beam_.op().xi) + mu.dot(w_.cwiseAbs2());
     Scalar f0 = tau + F_b * l - Scalar(2) * thd * mu.cwiseProduct(w_).dot(v_) -
                 (Scalar(0.5) * Scalar(md.beam_mass()) + M) * g * l * cos(th) + M * g * w_(n - 1) * sin(th);
+    if (beam_.has_extensions()) {  // internal-model extensions: gravity, stiffening explicit; damping implicit below
+      Scalar eh = 0, dI = 0;
+      beam_.extension_terms(th, thd, w_, v_, ext_, eh, dI, /*with_damping=*/false);
+      r_ -= ext_;
+      f0 -= eh;
+      mthth += dI;
+    }
     // generalised-alpha right-hand side: r = f - am M a_n - C v_pred - K w_pred
     r_ -= am_ * (mu.cwiseProduct(a_) + mu_xi_ * thdd_);
     tmp_ = (Scalar(1) - af_) * (w_ + T * v_ + T * T * (Scalar(0.5) - beta_) * a_) + af_ * w_;  // w predictor
     r_.noalias() -= K_ * tmp_;
     r_(n - 1) -= cd_ * ((Scalar(1) - af_) * (v_(n - 1) + T * (Scalar(1) - gamma_) * a_(n - 1)) + af_ * v_(n - 1));
+    if (beam_.has_damping()) {
+      ext_ = (Scalar(1) - af_) * (v_ + T * (Scalar(1) - gamma_) * a_) + af_ * v_;  // v predictor
+      r_.noalias() -= beam_.damping_matrix() * ext_;
+    }
     f0 -= am_ * (mthth * thdd_ + mu_xi_.dot(a_));
     // solve [(1-am) [mthth, mu_xi^T; mu_xi, .] + D] [thdd; a] = [f0; r] by the Schur complement
     tmp_ = lu_.solve(r_);
@@ -265,7 +279,7 @@ class PdeObserver {
   Scalar T_{0}, am_{0}, af_{0}, gamma_{0}, beta_{0}, cd_{0};
   DofMatrix K_;
   Eigen::PartialPivLU<DofMatrix> lu_;
-  DofVector mu_xi_, y_, w_, v_, a_, r_, tmp_;
+  DofVector mu_xi_, y_, w_, v_, a_, r_, tmp_, ext_;
   Scalar thdd_{0}, u_ob_{0};
   bool configured_ = false, start_ = true;
 };

@@ -13,6 +13,7 @@
 /// accelerations computed from the model, not IDACalcIC) only when the held inputs changed.
 /// Not real-time (IDA allocates internally on re-init); intended for simulation.
 #include <Eigen/Dense>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -80,6 +81,16 @@ class Plant {
   void set_inputs(const ArmInputs<double>& u);
   /// Continuous feedback law (nullptr: use the held inputs). The plant does not own it.
   void set_feedback(ContinuousFeedback* law);
+  /// Prescribed hub motion theta(t) (plant.hub: prescribed; e.g. the spin-up of Kane, Ryan and
+  /// Banerjee 1987): the hub equation (11) is replaced by thdd = thdd_p(t), the hub torque is an
+  /// output (hub_torque(), reported as tau by current_inputs()), tau of the held inputs is
+  /// ignored. Call before set_state(), which then takes theta and thd from the motion. An empty
+  /// function restores the free hub. Not with a feedback law.
+  using HubMotion = std::function<void(double t, double& theta, double& theta_d, double& theta_dd)>;
+  void set_prescribed_hub(HubMotion motion);
+  bool hub_prescribed() const noexcept { return static_cast<bool>(hub_motion_); }
+  /// the torque the hub equation (11) takes for the current state (prescribed hub; else the applied tau)
+  double hub_torque() const noexcept { return hub_torque_; }
   /// Integrate from time() to time() + dt. Throws IntegrationError on failure.
   void advance(double dt);
 
@@ -105,6 +116,8 @@ class Plant {
   double potential_energy() const { return beam_.potential_energy(theta(), w()); }
   double energy() const { return kinetic_energy() + potential_energy(); }
   double input_power() const { return beam_.input_power(theta_d(), w_t(), current_inputs()); }
+  /// power dissipated by the beam's damping (plant.kelvin_voigt, plant.air_damping), >= 0 for smooth states
+  double dissipation_power() const noexcept { return beam_.dissipation_power(w_t()); }
   const IntegratorStats& stats() const noexcept { return stats_; }
   BeamDynamics<double>& beam() noexcept { return beam_; }
   const BeamDynamics<double>& beam() const noexcept { return beam_; }
@@ -125,6 +138,8 @@ class Plant {
   Eigen::VectorXd y_, yp_;
   ArmInputs<double> held_{};
   ContinuousFeedback* law_ = nullptr;
+  HubMotion hub_motion_;
+  double hub_torque_ = 0;
   bool need_reinit_ = true;
   IntegratorStats stats_;
   Eigen::VectorXd rw_, grad_tau_, grad_F_;

@@ -14,6 +14,10 @@
 ///  - noise (Section 5): q_hat = (bias + sigma n) q with n ~ N(0, 1), one draw per quantity and
 ///    sample, in the fixed order theta, theta_d, w_tip, w_tip_d, w3, from a std::mt19937_64
 ///    seeded with `seed` (runs are reproducible). Applied after the w''' estimate.
+///  - quantisation (sensors.quantisation.*): q = lsb round(q / lsb) per channel (0 = none), after
+///    the noise; delay (sensors.delay = k samples): the k-th previous processed measurement is
+///    returned (a ring buffer allocated in configure()); until k measurements were taken, the
+///    first one is held. Both off by default (the code path is then the one without them).
 ///
 /// Block: input = plant state (theta, thd, w, v), output = Measurement; state = the generator.
 ///
@@ -36,6 +40,8 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
+#include <vector>
 
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
@@ -54,6 +60,9 @@ struct SensorSettings {
   std::string w3 = "exact";        ///< sensors.w3: exact | strain_gauge | backward_difference
   double gauge_spacing = 0.05;     ///< sensors.gauge_spacing: strain-gauge spacing dl [m], in (0, l)
   double difference_spacing = 0.05;///< sensors.difference_spacing: backward-difference spacing d [m], in (0, l/3)
+  int delay = 0;                   ///< sensors.delay: measurement delay in samples (>= 0; the first measurement is held until filled)
+  /// sensors.quantisation.*: LSB per channel (0 = none): q = lsb * round(q / lsb), after the noise
+  double lsb_theta = 0, lsb_theta_d = 0, lsb_w_tip = 0, lsb_w_tip_d = 0, lsb_w3 = 0;
 };
 
 /// A column vector of doubles with unit inner stride whose data() can be viewed as a VectorXd.
@@ -92,6 +101,13 @@ class SensorModel {
       mode = W3::backward_difference;
     else
       throw std::invalid_argument("sensors.w3 must be 'exact', 'strain_gauge' or 'backward_difference' (got '" + s.w3 + "')");
+    if (s.delay < 0 || s.delay > 100000) throw std::invalid_argument("sensors.delay must be in [0, 100000] samples");
+    for (const auto& [key, v] : {std::pair<const char*, double>{"sensors.quantisation.theta", s.lsb_theta},
+                                 {"sensors.quantisation.theta_d", s.lsb_theta_d},
+                                 {"sensors.quantisation.w_tip", s.lsb_w_tip},
+                                 {"sensors.quantisation.w_tip_d", s.lsb_w_tip_d},
+                                 {"sensors.quantisation.w3", s.lsb_w3}})
+      if (!std::isfinite(v) || v < 0) throw std::invalid_argument(std::string(key) + " must be finite and >= 0 (got " + fmt(v) + ")");
     if (!std::isfinite(s.bias)) throw std::invalid_argument("sensors.bias must be finite (got " + fmt(s.bias) + ")");
     if (!std::isfinite(s.sigma) || s.sigma < 0)
       throw std::invalid_argument("sensors.sigma must be finite and >= 0 (got " + fmt(s.sigma) + ")");
@@ -149,6 +165,9 @@ class SensorModel {
     inv_d3_ = 1.0 / (s.difference_spacing * s.difference_spacing * s.difference_spacing);
     rng_.seed(s.seed);
     normal_ = std::normal_distribution<double>(0.0, 1.0);
+    quantised_ = s.lsb_theta > 0 || s.lsb_theta_d > 0 || s.lsb_w_tip > 0 || s.lsb_w_tip_d > 0 || s.lsb_w3 > 0;
+    ring_.assign(static_cast<std::size_t>(s.delay) + 1, Measurement{});
+    taken_ = 0;
     configured_ = true;
   }
 
@@ -158,6 +177,13 @@ class SensorModel {
   /// of the measured quantities and stays NaN.
   Measurement measure(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
                       const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
+    return delayed(sense(theta, theta_d, w, v));
+  }
+
+ private:
+  // the measurement now: w''' estimate, noise, quantisation (no delay)
+  Measurement sense(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
+                    const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
     Measurement m;
     if (!configured_ || w.size() != n_ || v.size() != n_) {
       const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -186,8 +212,27 @@ class SensorModel {
       m.w_tip_d *= factor();
       m.w3_tip *= factor();
     }
+    if (quantised_) {
+      m.theta = quantise(m.theta, settings_.lsb_theta);
+      m.theta_d = quantise(m.theta_d, settings_.lsb_theta_d);
+      m.w_tip = quantise(m.w_tip, settings_.lsb_w_tip);
+      m.w_tip_d = quantise(m.w_tip_d, settings_.lsb_w_tip_d);
+      m.w3_tip = quantise(m.w3_tip, settings_.lsb_w3);
+    }
     return m;
   }
+  static double quantise(double x, double lsb) noexcept { return lsb > 0 ? lsb * std::round(x / lsb) : x; }
+  // sensors.delay: store m, return the measurement taken `delay` calls ago (the first one until then)
+  Measurement delayed(const Measurement& m) noexcept {
+    const long k = settings_.delay;
+    if (k == 0 || ring_.empty()) return m;
+    ring_[static_cast<std::size_t>(taken_ % (k + 1))] = m;
+    const Measurement out = taken_ >= k ? ring_[static_cast<std::size_t>((taken_ + 1) % (k + 1))] : ring_[0];
+    ++taken_;
+    return out;
+  }
+
+ public:
 
   /// The same for contiguous vectors of any size type (VectorXd, Matrix<double, N, 1>, segments,
   /// Plant::w()): viewed in place (Eigen::Map), so the call itself is noexcept and cannot
@@ -209,9 +254,9 @@ class SensorModel {
     if (p.dofs() != n_)
       throw std::invalid_argument("SensorModel::measure: plant has " + std::to_string(p.dofs()) +
                                   " nodes, the sensor was configured for " + std::to_string(n_));
-    Measurement m = measure(p.theta(), p.theta_d(), p.w(), p.w_t());
+    Measurement m = sense(p.theta(), p.theta_d(), p.w(), p.w_t());
     m.theta_dd = p.theta_dd();
-    return m;
+    return delayed(m);
   }
 
   /// Restart the noise sequence from `seed` (as after configure()). Real-time safe.
@@ -220,6 +265,8 @@ class SensorModel {
     rng_.seed(seed);
     normal_.reset();
   }
+  /// Empty the delay line (the next measurement is held again until it fills). Real-time safe.
+  void reset_delay() noexcept { taken_ = 0; }
 
   bool configured() const noexcept { return configured_; }
   const SensorSettings& settings() const noexcept { return settings_; }
@@ -259,6 +306,9 @@ class SensorModel {
   RowVector bd_[4];                ///< w rows at l, l - d, l - 2d, l - 3d
   double inv_dl_ = 0, inv_d3_ = 0;
   std::mt19937_64 rng_{1};
+  bool quantised_ = false;
+  std::vector<Measurement> ring_;  ///< delay line (sensors.delay + 1 entries)
+  long taken_ = 0;                 ///< measurements taken since configure() / reset_delay()
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
