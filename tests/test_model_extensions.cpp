@@ -500,3 +500,38 @@ TEST(ModelExtensionsConfig, KeysDefaultsAndErrors) {
     }
   }
 }
+
+// --- all switches off: the paper scenarios as before ---------------------------------------------
+
+// Values of the last CSV row written by flexarm-sim built from main (721addc, before the
+// extensions) for configs/paper/nominal.yaml (0.05 s) and configs/paper/pds.yaml (0.3 s) as they
+// were then (spelled out here: the files may be edited). The byte-for-byte CSV comparison is in
+// docs/model.md; here 1e-13 relative, so that another compiler's rounding does not fail the test
+// while any model change would (an extension term switched on changes these numbers at the 1e-3
+// level or more).
+TEST(ModelExtensions, AllSwitchesOffReproducesThePaperScenarios) {
+  struct Case {
+    const char* yaml;
+    double t_end, theta, theta_d, w_tip, w_tip_d, tau, F_b, energy;
+  };
+  const Case cases[] = {
+      {"loop: {mode: continuous}\n"
+       "controller: {type: mpoc, mpoc: {lambda_theta: 5, lambda_omega: 5, c_f: 0.05, c_delta1: 0.95, c_delta2: 0.9,"
+       " zeta1: 0.05, zeta2: 0.05, regularization: saturation}}\n",
+       0.05, 0.12762227527230718, 2.184985396347229, 0.07717692538856126, -0.22944544478459439, -287.31263614364161,
+       3780.9910382116577, 75.922111331715115},
+      {"controller: {type: pds, pds: {kp: 50000, kd: 2000, ki: 0, kpw: 50000, kdw: 2000, ksw: 5, continuous: true}}\n", 0.3,
+       0.40948689389356696, -1.3086326613813952, -9.7112906905491813e-05, 0.0029541180662998327, 13.68599000581705,
+       -1.0571615066448334, 14.768870622539268},
+  };
+  for (const Case& c : cases) {
+    SimulationConfig cfg = load_config_string(c.yaml);
+    cfg.t_end = c.t_end;
+    SampleRecord last;
+    run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>(
+                             [&](const SampleRecord& r, const Plant&) { last = r; }));
+    const double got[7] = {last.theta, last.theta_d, last.w_tip, last.w_tip_d, last.tau, last.F_b, last.energy};
+    const double want[7] = {c.theta, c.theta_d, c.w_tip, c.w_tip_d, c.tau, c.F_b, c.energy};
+    for (int i = 0; i < 7; ++i) EXPECT_NEAR(got[i], want[i], 1e-13 * std::abs(want[i])) << c.yaml << " column " << i;
+  }
+}
