@@ -313,7 +313,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     if (!has_observer || cmpoc) return;
     // the observer knows the command, not the actuators' disturbance
     double tau = cmd_tau, F = cmd_F;
-    if (use_pds && cfg.pds.continuous) {
+    if ((use_pds && cfg.pds.continuous) || plant.hub_prescribed()) {  // the torque the hub actually applies
       const ArmInputs<double> a = plant.current_inputs();
       tau = a.tau;
       F = a.F_b;

@@ -535,3 +535,11 @@ TEST(ModelExtensions, AllSwitchesOffReproducesThePaperScenarios) {
     for (int i = 0; i < 7; ++i) EXPECT_NEAR(got[i], want[i], 1e-13 * std::abs(want[i])) << c.yaml << " column " << i;
   }
 }
+
+// The example configurations load and validate (configs/examples/*.yaml).
+TEST(ModelExtensionsConfig, ExampleConfigsAreValid) {
+  for (const char* f : {"spin_up.yaml", "all_extensions.yaml"}) {
+    const SimulationConfig c = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/examples/" + f, {});
+    EXPECT_TRUE(c.plant.has_extensions()) << f;
+  }
+}
