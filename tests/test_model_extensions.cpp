@@ -543,3 +543,25 @@ TEST(ModelExtensionsConfig, ExampleConfigsAreValid) {
     EXPECT_TRUE(c.plant.has_extensions()) << f;
   }
 }
+
+// The spin-up with stiffening in the plant, observed by the PDE observer (started from the true
+// state, T = 10 ms): with the plant's model the estimate follows the 0.4 m deflection to a few mm;
+// with the paper's model (no stiffening) the observer's own beam softens past omega_1 and its
+// estimate runs away although the tip is measured.
+TEST(InternalModel, ObserverNeedsStiffeningToFollowTheSpinUp) {
+  auto max_tip_error = [](const char* which) {
+    SimulationConfig c = kane(4.0, true, 20.0);
+    c.observer.type = "pde";
+    c.observer.internal_model = which;
+    c.w_tip_hat0 = 0;
+    double e = 0;
+    run_closed_loop(c, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
+                      e = std::max(e, std::abs(r.w_tip - r.w_tip_hat));
+                    }));
+    return e;
+  };
+  const double with = max_tip_error("plant"), without = max_tip_error("paper");
+  std::printf("max |w(l) - w_hat(l)| over the spin-up: observer model plant %.3e m, paper %.3e m\n", with, without);
+  EXPECT_LT(with, 5e-3);
+  EXPECT_GT(without, 1.0);
+}
