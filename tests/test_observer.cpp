@@ -178,8 +178,14 @@ TEST(PdeObserver, ContinuousRightHandSideIsThePlantsBeamEquation) {
 }
 
 TEST(PdeObserver, NoisySensorsKeepTheEstimateBoundedOverTwentySeconds) {
-  // Section 5's noise model on every measured channel: q_hat = (0.95 + 0.1 N(0,1)) q.
+  // Section 5's noise model on every measured channel: q_hat = (0.95 + 0.1 N(0,1)) q. The
+  // observer alone: the arm driven open loop by a known multisine (a closed loop would feed the
+  // noise back into the plant's inputs: the continuous PDS sees the noise too).
   SimulationConfig cfg;
+  cfg.controller = "none";
+  cfg.inputs.type = "multisine";
+  cfg.inputs.multisine.amplitude_tau = 2.0;
+  cfg.inputs.multisine.amplitude_F_b = 0.5;
   cfg.t_end = 20.0;
   cfg.output_every = 10;
   cfg.sensors.type = "noisy";
