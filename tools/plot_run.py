@@ -205,9 +205,9 @@ def need(d, path, keys):
 FIGURES = {"overview": figure_overview, "3": figure3, "4": figure4, "5": figure5, "7": figure7, "9": figure9}
 
 
-def save(fig, path):
+def save(fig, path, dpi):
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     print(f"plot_run.py: wrote {path}")
 
@@ -221,15 +221,16 @@ def main():
     ap.add_argument("--compare", help="second run for --figure 9 (PDS)")
     ap.add_argument("--label", default="MPOC")
     ap.add_argument("--compare-label", default="PDS")
+    ap.add_argument("--dpi", type=int, default=110, help="resolution of the PNG (default 110)")
     ap.add_argument("--length", type=float, default=1.0, help="beam length l [m] for Figure 3 (default 1)")
     a = ap.parse_args()
     d = read_csv(a.run, ("t", "theta", "theta_d", "theta_r", "w_tip", "tau", "F_b"))
     if a.figure == "all":
         os.makedirs(os.path.dirname(a.output) or ".", exist_ok=True)
         for f in ("3", "4", "5"):
-            save(FIGURES[f](d, a), f"{a.output}_fig{f}.png")
+            save(FIGURES[f](d, a), f"{a.output}_fig{f}.png", a.dpi)
     else:
-        save(FIGURES[a.figure](d, a), a.output)
+        save(FIGURES[a.figure](d, a), a.output, a.dpi)
 
 
 if __name__ == "__main__":

@@ -154,12 +154,13 @@ def main():
     ap.add_argument("kind", choices=["table4", "figure6", "figure8"])
     ap.add_argument("sweep", help="sweep output directory (or summary CSV for table4 / figure6)")
     ap.add_argument("-o", "--output", required=True)
+    ap.add_argument("--dpi", type=int, default=110, help="resolution of the PNG (default 110)")
     ap.add_argument("--text", help="table4: also write Table 4 (paper beside flexarm) as Markdown to this file")
     ap.add_argument("--x", help="swept key for the x axis / the legend (figure6, figure8)")
     a = ap.parse_args()
     fig = {"table4": table4, "figure6": figure6, "figure8": figure8}[a.kind](a)
     fig.tight_layout()
-    fig.savefig(a.output, dpi=110)
+    fig.savefig(a.output, dpi=a.dpi)
     print(f"plot_sweep.py: wrote {a.output}")
 
 
