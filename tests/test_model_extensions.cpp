@@ -82,15 +82,7 @@ TEST(DistributedGravity, EnergyConservedInFreeFall) {
     cfg.plant.distributed_gravity = true;
     const Model model(cfg.plant);
     Plant plant(model, make_operator(cfg), tight());
-    plant.set_state(0.0, 0.0, 0.0);
-    plant.set_inputs({});
-    const double E0 = plant.energy();
-    double max_dev = 0, max_kin = 0;
-    for (int k = 0; k < 500; ++k) {
-      plant.advance(1e-3);
-      max_dev = std::max(max_dev, std::abs(plant.energy() - E0));
-      max_kin = std::max(max_kin, plant.kinetic_energy());
-    }
+    const auto [max_dev, max_kin] = test_support::free_motion_energy_drift(plant, 500, 1e-3);
     std::printf("[%s] |E - E0|max = %.3e J, max kinetic %.3f J, ratio %.2e\n", method, max_dev, max_kin, max_dev / max_kin);
     EXPECT_GT(max_kin, 1.0);
     EXPECT_LE(max_dev, 1e-6 * max_kin) << method;

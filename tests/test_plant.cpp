@@ -30,15 +30,7 @@ TEST(Plant, EnergyConservedInFreeMotionWithGravity) {
     cfg.discretization.nodes = std::string(method) == "fd" ? 32 : 20;
     const Model model(cfg.plant);
     Plant plant(model, make_operator(cfg), tight());
-    plant.set_state(0.0, 0.0, 0.0);
-    plant.set_inputs({});
-    const double E0 = plant.energy();
-    double max_dev = 0, max_kin = 0;
-    for (int k = 0; k < 1000; ++k) {
-      plant.advance(1e-3);
-      max_dev = std::max(max_dev, std::abs(plant.energy() - E0));
-      max_kin = std::max(max_kin, plant.kinetic_energy());
-    }
+    const auto [max_dev, max_kin] = test_support::free_motion_energy_drift(plant, 1000, 1e-3);
     std::printf("[%s] |E - E0|max = %.3e J, max kinetic = %.3f J, ratio %.2e, theta(1) = %.6f, steps %ld\n", method,
                 max_dev, max_kin, max_dev / max_kin, plant.theta(), plant.stats().steps);
     EXPECT_GT(max_kin, 1.0);  // the arm really fell

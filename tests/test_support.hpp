@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -100,5 +101,24 @@ struct PdsRig {
   Reference ref;
   ContinuousPds law;
 };
+
+/// Free motion from rest at theta = 0 with zero inputs (gravity only): the largest deviation of
+/// the plant's total energy from its initial value and the largest kinetic energy over `steps`
+/// advances of dt (energy conservation tests).
+struct EnergyDrift {
+  double max_dev = 0, max_kin = 0;
+};
+inline EnergyDrift free_motion_energy_drift(Plant& plant, int steps, double dt) {
+  plant.set_state(0.0, 0.0, 0.0);
+  plant.set_inputs({});
+  const double E0 = plant.energy();
+  EnergyDrift d;
+  for (int k = 0; k < steps; ++k) {
+    plant.advance(dt);
+    d.max_dev = std::max(d.max_dev, std::abs(plant.energy() - E0));
+    d.max_kin = std::max(d.max_kin, plant.kinetic_energy());
+  }
+  return d;
+}
 
 }  // namespace flexarm::test_support
