@@ -96,6 +96,13 @@ controller:
       lower: 0.5            # s_l = lower * nominal, in (0, 1]
       upper: 1.5            # s_h = upper * nominal, >= 1
 
+faults:                     # plausibility limits of the real-time path, 0 = unchecked (docs/hardening.md)
+  theta_max: 100            # |theta| [rad] beyond: measurement out of range (MPOC fault 4, observer rejects)
+  theta_d_max: 1000         # |theta_t| [rad/s] beyond: measurement out of range
+  w_tip_max: 0.5            # |w(l)| beyond w_tip_max * plant.length: the observer rejects the sample
+  w_tip_d_max: 100          # |w_t(l)| [m/s] beyond: the observer rejects the sample
+  estimate_max: 0.5         # max |w_hat| beyond estimate_max * plant.length: diverged (observer 2, MPOC fault 5)
+
 loop:
   mode: sampled             # sampled (Table 2, zero-order hold every T) | continuous (MPOC, observer and plant integrated together)
 

@@ -88,6 +88,7 @@ MpocSettings mpoc_settings(const SimulationConfig& cfg) {
   if (cfg.mpoc.fault_action != "hold" && cfg.mpoc.fault_action != "zero")
     throw std::invalid_argument("controller.mpoc.fault_action must be 'hold' or 'zero' (got '" + cfg.mpoc.fault_action + "')");
   s.fault_hold = cfg.mpoc.fault_action == "hold";
+  s.limits = cfg.faults;
   return s;
 }
 
@@ -155,6 +156,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   ObserverSettings os = cfg.observer.settings;
   os.thdd_from_model = cfg.observer.joint_acceleration == "model";
   os.paper_injection = cfg.observer.injection == "paper";
+  os.limits = cfg.faults;
   const Eigen::VectorXd w_hat0 = tip_load_shape(op, cfg.w_tip_hat0), v_hat0 = Eigen::VectorXd::Zero(op.dofs());
   if (cfg.observer.type == "pde") {
     pde = std::make_unique<PdeObserver<double>>(nominal, op);

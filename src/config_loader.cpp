@@ -110,6 +110,11 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.mpoc.adaptation.gain_m", Real, mpoc.settings.adaptation.gain[3]),
       FLEXARM_FIELD("controller.mpoc.adaptation.lower", Real, mpoc.settings.adaptation.lower),
       FLEXARM_FIELD("controller.mpoc.adaptation.upper", Real, mpoc.settings.adaptation.upper),
+      FLEXARM_FIELD("faults.theta_max", Real, faults.theta_max),
+      FLEXARM_FIELD("faults.theta_d_max", Real, faults.theta_d_max),
+      FLEXARM_FIELD("faults.w_tip_max", Real, faults.w_tip_max),
+      FLEXARM_FIELD("faults.w_tip_d_max", Real, faults.w_tip_d_max),
+      FLEXARM_FIELD("faults.estimate_max", Real, faults.estimate_max),
       FLEXARM_FIELD("loop.mode", String, loop_mode),
       FLEXARM_FIELD("uncertainty.percent", Real, uncertainty.percent),
       FLEXARM_FIELD("actuators.tau_max", Real, actuators.tau_max),
@@ -524,7 +529,10 @@ class Validator {
 
     const auto& in = c_.integrator;
     require(in.rtol > 0 && in.rtol < 1, "integrator.rtol", "must be > 0 and < 1 (got " + format_number(in.rtol) + ")");
+    require(in.rtol >= 1e-14, "integrator.rtol",
+            "must be >= 1e-14 (below round-off IDA cannot meet it) (got " + format_number(in.rtol) + ")");
     require(in.atol > 0, "integrator.atol", "must be > 0 (got " + format_number(in.atol) + ")");
+    require(in.atol < 1, "integrator.atol", "must be < 1 (an absolute error of 1 m or 1 rad) (got " + format_number(in.atol) + ")");
     require(in.max_order >= 1 && in.max_order <= 5, "integrator.max_order",
             "must be in [1, 5] (got " + std::to_string(in.max_order) + ")");
     require(in.max_steps >= 1, "integrator.max_steps", "must be >= 1 (got " + std::to_string(in.max_steps) + ")");
@@ -568,6 +576,7 @@ class Validator {
     require(ob.settings.epsilon > 0, "observer.epsilon", "must be > 0 (got " + format_number(ob.settings.epsilon) + ")");
     require(std::abs(c_.w_tip_hat0) < c_.plant.length, "initial.w_tip_hat",
             "must be smaller than plant.length in magnitude (got " + format_number(c_.w_tip_hat0) + ")");
+    check_faults();
 
     const auto& se = c_.sensors;
     require(se.type == "exact" || se.type == "noisy", "sensors.type", "must be 'exact' or 'noisy' (got '" + se.type + "')");
@@ -639,6 +648,22 @@ class Validator {
             "must be in (0, 1) (got " + format_number(c_.metrics.tc_fraction) + ")");
     require(std::isfinite(c_.disturbance.input_ratio) && std::abs(c_.disturbance.input_ratio) < 1, "disturbance.input_ratio",
             "must be in (-1, 1) (got " + format_number(c_.disturbance.input_ratio) + ")");
+  }
+
+  // faults.* (docs/hardening.md)
+  void check_faults() const {
+    const auto& f = c_.faults;
+    const std::pair<const char*, double> limits[] = {{"faults.theta_max", f.theta_max},
+                                                     {"faults.theta_d_max", f.theta_d_max},
+                                                     {"faults.w_tip_max", f.w_tip_max},
+                                                     {"faults.w_tip_d_max", f.w_tip_d_max},
+                                                     {"faults.estimate_max", f.estimate_max}};
+    for (const auto& [key, v] : limits) require(v >= 0, key, "must be >= 0 (0: unchecked) (got " + format_number(v) + ")");
+    require(f.estimate_max == 0 || std::abs(c_.w_tip_hat0) < f.estimate_max * c_.plant.length, "initial.w_tip_hat",
+            "must be smaller than faults.estimate_max * plant.length = " + format_number(f.estimate_max * c_.plant.length) +
+                " in magnitude (the initial estimate would count as diverged) (got " + format_number(c_.w_tip_hat0) + ")");
+    require(std::abs(c_.theta0) <= f.theta_max || f.theta_max == 0, "initial.theta",
+            "must be within faults.theta_max = " + format_number(f.theta_max) + " (got " + format_number(c_.theta0) + ")");
   }
 
   // inputs.type and its signals, identify.* (docs/config.md, docs/identification.md)
@@ -764,6 +789,8 @@ SimulationConfig load_config_string(const std::string& yaml, const std::vector<s
 }
 
 void validate_config(const SimulationConfig& cfg) { Validator(cfg, nullptr, "config").run(); }
+
+std::string config_key_suggestion(const std::string& unknown_key) { return suggestion(unknown_key); }
 
 std::vector<std::string> config_keys() {
   std::vector<std::string> out;

@@ -46,6 +46,7 @@
 #include "flexarm/beam/reduced_model.hpp"
 #include "flexarm/control/reference.hpp"
 #include "flexarm/sensors/measurement.hpp"
+#include "flexarm/sensors/measurement_limits.hpp"
 
 namespace flexarm {
 
@@ -72,6 +73,7 @@ struct MpocSettings {
   double d_tau_bound = 0.0, d_F_bound = 0.0;      ///< disturbance bounds for the robust terms (90), (98)
   bool fault_hold = true;                          ///< on a fault: hold the last command (true) or command zero
   AdaptationSettings adaptation;
+  FaultLimits limits;                              ///< faults.*: plausible measurement and estimate ranges
 };
 
 /// Throws std::invalid_argument naming the config key.
@@ -94,6 +96,7 @@ inline void validate_mpoc_settings(const MpocSettings& s) {
     if (!finite_nonneg(g)) throw std::invalid_argument("controller.mpoc.adaptation.gain_* must be finite and >= 0");
   if (!(a.lower > 0 && a.lower <= 1)) throw std::invalid_argument("controller.mpoc.adaptation.lower must be in (0, 1]");
   if (!(a.upper >= 1 && std::isfinite(a.upper))) throw std::invalid_argument("controller.mpoc.adaptation.upper must be finite and >= 1");
+  validate_fault_limits(s.limits);
 }
 
 /// Projection (18): the update direction e, zeroed when it would push s_hat out of [lo, hi]. RT-safe.
@@ -139,7 +142,10 @@ struct MpocOutput {
   double tau = 0, F_b = 0;
   double e1 = 0, e2 = 0, V = 0, V_t = 0, V_f = 0, delta1 = 0, delta2 = 0, xi0 = 0;
   /// fault flag: 0 ok, 1 non-finite input (measurement, estimate or reference), 2 non-finite
-  /// command (singular law without boundary layer); on a fault the safe command is returned
+  /// command (singular law without boundary layer), 3 non-finite command replaced by zero
+  /// (RealTimePath's last guard), 4 measurement out of range (faults.theta_max, theta_d_max),
+  /// 5 estimate out of range (faults.estimate_max: diverged observer); on a fault the safe
+  /// command is returned (docs/hardening.md)
   int fault = 0;
   std::array<double, 4> s_hat{{0, 0, 0, 0}};  ///< parameter estimate used [M, s1, s2, m]
 };
@@ -211,7 +217,8 @@ class MpocController {
 
   /// One sample of Table 2 (x-xvi): the command held over [nT, (n+1)T), then the adaptation step.
   /// RT-safe: noexcept, no allocation, bounded work (two O(N^2) products, O(1) otherwise). A
-  /// non-finite input or command returns the safe command (hold or zero) with fault != 0.
+  /// non-finite input or command, a measurement or estimate outside settings().limits, returns
+  /// the safe command (hold or zero) with fault != 0 (fault codes at MpocOutput::fault).
   template <typename V1, typename V2>
   MpocOutput step(const Measurement& m, const ReferenceSample& ref, const Eigen::MatrixBase<V1>& w_hat,
                   const Eigen::MatrixBase<V2>& v_hat, Scalar u_ob) noexcept {
@@ -219,6 +226,8 @@ class MpocController {
     const bool finite_in = configured_ && std::isfinite(m.theta) && std::isfinite(m.theta_d) && std::isfinite(ref.r) &&
                            std::isfinite(ref.rd) && std::isfinite(ref.rdd) && std::isfinite(double(u_ob)) &&
                            w_hat.allFinite() && v_hat.allFinite();
+    if (finite_in && !hub_in_range(m, s_.limits)) return safe_output(4);
+    if (finite_in && !estimate_in_range(w_hat, s_.limits, model_.length())) return safe_output(5);
     if (finite_in) {
       const BeamKinematics<Scalar> k = beam_kinematics(op_, Scalar(m.theta), Scalar(m.theta_d), w_hat, v_hat, Sw_, u_ob);
       w2_.noalias() = op_.D[2] * w_hat;
@@ -231,13 +240,24 @@ class MpocController {
         last_ = out;
         return out;
       }
+      // the law's diagnostics are kept, the command is the safe one
+      const MpocOutput safe = safe_output(2);
+      out.tau = safe.tau;
+      out.F_b = safe.F_b;
       out.fault = 2;
-    } else {
-      out.fault = 1;
+      out.s_hat = safe.s_hat;
+      return out;
     }
-    // safe command: hold the last finite one (or zero); the diagnostics say what happened
+    return safe_output(1);
+  }
+
+  /// The safe command with the given fault code: the last finite command (fault_action hold)
+  /// or zero torque and force (fault_action zero); no state change. RT-safe.
+  MpocOutput safe_output(int fault) const noexcept {
+    MpocOutput out;
     out.tau = s_.fault_hold ? last_.tau : 0.0;
     out.F_b = s_.fault_hold ? last_.F_b : 0.0;
+    out.fault = fault;
     for (int i = 0; i < 4; ++i) out.s_hat[i] = double(params_.get(i));
     return out;
   }

@@ -50,6 +50,10 @@ void validate_config(const SimulationConfig& cfg);
 /// load_config_string(dump_config(c)) == c.
 std::string dump_config(const SimulationConfig& cfg);
 
+/// " (did you mean 'plant.EI'?)" for an unknown key path (the closest known key or section, or
+/// the same leaf name in another section), "" if nothing is close. Used by the sweep spec too.
+std::string config_key_suggestion(const std::string& unknown_key);
+
 /// All leaf key paths the loader knows ("plant.EI", "controller.pds.kp", ...), in file order.
 std::vector<std::string> config_keys();
 

@@ -17,7 +17,10 @@
 ///
 /// Faults: a non-finite measurement or estimate makes the controller return its safe command
 /// (the last finite one, or zero with fault_action zero) with u.fault != 0, and the observer
-/// reject the sample (state unchanged, observer != Ok). As a last guard step() replaces a
+/// reject the sample (state unchanged, observer != Ok). So does a measurement outside the
+/// configured plausibility limits (MpocSettings::limits / ObserverSettings::limits, config
+/// faults.*: fault 4, observer RejectedMeasurement), and an estimate beyond
+/// faults.estimate_max (a diverged observer: observer Diverged, controller fault 5). As a last guard step() replaces a
 /// non-finite command by zero and sets fault = 3 (cannot happen with MpocController; kept so that
 /// the actuator never sees NaN whatever the controller does).
 ///

@@ -117,6 +117,7 @@ struct SimulationConfig {
   InputsConfig inputs;
   DisturbanceConfig disturbance;
   IdentifyConfig identify;         ///< identify.*: flexarm-sim identify (docs/identification.md)
+  FaultLimits faults;              ///< faults.*: plausible measurement / estimate ranges (docs/hardening.md)
 };
 
 }  // namespace flexarm

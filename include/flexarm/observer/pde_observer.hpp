@@ -30,6 +30,7 @@
 #include <stdexcept>
 #include "flexarm/beam/beam_dynamics.hpp"
 #include "flexarm/sensors/measurement.hpp"
+#include "flexarm/sensors/measurement_limits.hpp"
 
 namespace flexarm {
 
@@ -44,6 +45,7 @@ struct ObserverSettings {
   /// with Section 5's decision variables, explicit; docs/observer.md)
   bool paper_injection = false;
   double epsilon = 0.1;          ///< observer.epsilon [m/s]: boundary layer of the paper variant's 1/z_t(l) term
+  FaultLimits limits;            ///< faults.*: measurements outside are rejected, an estimate outside is Diverged
 };
 
 /// Checks shared by the observers' configure(); throws std::invalid_argument naming the key.
@@ -54,6 +56,7 @@ inline void validate_observer_settings(const ObserverSettings& s, double T) {
   if (!(s.rho_inf >= 0 && s.rho_inf <= 1)) throw std::invalid_argument("observer.rho_inf must be in [0, 1]");
   if (s.substeps < 1 || s.substeps > 1000) throw std::invalid_argument("observer.substeps must be in [1, 1000]");
   if (!(s.epsilon > 0)) throw std::invalid_argument("observer.epsilon must be > 0");
+  validate_fault_limits(s.limits);
 }
 
 /// Generalised-alpha parameters (Chung and Hulbert 1993) for spectral radius rho_inf at infinity:
@@ -66,7 +69,9 @@ void generalized_alpha_coefficients(Scalar rho_inf, Scalar& am, Scalar& af, Scal
   beta = Scalar(0.25) * (Scalar(1) - am + af) * (Scalar(1) - am + af);
 }
 
-/// Outcome of one observer step.
+/// Outcome of one observer step (CSV column observer_status): 1 = the measurement was non-finite
+/// or outside settings().limits (sample rejected, state unchanged); 2 = the step gave a
+/// non-finite result (state restored) or an estimate beyond faults.estimate_max (diverged).
 enum class ObserverStatus { Ok = 0, RejectedMeasurement = 1, Diverged = 2 };
 
 template <typename Scalar = double, int N = Eigen::Dynamic>
@@ -123,16 +128,21 @@ class PdeObserver {
   }
 
   /// Advance the estimate by one sample period T with the measurement taken at the start of the
-  /// period and the inputs applied over it. RT-safe: noexcept, no allocation. A non-finite
-  /// measurement or input is rejected (state unchanged); a non-finite result restores the state.
+  /// period and the inputs applied over it. RT-safe: noexcept, no allocation. A non-finite or
+  /// out-of-range (settings().limits) measurement or a non-finite input is rejected (state
+  /// unchanged); a non-finite result restores the state; an estimate beyond
+  /// limits.estimate_max is reported as Diverged (the state is kept: the injection may still
+  /// pull it back, and the controller holds its safe command meanwhile).
   ObserverStatus step(const Measurement& m, Scalar tau, Scalar F_b) noexcept {
     if (!configured_) return ObserverStatus::RejectedMeasurement;
     if (!std::isfinite(double(m.theta)) || !std::isfinite(double(m.theta_d)) || !std::isfinite(double(m.w_tip)) ||
         !std::isfinite(double(m.w_tip_d)) || !std::isfinite(double(tau)) || !std::isfinite(double(F_b)) ||
         (!s_.thdd_from_model && !std::isfinite(double(m.theta_dd))))
       return ObserverStatus::RejectedMeasurement;
+    if (!measurement_in_range(m, s_.limits, beam_.model().length())) return ObserverStatus::RejectedMeasurement;
     for (int k = 0; k < s_.substeps; ++k)
       if (!substep(m, tau, F_b)) return ObserverStatus::Diverged;
+    if (!estimate_in_range(w_, s_.limits, beam_.model().length())) return ObserverStatus::Diverged;
     return ObserverStatus::Ok;
   }
 
