@@ -1,6 +1,11 @@
 #include "flexarm/io/csv_writer.hpp"
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 
 namespace flexarm {
@@ -11,7 +16,47 @@ std::string csv_number(double v) {
   return buf;
 }
 
-CsvWriter::CsvWriter(std::string path, const std::vector<std::string>& header) : path_(std::move(path)) {
+namespace {
+constexpr int kTempSlots = 1024;
+std::atomic<char*> g_temp_files[kTempSlots];
+
+extern "C" void remove_temp_files_and_reraise(int sig) {
+  for (auto& slot : g_temp_files) {
+    const char* p = slot.load();
+    if (p) ::unlink(p);  // async-signal-safe
+  }
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+}  // namespace
+
+TempFileGuard::TempFileGuard(const std::string& temp_path) {
+  char* copy = ::strdup(temp_path.c_str());
+  if (!copy) return;
+  for (int i = 0; i < kTempSlots; ++i) {
+    char* expected = nullptr;
+    if (g_temp_files[i].compare_exchange_strong(expected, copy)) {
+      slot_ = i;
+      return;
+    }
+  }
+  std::free(copy);  // table full: not tracked
+}
+
+TempFileGuard::~TempFileGuard() {
+  if (slot_ >= 0) std::free(g_temp_files[slot_].exchange(nullptr));
+}
+
+void install_temp_file_cleanup() {
+  struct sigaction sa {};
+  sa.sa_handler = remove_temp_files_and_reraise;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &sa, nullptr);
+}
+
+CsvWriter::CsvWriter(std::string path, const std::vector<std::string>& header)
+    : path_(std::move(path)), guard_(path_ + ".tmp") {
   if (header.empty()) throw std::invalid_argument("CsvWriter: empty header");
   columns_ = header.size();
   const std::string tmp = temp_path();

@@ -62,7 +62,8 @@ void check_key(const std::string& source, const YAML::Node& key, const std::stri
   const std::string k = key.Scalar();
   if (!known_keys().count(k))
     spec_fail(source, key.Mark(), where + "." + k,
-              "unknown configuration key '" + k + "' (keys are full paths such as plant.EI; docs/config.md)");
+              "unknown configuration key '" + k + "'" + config_key_suggestion(k) +
+                  " (keys are full paths such as plant.EI; docs/config.md)");
 }
 
 SweepValue scalar_value(const std::string& source, const YAML::Node& v, const std::string& key) {
@@ -299,6 +300,7 @@ std::string sweep_summary_name(int k, int n) {
 
 void write_text_atomically(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
+  const TempFileGuard guard(tmp);  // removed on SIGINT/SIGTERM (install_temp_file_cleanup)
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw SweepError("cannot write '" + tmp + "'");
@@ -314,7 +316,8 @@ void write_text_atomically(const std::string& path, const std::string& text) {
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
-    fs::remove(tmp, ec);
+    std::error_code ignored;  // keep ec: its message is the rename's
+    fs::remove(tmp, ignored);
     throw SweepError("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
   }
 }

@@ -144,6 +144,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
   const Reference ref = make_reference(cfg.reference);
   const double T = cfg.sampling_period;
   ObserverSettings os = cfg.observer.settings;
+  os.limits = cfg.faults;
   os.thdd_from_model = cfg.observer.joint_acceleration == "model";
   os.paper_injection = cfg.observer.injection == "paper";
   RealTimePath<N> path(nominal, op);
@@ -236,9 +237,15 @@ bool write_csv(const std::string& path, const std::vector<Stats>& rows, const Lo
         << ',' << s.mean << '\n';
     f << "# rate_hz=" << o.rate << " duration_s=" << o.duration << " periods=" << r.periods << " overruns=" << r.overruns
       << " skipped=" << r.skipped << " faults=" << r.faults << " observer_rejects=" << r.observer_rejects << '\n';
-    if (!f.flush()) return false;
+    if (!f.flush()) {
+      f.close();
+      std::remove(tmp.c_str());
+      return false;
+    }
   }
-  return std::rename(tmp.c_str(), path.c_str()) == 0;
+  if (std::rename(tmp.c_str(), path.c_str()) == 0) return true;
+  std::remove(tmp.c_str());
+  return false;
 }
 
 }  // namespace

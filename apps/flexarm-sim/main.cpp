@@ -6,12 +6,14 @@
 //               [--loss none|huber|cauchy] [--loss-scale X] [--set key=value]...
 //   flexarm-sim sweep SPEC.yaml -d OUTDIR [--jobs N] [--shard K/N] [--resume]   (docs/sweeps.md)
 //   flexarm-sim merge OUTDIR_OR_SUMMARY... -o summary.csv
+//   flexarm-sim validate CONFIG.yaml [--set key=value]...   (prints the resolved config)
 //   flexarm-sim --version | --help
 //
 // Exit codes: 0 success, 1 command line error, 2 configuration error, 3 run-time error
 // (integration failure, I/O); identify: 2 also for data-file errors, 4 when the fit finished but
 // a parameter is not identifiable (the fitted file is written). On failure no output file is created (CsvWriter writes to
-// <file>.tmp and renames only after the run completed).
+// <file>.tmp and renames only after the run completed; on SIGINT/SIGTERM/SIGHUP the .tmp files
+// are removed before the process ends). docs/hardening.md lists every code.
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -106,6 +108,19 @@ int cmd_modes(const ModesOptions& o) {
     csv->commit();
     std::printf("flexarm-sim: wrote %zu modes to %s\n", modes.size(), o.output.c_str());
   }
+  return 0;
+}
+
+// ---- validate (docs/hardening.md) ----------------------------------------------------------
+struct ValidateOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+};
+
+int cmd_validate(const ValidateOptions& o) {
+  const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
+  std::cout << flexarm::dump_config(cfg);
+  std::cerr << "flexarm-sim validate: " << o.config << " is valid\n";
   return 0;
 }
 
@@ -322,6 +337,18 @@ int main(int argc, char** argv) {
   merge->add_option("inputs", mgo.inputs, "shard output directories or summary CSV files")->required();
   merge->add_option("-o,--output", mgo.output, "merged summary CSV")->required();
 
+  ValidateOptions vo;
+  CLI::App* validate = app.add_subcommand(
+      "validate", "Check a configuration (and --set overrides) and print it fully resolved, every default filled in");
+  validate->add_option("config", vo.config, "YAML configuration file")->required();
+  validate->add_option("--set", vo.overrides, "override a configuration key: --set key=value (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->take_all();
+  validate->footer("Prints YAML that reads back to the same configuration. Exit codes: 0 valid, 1 command line error,\n"
+                   "2 invalid (the message names the file:line:column and the key).");
+
+  flexarm::install_temp_file_cleanup();  // an interrupted run leaves no output and no .tmp file
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -332,7 +359,8 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << "\n\n";
-    const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : sweep->parsed() ? sweep : merge->parsed() ? merge : &app;
+    const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : sweep->parsed() ? sweep : merge->parsed() ? merge
+                            : validate->parsed() ? validate : identify->parsed() ? identify : &app;
     std::cerr << which->help();
     return kExitUsage;
   }
@@ -343,6 +371,7 @@ int main(int argc, char** argv) {
     if (identify->parsed()) return cmd_identify(io);
     if (sweep->parsed()) return cmd_sweep(so);
     if (merge->parsed()) return cmd_merge(mgo);
+    if (validate->parsed()) return cmd_validate(vo);
     return report("no subcommand (use run or modes; see --help)", kExitUsage);
   } catch (const flexarm::ConfigError& e) {
     return report(e.what(), kExitConfig);

@@ -6,11 +6,32 @@
 /// (they read back bit-identically).
 #include <cstdio>
 #include <initializer_list>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace flexarm {
+
+/// Registers a temporary output file (CsvWriter's <path>.tmp, write_text_atomically's) for the
+/// interrupt cleanup below while it is alive. Not RT (allocates a copy of the path).
+class TempFileGuard {
+ public:
+  explicit TempFileGuard(const std::string& temp_path);
+  ~TempFileGuard();
+  TempFileGuard(const TempFileGuard&) = delete;
+  TempFileGuard& operator=(const TempFileGuard&) = delete;
+
+ private:
+  int slot_ = -1;
+};
+
+/// Installs SIGINT, SIGTERM and SIGHUP handlers that remove every registered temporary file and
+/// then terminate the process with the signal's default action (so an interrupted run leaves
+/// neither the output nor a .tmp file). A SIGKILL cannot be handled: it leaves the .tmp file
+/// (never the final name). For programs (flexarm-sim), not for library users who own their
+/// signal handling. At most 1024 files are tracked at once (more are still written, untracked).
+void install_temp_file_cleanup();
 
 class CsvWriter {
  public:
@@ -38,6 +59,7 @@ class CsvWriter {
  private:
   void discard() noexcept;
   std::string path_;
+  TempFileGuard guard_;
   std::FILE* file_ = nullptr;
   std::size_t columns_ = 0, rows_ = 0;
   bool committed_ = false;
@@ -46,5 +68,6 @@ class CsvWriter {
 
 /// %.17g formatting of one number (what CsvWriter writes).
 std::string csv_number(double v);
+
 
 }  // namespace flexarm
