@@ -18,6 +18,8 @@ include(CMakePackageConfigHelpers)
 option(FLEXARM_BUILD_TESTS "Build the flexarm unit tests" ON)
 option(FLEXARM_BUILD_APPS "Build the flexarm-sim command line tool" ON)
 option(FLEXARM_BUILD_BENCH "Build the benchmarks (if bench/*.cpp exist)" ON)
+# libFuzzer targets (clang; separate build dir, tools/run_fuzzers.sh; docs/hardening.md)
+option(FLEXARM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
 # ---------------------------------------------------------------------------------------------
 # Dependencies (Debian 12 packages, see Makefile `deps`)
@@ -77,7 +79,7 @@ target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
 # Not installed, so the flexarm package does not depend on Ceres (docs/identification.md).
 # ---------------------------------------------------------------------------------------------
 file(GLOB FLEXARM_IDENTIFY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/*.cpp)
-if(FLEXARM_IDENTIFY_SOURCES AND (FLEXARM_BUILD_APPS OR FLEXARM_BUILD_TESTS))
+if(FLEXARM_IDENTIFY_SOURCES AND (FLEXARM_BUILD_APPS OR FLEXARM_BUILD_TESTS OR FLEXARM_FUZZ))
   if(NOT TARGET Ceres::ceres)
     message(FATAL_ERROR "flexarm-sim identify needs Ceres (Debian: libceres-dev); run `make deps`.")
   endif()
@@ -217,7 +219,9 @@ if(FLEXARM_BUILD_TESTS)
     # Eigen's malloc guard, in this executable only; eigen_guard.hpp keeps it on under NDEBUG.
     target_compile_definitions(flexarm_realtime_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
     target_compile_options(flexarm_realtime_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime/eigen_guard.hpp)
-    gtest_discover_tests(flexarm_realtime_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS unit)
+    gtest_discover_tests(flexarm_realtime_tests TEST_FILTER "-${FLEXARM_LONG_FILTER}" DISCOVERY_TIMEOUT 120 PROPERTIES LABELS unit)
+    gtest_discover_tests(flexarm_realtime_tests TEST_FILTER "${FLEXARM_LONG_FILTER}" DISCOVERY_TIMEOUT 120
+      PROPERTIES LABELS long TIMEOUT 1800)
   endif()
 
   # Install this build into a temporary prefix and build/run examples/embed against it.
@@ -245,4 +249,9 @@ if(FLEXARM_BUILD_TESTS)
       COMMAND flexarm-bench --benchmark_min_time=0.001 "--benchmark_filter=^BM_(LoopStep|ObserverStep_FD|ControllerStep_Fixed)/(8|20)$")
     set_tests_properties(flexarm_bench_smoke PROPERTIES LABELS unit TIMEOUT 20)
   endif()
+endif()
+
+# Fuzz targets (libFuzzer with FLEXARM_FUZZ=ON; otherwise corpus replay smoke tests, label unit)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt AND (FLEXARM_FUZZ OR FLEXARM_BUILD_TESTS))
+  add_subdirectory(fuzz)
 endif()

@@ -1,0 +1,158 @@
+# flexarm-sim: the paper's nominal scenario (Table 3 parameters, Section 5 reference and PDS
+# gains). Every key is written out with its default; every key is optional. See docs/config.md.
+#   flexarm-sim run configs/default.yaml -o out.csv
+
+plant:                      # physical parameters, paper Table 3 (SI units)
+  rho_A: 2.34               # linear density rho*A [kg/m], > 0
+  EI: 4500                  # bending stiffness [N m^2], > 0
+  length: 1.0               # beam length l [m], > 0
+  tip_mass: 2.0             # payload M at the tip [kg], > 0
+  hub_inertia: 0.01         # hub inertia I_h [kg m^2], > 0
+  gravity: 9.81             # gravitational acceleration g [m/s^2], >= 0 (0 = no gravity)
+
+discretization:
+  method: chebyshev         # chebyshev (spectral collocation) | fd (finite differences)
+  nodes: 20                 # unknown grid nodes N (grid has N+1 points incl. the clamped root); chebyshev 4..64, fd 4..4096
+
+integrator:                 # SUNDIALS IDA (variable-order BDF)
+  rtol: 1.0e-8              # relative tolerance, 0 < rtol < 1
+  atol: 1.0e-10             # absolute tolerance, > 0
+  max_order: 2              # maximum BDF order, 1..5 (<= 2: A-stable, undamped high modes stay bounded)
+  max_steps: 200000         # maximum internal steps per sample period, >= 1
+  velocity_atol_scale: 1.0  # absolute tolerance of the nodal velocities = atol * this [1/s], > 0
+  error_test_positions_only: true   # local error test on theta, w only (true) or on every state (false)
+
+sampling:
+  period: 1.0e-3            # sample period T [s] of the loop (outputs, sampled controller), 0 < T <= t_end
+
+simulation:
+  t_end: 5.0                # simulated time [s], > 0 (round(t_end / T) samples)
+  output_every: 1           # write every k-th sample to the output CSV (the last sample is always written), >= 1
+  profile_every: 10         # with --profile: write the deflection profile every k-th output row, >= 1
+
+initial:                    # initial state; the beam starts at rest and undeformed
+  theta: 0.0                # hub angle theta(0) [rad]
+  theta_d: 0.0              # hub angular velocity [rad/s]
+  w_tip_hat: 0.1            # faulty initial estimate w_hat(l) [m] (Section 5), static tip-load shape
+
+observer:                   # PDE partial-state observer (21)-(26), docs/observer.md
+  type: pde                 # pde | modal (Remark 7) | none
+  modes: 4                  # modal: number of mode shapes
+  kp: 2500.0                # tip position injection gain [1/s^2]: u_ob = -kp z(l) - kd z_t(l)
+  kd: 100.0                 # tip velocity injection gain [1/s]
+  joint_acceleration: model # model: thdd from (21) with the observer's states | measured
+  injection: pd             # pd | paper (our reading of (31)-(32), docs/observer.md)
+  epsilon: 0.1              # paper injection: boundary layer of its 1/z_t(l) term [m/s]
+  rho_inf: 0.5              # generalised-alpha damping at infinite frequency, [0, 1]
+  substeps: 1               # integration steps per sample period
+
+sensors:                    # what the observer and a sampled controller measure (docs/sensors.md)
+  type: exact               # exact | noisy: q_hat = (bias + sigma N(0,1)) q per channel (Section 5)
+  seed: 1                   # seed of the noise generator (std::mt19937_64)
+  bias: 0.95                # multiplicative bias (noisy)
+  sigma: 0.1                # std of the multiplicative noise (noisy)
+  w3: exact                 # w'''(l): exact | strain_gauge | backward_difference (Remark 3)
+  gauge_spacing: 0.05       # strain-gauge spacing dl [m]
+  difference_spacing: 0.05  # backward-difference spacing d [m]
+
+reference:                  # joint-angle reference theta_r(t)
+  type: cosine              # cosine | constant | quintic
+  amplitude: 0.62           # cosine: a_r [rad] in theta_r = a_r cos(omega t)
+  omega: 2.827433388230814  # cosine: omega_r [rad/s] (0.9 pi)
+  value: 0.0                # constant: theta_r [rad]
+  start: 0.0                # quintic: start angle theta_0 [rad]
+  target: 0.5               # quintic: final angle theta_1 [rad]
+  t0: 0.0                   # quintic: start time of the move [s]
+  duration: 1.0             # quintic: length of the move [s], > 0
+
+controller:
+  type: pds                 # none (open loop, see inputs) | pds (the paper's PDS baseline) | mpoc (configs/paper/nominal.yaml)
+  pds:                      # PDS gains (paper Section 5)
+    kp: 50000               # hub proportional gain k_p [N m/rad]
+    kd: 2000                # hub derivative gain k_d [N m s/rad]
+    ki: 0                   # hub integral gain k_i [N m/(rad s)] (not in the paper)
+    kpw: 50000              # tip proportional gain k_pw
+    kdw: 2000               # tip derivative gain k_dw
+    ksw: 5                  # tip shear gain k_sw
+    continuous: true        # evaluate the law inside the plant residual (true) or sample it every T (false)
+  mpoc:                     # MPOC boundary controller (Section 4, Table 2; docs/mpoc.md)
+    lambda_theta: 5         # slope of e1 = (thd - thd_r) + lambda_theta (theta - theta_r) [1/s], > 0
+    lambda_omega: 5         # slope of e2 = w_t(l) + lambda_omega w(l) [1/s], > 0
+    c_f: 0.05               # weight of the distributed deflection energy in V_f (87), >= 0 (0: Remark 14)
+    c_delta1: 0.95          # delta1 = c_delta1 sqrt|e1 v1|, >= 0
+    c_delta2: 0.9           # delta2 = c_delta2 sqrt|xi0|, >= 0
+    zeta1: 0.05             # boundary layer of e1 (Remark 13) [rad/s], >= 0
+    zeta2: 0.05             # boundary layer of e2 (Remark 13) [m/s], >= 0
+    regularization: saturation  # saturation | tanh | none (no layer: singular at e1 = 0 or e2 = 0)
+    d_tau_bound: 0          # bound on the hub input disturbance for the robust term (90) [N m], >= 0
+    d_F_bound: 0            # bound on the tip input disturbance for the robust term (98) [N], >= 0
+    fault_action: hold      # non-finite input or law: hold the last command | zero
+    adaptation:             # online estimate of s = [M, s1, s2, m] (16) with the projection (18)
+      enabled: false
+      gain_M: 0.0001        # adaptation gains Gamma (s_hat' = Gamma e1 d thdd/d s): ~0.5 relative change
+      gain_s1: 10           #   per second at e1 = 1 rad/s for the nominal arm (docs/mpoc.md)
+      gain_s2: 100
+      gain_m: 0.002
+      lower: 0.5            # s_l = lower * nominal, in (0, 1]
+      upper: 1.5            # s_h = upper * nominal, >= 1
+
+loop:
+  mode: sampled             # sampled (Table 2, zero-order hold every T) | continuous (MPOC, observer and plant integrated together)
+
+uncertainty:
+  percent: 0                # controller's and observer's rho_A, EI, tip_mass, hub_inertia = plant's x (1 + percent/100)
+
+actuators:                  # saturation (0 = unlimited); CSV column `saturated`
+  tau_max: 0                # [N m]
+  F_max: 0                  # [N]
+
+inputs:                     # open-loop inputs, used with controller.type none
+  tau: 0.0                  # constant hub torque tau [N m]
+  F_b: 0.0                  # constant tip force F_b [N]
+  file: ""                  # CSV table t,tau,F_b (overrides tau and F_b); relative to this file's directory
+  type: auto                # auto (file if set, else constant) | constant | file | chirp | multisine; tau, F_b offset chirp/multisine
+  chirp:                    # linear sweep u = offset + A sin(2 pi (f0 t + (f1 - f0) t^2 / (2 duration))), offset only after duration
+    amplitude_tau: 1.0      # A of tau [N m]
+    amplitude_F_b: 0.0      # A of F_b [N]
+    f0: 0.5                 # start frequency [Hz], >= 0
+    f1: 20.0                # end frequency [Hz], >= 0, below 1 / (2 sampling.period)
+    duration: 1.0           # sweep length [s], > 0
+  multisine:                # u = offset + A sum_k sin(2 pi f_k t + phi_k), random phases
+    amplitude_tau: 1.0      # A of tau, per component [N m]
+    amplitude_F_b: 0.0      # A of F_b, per component [N]
+    frequencies: []         # f_k [Hz]; empty: count values spaced linearly from f_min to f_max
+    f_min: 1.0              # [Hz], > 0
+    f_max: 20.0             # [Hz], >= f_min, below 1 / (2 sampling.period)
+    count: 8                # number of components, >= 1
+    seed: 1                 # seed of the phases (std::mt19937_64)
+
+disturbance:                # constant disturbances (both controllers)
+  d1: 0.0                   # added to the hub equation [N m]
+  d2: 0.0                   # added to the tip equation [m/s^2]
+  input_ratio: 0.0          # input disturbance d = input_ratio u + (tau, F_b) in B (u + d) (Section 5: 0.02)
+  tau: 0.0                  # additive hub input disturbance [N m]
+  F_b: 0.0                  # additive tip input disturbance [N]
+
+metrics:                    # the paper's error measures, printed by `run` and written by --summary
+  t_from: 3.0               # ATEM / MIM interval start [s] (Table 4: [3, 5])
+  t_to: 5.0                 # interval end [s], >= t_from
+  tc_fraction: 0.05         # t_c = first time |e1| <= tc_fraction |e1(0)| (Figure 6), in (0, 1)
+
+identify:                   # flexarm-sim identify (docs/identification.md)
+  fit: "EI,rho_A,tip_mass,hub_inertia"   # plant parameters to fit (--fit)
+  bounds:                   # [lower, upper] per parameter, [] = unbounded (always > 0)
+    EI: []
+    rho_A: []
+    tip_mass: []
+    hub_inertia: []
+  loss: none                # none | huber | cauchy (--loss)
+  loss_scale: 1.0           # robust loss scale, normalised residual units (--loss-scale)
+  use_w3: false             # also fit w3_tip (--use-w3)
+  max_iterations: 50        # Ceres iterations
+  function_tolerance: 1.0e-10
+  parameter_tolerance: 1.0e-10
+  gradient_tolerance: 1.0e-12
+  diff_step: 1.0e-3         # central-difference step in ln p
+  max_relative_std: 0.25    # std / estimate above this: not identifiable
+  min_sensitivity: 1.0e-6   # RMS normalised output change per unit ln p below this: not identifiable
+  initial_trust_region: 1.0e4   # Ceres initial_trust_region_radius

@@ -1,0 +1,4 @@
+sampling:
+  period: 2
+simulation:
+  t_end: 1
