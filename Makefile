@@ -3,6 +3,9 @@
 #   make demo       install missing packages, build, run configs/default.yaml (+ plot)
 #   make test       install missing packages, build, run the unit tests (ctest label `unit`)
 #   make test-long  build, run the long tests (ctest label `long`)
+#   make test-sanitize  ASan + UBSan build in ./build-sanitize (CMake preset asan-ubsan), unit tests under it
+#   make fuzz       libFuzzer targets (clang) in ./build-fuzz, each run FUZZ_SECONDS (default 60) s
+#   make validate CONFIG=FILE  print the fully resolved configuration (flexarm-sim validate)
 #   make deps       only install missing Debian packages
 #   make build      deps + configure + build into ./build
 #   make clean      remove ./build and ./out
@@ -17,9 +20,13 @@ DEMO_CONFIG ?= configs/paper/nominal.yaml
 DEB_PACKAGES := libeigen3-dev libsundials-dev libceres-dev libcli11-dev libyaml-cpp-dev \
                 libgtest-dev libbenchmark-dev cmake g++ make python3-numpy python3-matplotlib
 
+# only for `make fuzz` (clang's libFuzzer runtime); not needed by `make test`
+FUZZ_DEB_PACKAGES := clang libclang-rt-14-dev
+FUZZ_SECONDS ?= 60
+
 export DEBIAN_FRONTEND := noninteractive
 
-.PHONY: all deps build test test-long demo clean
+.PHONY: all deps build test test-long demo clean test-sanitize fuzz fuzz-deps validate
 
 all: build
 
@@ -62,6 +69,25 @@ test-long: build
 	  echo "==> make test-long: FAILED (see the ctest output above)"; exit 1; \
 	fi
 
+test-sanitize: deps
+	cmake --preset asan-ubsan
+	cmake --build --preset asan-ubsan
+	@if ctest --preset asan-ubsan; then \
+	  echo "==> make test-sanitize: PASSED (unit tests under ASan + UBSan; install_and_consume excluded)"; \
+	else \
+	  echo "==> make test-sanitize: FAILED (see the ctest output above)"; exit 1; \
+	fi
+
+fuzz-deps:
+	@$(MAKE) --no-print-directory deps DEB_PACKAGES="$(FUZZ_DEB_PACKAGES)"
+
+fuzz: deps fuzz-deps
+	tools/run_fuzzers.sh $(FUZZ_SECONDS)
+
+validate: build
+	@test -n "$(CONFIG)" || { echo "usage: make validate CONFIG=configs/default.yaml"; exit 1; }
+	./$(BUILD_DIR)/flexarm-sim validate $(CONFIG)
+
 demo: build
 	@test -x $(BUILD_DIR)/flexarm-sim || { echo "demo: $(BUILD_DIR)/flexarm-sim was not built (apps/flexarm-sim missing?)"; exit 1; }
 	@test -f $(DEMO_CONFIG) || { echo "demo: $(DEMO_CONFIG) not found"; exit 1; }
@@ -78,4 +104,4 @@ demo: build
 	@echo "==> make demo: wrote out/nominal.csv, out/nominal_profile.csv$$( [ -f out/nominal.png ] && echo ', out/nominal.png')"
 
 clean:
-	rm -rf $(BUILD_DIR) out
+	rm -rf $(BUILD_DIR) out build-sanitize build-fuzz
