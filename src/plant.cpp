@@ -7,6 +7,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include <sundials/sundials_linearsolver.h>
@@ -298,7 +299,9 @@ void Plant::advance(double dt) {
   std::copy(N_VGetArrayPointer(I.yp), N_VGetArrayPointer(I.yp) + size_, yp_.data());
   if (flag < 0) {
     std::ostringstream os;
-    os << "IDA failed at t = " << tret << " s: " << IDAGetReturnFlagName(flag) << " (flag " << flag << ")";
+    char* name = IDAGetReturnFlagName(flag);  // malloc'd by SUNDIALS: the caller frees it (LeakSanitizer)
+    os << "IDA failed at t = " << tret << " s: " << (name ? name : "unknown flag") << " (flag " << flag << ")";
+    std::free(name);
     if (!I.last_error.empty()) os << ": " << I.last_error;
     need_reinit_ = true;
     throw IntegrationError(os.str());
