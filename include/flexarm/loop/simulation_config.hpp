@@ -135,6 +135,7 @@ struct SimulationConfig {
   InputsConfig inputs;
   DisturbanceConfig disturbance;
   IdentifyConfig identify;         ///< identify.*: flexarm-sim identify (docs/identification.md)
+  FaultLimits faults;              ///< faults.*: plausible measurement / estimate ranges (docs/hardening.md)
 };
 
 /// An internal model's extension switches (observer.internal_model, controller.internal_model):
