@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Reproduce every table and figure of the paper's Section 5 (docs/paper-reproduction.md):
-#   tools/reproduce_paper.sh [-j JOBS] [-b BUILD_DIR] [OUTDIR]        (make paper)
+#   tools/reproduce_paper.sh [-j JOBS] [-b BUILD_DIR] [-r] [OUTDIR]   (make paper)
+# -r: resume the sweeps of an interrupted run (flexarm-sim sweep --resume; it does not notice a
+#     changed base config or `set` block, docs/sweeps.md, so without -r every case is rerun).
 # Writes into OUTDIR (default out/paper):
 #   nominal.csv, nominal_profile.csv, nominal_fig3.png, _fig4.png, _fig5.png    Figures 3-5
 #   table4/ (sweep), table4.png, table4.txt (ours beside the paper's)             Table 4
@@ -14,11 +16,13 @@ set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=2
 build=$here/build
-while getopts "j:b:" opt; do
+resume=()
+while getopts "j:b:r" opt; do
   case $opt in
     j) jobs=$OPTARG ;;
     b) build=$OPTARG ;;
-    *) echo "usage: $0 [-j JOBS] [-b BUILD_DIR] [OUTDIR]" >&2; exit 2 ;;
+    r) resume=(--resume) ;;
+    *) echo "usage: $0 [-j JOBS] [-b BUILD_DIR] [-r] [OUTDIR]" >&2; exit 2 ;;
   esac
 done
 shift $((OPTIND - 1))
@@ -43,13 +47,13 @@ step() {  # step NAME COMMAND...: run, time, log
 
 step nominal "$sim" run "$cfg/nominal.yaml" -o "$out/nominal.csv" --profile "$out/nominal_profile.csv" --summary "$out/nominal_summary.csv"
 step fig3-5 "$py" "$here/tools/plot_run.py" "$out/nominal.csv" --figure all --profile "$out/nominal_profile.csv" -o "$out/nominal"
-step table4 "$sim" sweep "$cfg/table4.yaml" -d "$out/table4" --jobs "$jobs" --resume
+step table4 "$sim" sweep "$cfg/table4.yaml" -d "$out/table4" --jobs "$jobs" "${resume[@]}"
 step table4-plot "$py" "$here/tools/plot_sweep.py" table4 "$out/table4" -o "$out/table4.png" --text "$out/table4.txt"
-step figure6 "$sim" sweep "$cfg/figure6.yaml" -d "$out/figure6" --jobs "$jobs" --resume
+step figure6 "$sim" sweep "$cfg/figure6.yaml" -d "$out/figure6" --jobs "$jobs" "${resume[@]}"
 step fig6-plot "$py" "$here/tools/plot_sweep.py" figure6 "$out/figure6" -o "$out/figure6.png"
 step noise "$sim" run "$cfg/noise.yaml" -o "$out/noise.csv" --profile "$out/noise_profile.csv" --summary "$out/noise_summary.csv"
 step fig7-plot "$py" "$here/tools/plot_run.py" "$out/noise.csv" --figure 7 --profile "$out/noise_profile.csv" -o "$out/figure7.png"
-step figure8 "$sim" sweep "$cfg/figure8.yaml" -d "$out/figure8" --jobs "$jobs" --resume
+step figure8 "$sim" sweep "$cfg/figure8.yaml" -d "$out/figure8" --jobs "$jobs" "${resume[@]}"
 step fig8-plot "$py" "$here/tools/plot_sweep.py" figure8 "$out/figure8" -o "$out/figure8.png"
 step pds "$sim" run "$cfg/pds.yaml" -o "$out/pds.csv" --summary "$out/pds_summary.csv"
 step fig9-plot "$py" "$here/tools/plot_run.py" "$out/nominal.csv" --figure 9 --compare "$out/pds.csv" -o "$out/figure9.png"
