@@ -6,8 +6,7 @@
 #include <cstdlib>
 #include <new>
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-#define FLEXARM_MALLOC_COUNTING 1
+// the counters exist in every build; they stay 0 where nothing is interposed (below)
 namespace flexarm_test {
 std::atomic<bool> g_malloc_armed{false};
 std::atomic<long> g_mallocs{0};
@@ -15,6 +14,9 @@ std::atomic<long> g_frees{0};
 std::atomic<long> g_news{0};
 std::atomic<long> g_deletes{0};
 }  // namespace flexarm_test
+
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define FLEXARM_MALLOC_COUNTING 1
 namespace {
 using flexarm_test::g_malloc_armed;
 using flexarm_test::g_mallocs;
@@ -117,15 +119,8 @@ void operator delete[](void* p, std::align_val_t) noexcept { counted_delete(p); 
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { counted_delete(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { counted_delete(p); }
 #else
-// no interposition (sanitizer builds: ASan owns malloc); the counters exist, stay 0, and the
+// no interposition (sanitizer builds: ASan owns malloc); the counters stay 0, and the
 // counting tests skip themselves (FLEXARM_MALLOC_COUNTING is 0 in malloc_counter.hpp)
-namespace flexarm_test {
-std::atomic<bool> g_malloc_armed{false};
-std::atomic<long> g_mallocs{0};
-std::atomic<long> g_frees{0};
-std::atomic<long> g_news{0};
-std::atomic<long> g_deletes{0};
-}  // namespace flexarm_test
 #endif
 
 // eigen_guard.hpp: counted Eigen assertion failures (the EIGEN_RUNTIME_NO_MALLOC guard among them)
