@@ -60,7 +60,8 @@ Measurement ContinuousMpoc::measured(const Eigen::Ref<const Eigen::VectorXd>& y)
 
 MpocOutput ContinuousMpoc::law_at(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double& u_ob) {
   const int n = n_;
-  const Measurement m = measured(y);
+  meas_ = measured(y);
+  const Measurement& m = meas_;
   if (nobs_) {
     w_ = y.segment(base_, n);
     v_ = y.segment(base_ + n, n);
@@ -98,13 +99,12 @@ void ContinuousMpoc::inputs(double t, const Eigen::Ref<const Eigen::VectorXd>& y
 void ContinuousMpoc::rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> zdot) {
   const int n = n_;
   double u_ob = 0;
-  const MpocOutput o = law_at(t, y, u_ob);  // fills w_, v_ with the estimate
+  const MpocOutput o = law_at(t, y, u_ob);  // fills w_, v_ with the estimate and meas_ with what it measured
   double tc = o.tau, fc = o.F_b, tp = 0, fp = 0;
   act_.apply(tc, fc, tp, fp);  // the observer is driven by the (saturated) command, not the disturbance
   if (nobs_) {
-    const Measurement m = measured(y);
     zdot.head(n) = v_;
-    obs_->rhs(m, tc, fc, w_, v_, vd_);
+    obs_->rhs(meas_, tc, fc, w_, v_, vd_);  // the law's measurement at this y (no second evaluation)
     zdot.segment(n, n) = vd_;
   }
   if (nadapt_) {

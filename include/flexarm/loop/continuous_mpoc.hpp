@@ -91,6 +91,7 @@ class ContinuousMpoc : public ContinuousFeedback {
   int n_ = 0, nobs_ = 0, nadapt_ = 0, base_ = 0;
   bool noisy_ = false;
   NoiseFactors noise_;
+  Measurement meas_;  // the last law_at()'s measurement, reused by rhs() at the same y
   Eigen::VectorXd yw_, zw_, zw2_, w_, v_, vd_;
 };
 
