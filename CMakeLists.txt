@@ -253,6 +253,14 @@ if(FLEXARM_BUILD_TESTS)
         ${CMAKE_CURRENT_SOURCE_DIR} ${FLEXARM_PYTHON3})
     set_tests_properties(plot_scripts_smoke PROPERTIES LABELS unit TIMEOUT 180)
   endif()
+  # The Slurm workflow of docs/sweeps.md on a one-node cluster brought up by the test itself
+  # (tools/slurm/test_slurm.sh: installs slurm-wlm + munge if missing, needs root). Label
+  # `slurm` only: `make test-slurm`, never part of `make test` (label unit).
+  if(TARGET flexarm-sim)
+    add_test(NAME slurm_sweep
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm/test_slurm.sh $<TARGET_FILE:flexarm-sim>)
+    set_tests_properties(slurm_sweep PROPERTIES LABELS slurm TIMEOUT 1800 RUN_SERIAL TRUE)
+  endif()
   if(TARGET flexarm-bench)
     add_test(NAME flexarm_bench_smoke
       COMMAND flexarm-bench --benchmark_min_time=0.001 "--benchmark_filter=^BM_(LoopStep|ObserverStep_FD|ControllerStep_Fixed)/(8|20)$")

@@ -3,6 +3,8 @@
 #   make demo       install missing packages, build, run configs/paper/nominal.yaml (+ Figures 3-5 as PNG)
 #   make test       install missing packages, build, run the unit tests (ctest label `unit`)
 #   make test-long  build, run the long tests (ctest label `long`)
+#   make test-slurm build flexarm-sim, install slurm-wlm + munge if missing, run the Slurm test
+#                   (ctest label `slurm`: a one-node cluster on this machine; root; docs/sweeps.md)
 #   make paper      build, reproduce every table and figure of the paper into out/paper (~25 min)
 #   make test-sanitize  ASan + UBSan build in ./build-sanitize (CMake preset asan-ubsan), unit tests under it
 #   make fuzz       libFuzzer targets (clang) in ./build-fuzz, each run FUZZ_SECONDS (default 60) s
@@ -27,7 +29,7 @@ FUZZ_SECONDS ?= 60
 
 export DEBIAN_FRONTEND := noninteractive
 
-.PHONY: all deps build test test-long demo paper clean test-sanitize fuzz fuzz-deps validate
+.PHONY: all deps build test test-long test-slurm slurm-deps demo paper clean test-sanitize fuzz fuzz-deps validate
 
 all: build
 
@@ -68,6 +70,19 @@ test-long: build
 	  echo "==> make test-long: PASSED (all ctest tests labelled 'long')"; \
 	else \
 	  echo "==> make test-long: FAILED (see the ctest output above)"; exit 1; \
+	fi
+
+# the Slurm test: only flexarm-sim is needed; the test's setup installs Debian's slurm-wlm and munge
+slurm-deps:
+	bash tools/slurm/test_slurm.sh --install-only
+
+test-slurm: deps slurm-deps
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
+	cmake --build $(BUILD_DIR) -j$(JOBS) --target flexarm-sim
+	@if ctest --test-dir $(BUILD_DIR) --output-on-failure -L slurm; then \
+	  echo "==> make test-slurm: PASSED (Slurm job array + merge on a one-node cluster, byte-identical to the unsharded sweep)"; \
+	else \
+	  echo "==> make test-slurm: FAILED (see the ctest output above)"; exit 1; \
 	fi
 
 test-sanitize: deps

@@ -13,6 +13,9 @@
 #include <sstream>
 #include <thread>
 #include <limits>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
 
 #include "flexarm/io/csv_writer.hpp"
 #include "flexarm/io/run_output.hpp"
@@ -83,6 +86,113 @@ SweepValue scalar_value(const std::string& source, const YAML::Node& v, const st
   return s;
 }
 
+double number_value(const std::string& source, const YAML::Node& v, const std::string& key) {
+  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a number, got " + describe(v));
+  const std::string t = v.Scalar();
+  char* end = nullptr;
+  errno = 0;
+  const double x = std::strtod(t.c_str(), &end);
+  if (t.empty() || end != t.c_str() + t.size() || errno == ERANGE || !std::isfinite(x))
+    spec_fail(source, v.Mark(), key, "expected a finite number, got '" + t + "'");
+  return x;
+}
+
+std::uint64_t unsigned_value(const std::string& source, const YAML::Node& v, const std::string& key, std::uint64_t min) {
+  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a non-negative integer, got " + describe(v));
+  const std::string t = v.Scalar();
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long x = std::strtoull(t.c_str(), &end, 10);
+  if (t.empty() || t[0] == '-' || t[0] == '+' || end != t.c_str() + t.size() || errno == ERANGE || x < min)
+    spec_fail(source, v.Mark(), key,
+              "expected an integer >= " + std::to_string(min) + " (decimal, at most 2^64 - 1), got '" + t + "'");
+  return std::uint64_t(x);
+}
+
+/// grid.sample: count, seed and one distribution map per key (docs/sweeps.md)
+SweepAxis read_sample_block(const std::string& source, const YAML::Node& block, std::set<std::string>& used) {
+  if (!block.IsMap()) spec_fail(source, block.Mark(), "grid.sample", "expected a map with count, seed and key: {dist: ...}, got " + describe(block));
+  SweepAxis a;
+  a.sample = true;
+  bool have_count = false, have_seed = false;
+  for (auto it = block.begin(); it != block.end(); ++it) {
+    const std::string k = it->first.IsScalar() ? it->first.Scalar() : "";
+    if (k == "count") {
+      a.count = std::size_t(unsigned_value(source, it->second, "grid.sample.count", 1));
+      have_count = true;
+      continue;
+    }
+    if (k == "seed") {
+      a.seed = unsigned_value(source, it->second, "grid.sample.seed", 0);
+      have_seed = true;
+      continue;
+    }
+    check_key(source, it->first, "grid.sample");
+    const std::string where = "grid.sample." + k;
+    if (!used.insert(k).second) spec_fail(source, it->first.Mark(), where, "key is set or swept more than once");
+    const YAML::Node m = it->second;
+    if (!m.IsMap())
+      spec_fail(source, m.Mark(), where,
+                "expected a distribution map such as {dist: uniform, min: 1, max: 2}, got " + describe(m));
+    SampleDistribution d;
+    d.line = it->first.Mark().is_null() ? 0 : it->first.Mark().line + 1;
+    d.column = it->first.Mark().is_null() ? 0 : it->first.Mark().column + 1;
+    const YAML::Node dist = m["dist"];
+    if (!dist || !dist.IsScalar())
+      spec_fail(source, m.Mark(), where + ".dist", "missing dist (uniform, normal, lognormal or choice)");
+    const std::string dn = dist.Scalar();
+    std::vector<std::string> params;
+    if (dn == "uniform") d.kind = SampleDistribution::Kind::Uniform, params = {"min", "max"};
+    else if (dn == "normal") d.kind = SampleDistribution::Kind::Normal, params = {"mean", "sd"};
+    else if (dn == "lognormal") d.kind = SampleDistribution::Kind::Lognormal, params = {"mu", "sigma"};
+    else if (dn == "choice") d.kind = SampleDistribution::Kind::Choice, params = {"values", "weights"};
+    else spec_fail(source, dist.Mark(), where + ".dist", "unknown distribution '" + dn + "' (uniform, normal, lognormal, choice)");
+    for (auto p = m.begin(); p != m.end(); ++p) {
+      const std::string pn = p->first.IsScalar() ? p->first.Scalar() : "";
+      if (pn != "dist" && std::find(params.begin(), params.end(), pn) == params.end())
+        spec_fail(source, p->first.Mark(), where + "." + pn,
+                  "unknown parameter '" + pn + "' of dist " + dn + " (expected " + params[0] + ", " + params[1] + ")");
+    }
+    if (d.kind != SampleDistribution::Kind::Choice) {
+      for (const auto& pn : params)
+        if (!m[pn]) spec_fail(source, m.Mark(), where + "." + pn, "missing parameter " + pn + " of dist " + dn);
+      d.a = number_value(source, m[params[0]], where + "." + params[0]);
+      d.b = number_value(source, m[params[1]], where + "." + params[1]);
+      if (d.kind == SampleDistribution::Kind::Uniform && !(d.b > d.a))
+        spec_fail(source, m[params[1]].Mark(), where + ".max", "max must be greater than min");
+      if (d.kind != SampleDistribution::Kind::Uniform && !(d.b >= 0))
+        spec_fail(source, m[params[1]].Mark(), where + "." + params[1], params[1] + " must be >= 0");
+    } else {
+      const YAML::Node vals = m["values"];
+      if (!vals || !vals.IsSequence() || vals.size() == 0)
+        spec_fail(source, vals ? vals.Mark() : m.Mark(), where + ".values", "expected a non-empty list of values");
+      for (const auto& v : vals) d.values.push_back(scalar_value(source, v, where + ".values"));
+      const YAML::Node w = m["weights"];
+      if (w) {
+        if (!w.IsSequence() || w.size() != vals.size())
+          spec_fail(source, w.Mark(), where + ".weights",
+                    "expected a list of " + std::to_string(vals.size()) + " weights (one per value)");
+        double total = 0;
+        for (const auto& x : w) {
+          const double v = number_value(source, x, where + ".weights");
+          if (v < 0) spec_fail(source, x.Mark(), where + ".weights", "weights must be >= 0");
+          d.weights.push_back(v);
+          total += v;
+        }
+        if (!(total > 0)) spec_fail(source, w.Mark(), where + ".weights", "at least one weight must be > 0");
+      } else {
+        d.weights.assign(vals.size(), 1.0);
+      }
+    }
+    a.keys.push_back(k);
+    a.dists.push_back(std::move(d));
+  }
+  if (!have_count) spec_fail(source, block.Mark(), "grid.sample.count", "missing count (the number of draws)");
+  if (!have_seed) spec_fail(source, block.Mark(), "grid.sample.seed", "missing seed (an integer; the draws are a function of it)");
+  if (a.keys.empty()) spec_fail(source, block.Mark(), "grid.sample", "no key to draw (add e.g. plant.EI: {dist: uniform, min: 3600, max: 5400})");
+  return a;
+}
+
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"") == std::string::npos) return s;
   std::string q = "\"";
@@ -122,6 +232,51 @@ std::string row_prefix(const SweepCase& c) {
 }
 
 }  // namespace
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  std::uint64_t z = x + 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+double sample_uniform01(std::uint64_t seed, const std::string& key, std::uint64_t j, std::uint64_t stream) {
+  std::uint64_t fnv = 0xCBF29CE484222325ull;  // FNV-1a 64 of the key's bytes
+  for (unsigned char c : key) fnv = (fnv ^ c) * 0x100000001B3ull;
+  const std::uint64_t h = splitmix64(splitmix64(splitmix64(splitmix64(seed) ^ fnv) ^ j) ^ stream);
+  return (double(h >> 11) + 0.5) * 0x1.0p-53;  // in (0, 1), exact
+}
+
+std::size_t sample_draw(const SampleDistribution& d, std::uint64_t seed, const std::string& key, std::uint64_t j, double* x) {
+  const double u0 = sample_uniform01(seed, key, j, 0);
+  constexpr double two_pi = 6.283185307179586476925286766559;
+  switch (d.kind) {
+    case SampleDistribution::Kind::Uniform:
+      *x = d.a + (d.b - d.a) * u0;
+      return 0;
+    case SampleDistribution::Kind::Normal:
+    case SampleDistribution::Kind::Lognormal: {
+      const double z = std::sqrt(-2.0 * std::log(u0)) * std::cos(two_pi * sample_uniform01(seed, key, j, 1));
+      *x = d.kind == SampleDistribution::Kind::Normal ? d.a + d.b * z : std::exp(d.a + d.b * z);
+      return 0;
+    }
+    case SampleDistribution::Kind::Choice: {
+      double total = 0;
+      for (double w : d.weights) total += w;
+      const double t = u0 * total;
+      double cum = 0;
+      std::size_t last = 0;
+      for (std::size_t i = 0; i < d.weights.size(); ++i) {
+        if (d.weights[i] <= 0) continue;
+        last = i;
+        cum += d.weights[i];
+        if (t < cum) return i;
+      }
+      return last;  // t rounded up to the total
+    }
+  }
+  return 0;
+}
 
 std::vector<std::string> SweepSpec::keys() const {
   std::vector<std::string> k;
@@ -165,13 +320,14 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
     }
   }
   if (grid && !grid.IsNull()) {
-    if (!grid.IsMap()) spec_fail(source, grid.Mark(), "grid", "expected a map with cartesian and/or zip, got " + describe(grid));
-    YAML::Node cart, zip;
+    if (!grid.IsMap()) spec_fail(source, grid.Mark(), "grid", "expected a map with cartesian, zip and/or sample, got " + describe(grid));
+    YAML::Node cart, zip, sample;
     for (auto it = grid.begin(); it != grid.end(); ++it) {
       const std::string k = it->first.IsScalar() ? it->first.Scalar() : "";
       if (k == "cartesian") cart = it->second;
       else if (k == "zip") zip = it->second;
-      else spec_fail(source, it->first.Mark(), "grid", "unknown grid block '" + k + "' (expected cartesian, zip)");
+      else if (k == "sample") sample = it->second;
+      else spec_fail(source, it->first.Mark(), "grid", "unknown grid block '" + k + "' (expected cartesian, zip, sample)");
     }
     auto read_block = [&](const YAML::Node& block, const std::string& name, bool is_zip) {
       if (!block || block.IsNull()) return;
@@ -207,6 +363,8 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
     };
     read_block(cart, "cartesian", false);
     read_block(zip, "zip", true);
+    if (sample && !sample.IsNull())
+      spec.axes.push_back(read_sample_block(source, sample, used));
   }
   return spec;
 }
@@ -246,9 +404,22 @@ std::vector<SweepCase> expand_sweep(const SweepSpec& spec) {
     }
     for (std::size_t a = 0; a < spec.axes.size(); ++a)
       for (std::size_t k = 0; k < spec.axes[a].keys.size(); ++k) {
-        const SweepValue& v = spec.axes[a].values[k][pos[a]];
+        const SweepAxis& ax = spec.axes[a];
+        if (ax.sample) {
+          double x = 0;
+          const std::size_t ci = sample_draw(ax.dists[k], ax.seed, ax.keys[k], pos[a], &x);
+          if (ax.dists[k].kind == SampleDistribution::Kind::Choice) {
+            c.values.push_back(ax.dists[k].values[ci].text);
+            c.overrides.push_back(ax.keys[k] + "=" + ax.dists[k].values[ci].override);
+          } else {
+            c.values.push_back(csv_number(x));  // %.17g: the loader reads back the same double
+            c.overrides.push_back(ax.keys[k] + "=" + c.values.back());
+          }
+          continue;
+        }
+        const SweepValue& v = ax.values[k][pos[a]];
         c.values.push_back(v.text);
-        c.overrides.push_back(spec.axes[a].keys[k] + "=" + v.override);
+        c.overrides.push_back(ax.keys[k] + "=" + v.override);
       }
   }
   return cases;
@@ -268,7 +439,12 @@ std::vector<SimulationConfig> load_sweep_configs(const SweepSpec& spec, const st
         if (keys[j] == k) {
           for (const auto& a : spec.axes)
             for (std::size_t q = 0; q < a.keys.size(); ++q)
-              if (a.keys[q] == k)
+              if (a.keys[q] == k && a.sample)
+                throw ConfigError(spec.path + ":" + std::to_string(a.dists[q].line) + ":" +
+                                      std::to_string(a.dists[q].column) + ": grid.sample." + k + ": " + c.name +
+                                      " (drawn " + k + "=" + c.values[j] + "): " + e.what(),
+                                  k, a.dists[q].line, a.dists[q].column);
+              else if (a.keys[q] == k)
                 for (const auto& v : a.values[q])
                   if (v.text == c.values[j])
                     throw ConfigError(spec.path + ":" + std::to_string(v.line) + ":" + std::to_string(v.column) + ": " +
@@ -334,6 +510,10 @@ SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases
   if (ec || !fs::is_directory(dir)) throw SweepError("cannot create the output directory '" + opts.outdir + "'");
   const std::vector<std::string> header = sweep_summary_header(spec);
   const std::string header_line = join_csv(header);
+
+  // the shard's summary is (re)written only when all its cases have run: an interrupted shard
+  // leaves none, so that merge notices it (the per-case files stay for --resume)
+  fs::remove(dir / sweep_summary_name(opts.shard_k, opts.shard_n), ec);
 
   SweepReport rep;
   std::vector<std::size_t> mine, todo;
@@ -442,6 +622,42 @@ SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases
   return rep;
 }
 
+namespace {
+
+/// K and N of a file named summary_shard_K_of_N.csv; false for other names
+bool parse_shard_name(const std::string& name, int* k, int* n) {
+  char tail[8] = {0};
+  return std::sscanf(name.c_str(), "summary_shard_%d_of_%d.cs%7s", k, n, tail) == 3 && std::string(tail) == "v" &&
+         name == sweep_summary_name(*k, *n) && *n > 1 && *k >= 1 && *k <= *n;
+}
+
+/// a directory's shard summaries: one N, every K = 1..N present (the missing ones are named)
+void check_shard_set(const std::string& dir, const std::vector<fs::path>& shards) {
+  std::map<int, std::set<int>> by_n;
+  for (const fs::path& f : shards) {
+    int k = 0, n = 0;
+    if (!parse_shard_name(f.filename().string(), &k, &n))
+      throw SweepError("'" + f.string() + "': not a shard summary name (expected summary_shard_K_of_N.csv, 1 <= K <= N)");
+    by_n[n].insert(k);
+  }
+  if (by_n.size() > 1) {
+    std::string counts;
+    for (const auto& [n, ks] : by_n) counts += (counts.empty() ? "" : ", ") + std::to_string(n);
+    throw SweepError("'" + dir + "': shard summaries of different shard counts N (" + counts +
+                     "): stale files of an earlier sweep? Use one output directory per sharding");
+  }
+  for (const auto& [n, ks] : by_n) {
+    std::string missing;
+    for (int k = 1; k <= n; ++k)
+      if (!ks.count(k)) missing += (missing.empty() ? "" : ", ") + sweep_summary_name(k, n);
+    if (!missing.empty())
+      throw SweepError("'" + dir + "': missing shard summary " + missing + " (" + std::to_string(ks.size()) + " of " +
+                       std::to_string(n) + " shards present; run the missing shards, with --resume to keep their finished cases)");
+  }
+}
+
+}  // namespace
+
 std::string merge_sweep_summaries(const std::vector<std::string>& inputs) {
   std::vector<fs::path> files;
   for (const std::string& in : inputs) {
@@ -454,6 +670,7 @@ std::string merge_sweep_summaries(const std::vector<std::string>& inputs) {
           shards.push_back(e.path());
       }
       std::sort(shards.begin(), shards.end());
+      check_shard_set(in, shards);
       if (shards.empty()) {
         if (!fs::exists(p / "summary.csv")) throw SweepError("'" + in + "': no summary_shard_*_of_*.csv or summary.csv");
         shards.push_back(p / "summary.csv");
@@ -486,6 +703,10 @@ std::string merge_sweep_summaries(const std::vector<std::string>& inputs) {
         idx = -1;
       }
       if (idx < 0) throw SweepError("'" + f.string() + "' line " + std::to_string(i + 1) + ": bad case index '" + first + "'");
+      int sk = 0, sn = 0;
+      if (parse_shard_name(f.filename().string(), &sk, &sn) && idx % sn != sk - 1)
+        throw SweepError("'" + f.string() + "' line " + std::to_string(i + 1) + ": case " + std::to_string(idx) +
+                         " does not belong to shard " + std::to_string(sk) + " of " + std::to_string(sn));
       const auto [it, fresh] = rows.emplace(idx, std::make_pair(l[i], f.string()));
       if (!fresh)
         throw SweepError("case " + std::to_string(idx) + " appears in both '" + it->second.second + "' and '" + f.string() + "'");
@@ -493,6 +714,102 @@ std::string merge_sweep_summaries(const std::vector<std::string>& inputs) {
   }
   std::string out = header + "\n";
   for (const auto& [idx, r] : rows) out += r.first + "\n";
+  return out;
+}
+
+double quantile_type7(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const double h = double(sorted.size() - 1) * p;
+  const std::size_t lo = std::size_t(std::floor(h));
+  if (lo + 1 >= sorted.size()) return sorted.back();
+  return sorted[lo] + (h - double(lo)) * (sorted[lo + 1] - sorted[lo]);
+}
+
+namespace {
+
+/// splits one CSV line as written by join_csv (quoted fields with doubled quotes)
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
+      else if (c == '"') quoted = false;
+      else out.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string sweep_statistics(const std::string& summary_csv, const std::string& source) {
+  const auto lines = split_lines(summary_csv);
+  if (lines.empty() || lines[0].rfind("case,name,", 0) != 0)
+    throw SweepError("'" + source + "': not a sweep summary (header must start with case,name)");
+  const auto header = split_csv(lines[0]);
+  if (header.back() != "status") throw SweepError("'" + source + "': not a sweep summary (last column must be status)");
+  std::vector<std::size_t> cols;
+  const auto names = Metrics::names();
+  for (const auto& n : names) {
+    const auto it = std::find(header.begin(), header.end(), n);
+    if (it == header.end()) throw SweepError("'" + source + "': no metric column '" + n + "'");
+    cols.push_back(std::size_t(it - header.begin()));
+  }
+  std::vector<std::vector<double>> vals(cols.size());
+  std::vector<long> nonfinite(cols.size(), 0);
+  long cases = 0, failed = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto cells = split_csv(lines[i]);
+    if (cells.size() != header.size())
+      throw SweepError("'" + source + "' line " + std::to_string(i + 1) + ": " + std::to_string(cells.size()) +
+                       " cells, header has " + std::to_string(header.size()));
+    ++cases;
+    if (cells.back() != "ok") {
+      ++failed;
+      continue;
+    }
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      const std::string& t = cells[cols[c]];
+      char* end = nullptr;
+      const double x = std::strtod(t.c_str(), &end);
+      if (t.empty() || end != t.c_str() + t.size())
+        throw SweepError("'" + source + "' line " + std::to_string(i + 1) + ": " + names[c] + ": not a number '" + t + "'");
+      if (std::isfinite(x)) vals[c].push_back(x);
+      else ++nonfinite[c];
+    }
+  }
+  std::string out = "metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max\n";
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    std::vector<double>& v = vals[c];
+    std::sort(v.begin(), v.end());
+    const double n = double(v.size());
+    double mean = nan, sd = nan;
+    if (!v.empty()) {
+      mean = 0;
+      for (double x : v) mean += x;
+      mean /= n;
+    }
+    if (v.size() >= 2) {
+      double ss = 0;  // two-pass: sum of squared deviations from the mean
+      for (double x : v) ss += (x - mean) * (x - mean);
+      sd = std::sqrt(ss / (n - 1));
+    }
+    const std::vector<std::string> row{names[c], std::to_string(cases), std::to_string(failed), std::to_string(nonfinite[c]),
+                                       std::to_string(v.size()), csv_number(mean), csv_number(sd),
+                                       csv_number(v.empty() ? nan : v.front()), csv_number(quantile_type7(v, 0.05)),
+                                       csv_number(quantile_type7(v, 0.5)), csv_number(quantile_type7(v, 0.95)),
+                                       csv_number(v.empty() ? nan : v.back())};
+    out += join_csv(row) + "\n";
+  }
   return out;
 }
 

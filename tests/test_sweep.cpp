@@ -4,6 +4,8 @@
 
 #include <sys/wait.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
@@ -12,6 +14,8 @@
 
 #include "test_support.hpp"
 #include "flexarm/io/config_loader.hpp"
+#include "flexarm/io/csv_writer.hpp"
+#include "flexarm/loop/metrics.hpp"
 #include "flexarm/io/sweep.hpp"
 
 namespace fs = std::filesystem;
@@ -148,6 +152,283 @@ TEST(SweepSpec, Table4SpecHasTheEightPaperColumns) {
   }
 }
 
+// ---- Monte-Carlo sample block (docs/sweeps.md, "Monte-Carlo sampling") -------------------------
+
+TEST(SweepSample, SplitMix64IsTheReferenceGenerator) {
+  // Vigna's splitmix64.c seeded with 0: the first two outputs (published reference values)
+  EXPECT_EQ(flexarm::splitmix64(0), 0xE220A8397B1DCDAFull);
+  EXPECT_EQ(flexarm::splitmix64(0x9E3779B97F4A7C15ull), 0x6E789E6AA1B965F4ull);
+  // the uniform is ((h >> 11) + 0.5) 2^-53 with h the chained hash of docs/sweeps.md
+  std::uint64_t fnv = 0xCBF29CE484222325ull;
+  for (unsigned char c : std::string("plant.EI")) fnv = (fnv ^ c) * 0x100000001B3ull;
+  using flexarm::splitmix64;
+  const std::uint64_t h = splitmix64(splitmix64(splitmix64(splitmix64(7) ^ fnv) ^ 3) ^ 1);
+  EXPECT_EQ(flexarm::sample_uniform01(7, "plant.EI", 3, 1), (double(h >> 11) + 0.5) / 9007199254740992.0);
+  // different key, index, stream or seed: a different number
+  const double u = flexarm::sample_uniform01(7, "plant.EI", 3, 1);
+  EXPECT_NE(u, flexarm::sample_uniform01(7, "plant.EJ", 3, 1));
+  EXPECT_NE(u, flexarm::sample_uniform01(7, "plant.EI", 4, 1));
+  EXPECT_NE(u, flexarm::sample_uniform01(7, "plant.EI", 3, 0));
+  EXPECT_NE(u, flexarm::sample_uniform01(8, "plant.EI", 3, 1));
+}
+
+namespace {
+std::vector<double> draws(const flexarm::SampleDistribution& d, std::size_t n, std::uint64_t seed = 2026) {
+  std::vector<double> x(n);
+  for (std::size_t j = 0; j < n; ++j) flexarm::sample_draw(d, seed, "plant.EI", j, &x[j]);
+  return x;
+}
+// sample mean and variance (divisor n - 1)
+std::pair<double, double> mean_var(const std::vector<double>& x) {
+  double m = 0, s = 0;
+  for (double v : x) m += v;
+  m /= double(x.size());
+  for (double v : x) s += (v - m) * (v - m);
+  return {m, s / double(x.size() - 1)};
+}
+// |sample moment - analytic| within 5 standard errors: SE(mean) = sigma / sqrt(n),
+// SE(variance) = sqrt((mu4 - sigma^4) / n) with mu4 the analytic central fourth moment
+void expect_moments(const std::vector<double>& x, double mean, double var, double mu4, const char* what) {
+  const double n = double(x.size());
+  const auto [m, v] = mean_var(x);
+  EXPECT_NEAR(m, mean, 5 * std::sqrt(var / n)) << what;
+  EXPECT_NEAR(v, var, 5 * std::sqrt((mu4 - var * var) / n)) << what;
+}
+}  // namespace
+
+TEST(SweepSample, DistributionMomentsMatchTheAnalyticValues) {
+  const std::size_t n = 40000;
+  using K = flexarm::SampleDistribution::Kind;
+  flexarm::SampleDistribution u{K::Uniform, 3600, 5400, {}, {}};
+  const double w = 1800;
+  const auto xu = draws(u, n);
+  expect_moments(xu, 4500, w * w / 12, std::pow(w, 4) / 80, "uniform");
+  for (double x : xu) ASSERT_TRUE(x > 3600 && x < 5400) << x;
+  // uniform: 10 equal bins, each 1/10 of the draws within 5 binomial standard errors
+  std::vector<int> bins(10, 0);
+  for (double x : xu) ++bins[std::size_t((x - 3600) / w * 10)];
+  for (int b : bins) EXPECT_NEAR(b / double(n), 0.1, 5 * std::sqrt(0.1 * 0.9 / n));
+
+  flexarm::SampleDistribution g{K::Normal, 2.0, 0.2, {}, {}};
+  const auto xg = draws(g, n);
+  expect_moments(xg, 2.0, 0.04, 3 * 0.04 * 0.04, "normal");
+  // the shape, not only two moments: P(X < mean + sd) = Phi(1), P(X < mean - 2 sd) = Phi(-2)
+  const double phi1 = 0.5 * std::erfc(-1 / std::sqrt(2.0)), phim2 = 0.5 * std::erfc(2 / std::sqrt(2.0));
+  double below1 = 0, belowm2 = 0;
+  for (double x : xg) below1 += x < 2.2, belowm2 += x < 1.6;
+  EXPECT_NEAR(below1 / n, phi1, 5 * std::sqrt(phi1 * (1 - phi1) / n));
+  EXPECT_NEAR(belowm2 / n, phim2, 5 * std::sqrt(phim2 * (1 - phim2) / n));
+
+  // lognormal: raw moments E X^k = exp(k mu + k^2 sigma^2 / 2)
+  const double mu = std::log(0.01), s = 0.2;
+  flexarm::SampleDistribution l{K::Lognormal, mu, s, {}, {}};
+  auto raw = [&](double k) { return std::exp(k * mu + k * k * s * s / 2); };
+  const double m1 = raw(1), var = raw(2) - m1 * m1;
+  const double mu4 = raw(4) - 4 * m1 * raw(3) + 6 * m1 * m1 * raw(2) - 3 * std::pow(m1, 4);
+  const auto xl = draws(l, n);
+  expect_moments(xl, m1, var, mu4, "lognormal");
+  for (double x : xl) ASSERT_GT(x, 0);
+  // its log is normal(mu, sigma)
+  std::vector<double> lx;
+  for (double x : xl) lx.push_back(std::log(x));
+  expect_moments(lx, mu, s * s, 3 * std::pow(s, 4), "log of lognormal");
+}
+
+TEST(SweepSample, ChoiceFrequenciesFollowTheWeights) {
+  using K = flexarm::SampleDistribution::Kind;
+  flexarm::SampleDistribution c{K::Choice, 0, 0, {{"a", "a"}, {"b", "b"}, {"c", "c"}, {"d", "d"}}, {1, 2, 0, 7}};
+  const std::size_t n = 40000;
+  std::vector<double> count(4, 0);
+  double x = 0;
+  for (std::size_t j = 0; j < n; ++j) ++count[flexarm::sample_draw(c, 11, "controller.type", j, &x)];
+  const double p[4] = {0.1, 0.2, 0, 0.7};
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(count[i] / n, p[i], 5 * std::sqrt(p[i] * (1 - p[i]) / n) + 1e-12) << i;
+  EXPECT_EQ(count[2], 0);  // weight 0: never drawn
+}
+
+namespace {
+const char* kSampleSpec =
+    "base: base.yaml\n"
+    "set:\n  simulation.t_end: 0.01\n"
+    "grid:\n"
+    "  sample:\n"
+    "    count: 9\n"
+    "    seed: 12345\n"
+    "    plant.EI: {dist: uniform, min: 3600, max: 5400}\n"
+    "    plant.tip_mass: {dist: normal, mean: 2.0, sd: 0.2}\n"
+    "    plant.rho_A: {dist: lognormal, mu: 0.85, sigma: 0.1}\n"
+    "    inputs.tau: {dist: choice, values: [0.5, 1.0, 2.0], weights: [1, 1, 2]}\n";
+}  // namespace
+
+TEST(SweepSample, CasesAreAFunctionOfSeedKeyAndDrawIndexOnly) {
+  const auto spec = parse(kSampleSpec);
+  ASSERT_EQ(spec.axes.size(), 1u);
+  EXPECT_TRUE(spec.axes[0].sample);
+  EXPECT_EQ(spec.keys(), (std::vector<std::string>{"plant.EI", "plant.tip_mass", "plant.rho_A", "inputs.tau"}));
+  const auto cases = flexarm::expand_sweep(spec);
+  ASSERT_EQ(cases.size(), 9u);
+  for (const auto& c : cases) {
+    double x = 0;
+    flexarm::sample_draw(spec.axes[0].dists[0], 12345, "plant.EI", std::uint64_t(c.index), &x);
+    EXPECT_EQ(std::stod(c.values[0]), x);  // %.17g reads back exactly
+    EXPECT_EQ(c.overrides[1], "plant.EI=" + c.values[0]);
+    EXPECT_TRUE(c.values[3] == "0.5" || c.values[3] == "1.0" || c.values[3] == "2.0") << c.values[3];
+  }
+  EXPECT_NE(cases[0].values, cases[1].values);
+  // more draws: the first nine cases are unchanged (no state carried across draws)
+  std::string more = kSampleSpec;
+  more.replace(more.find("count: 9"), 8, "count: 50");
+  const auto cases50 = flexarm::expand_sweep(parse(more));
+  ASSERT_EQ(cases50.size(), 50u);
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(cases50[std::size_t(i)].values, cases[std::size_t(i)].values) << i;
+  // another seed: other values
+  std::string other = kSampleSpec;
+  other.replace(other.find("seed: 12345"), 11, "seed: 12346");
+  EXPECT_NE(flexarm::expand_sweep(parse(other))[0].values, cases[0].values);
+  // combined with a cartesian axis (slower): every cartesian value sees the same nine draws
+  const auto cart = flexarm::expand_sweep(parse(std::string(kSampleSpec) + "  cartesian:\n    discretization.nodes: [8, 10]\n"));
+  ASSERT_EQ(cart.size(), 18u);
+  for (int i = 0; i < 18; ++i) {
+    EXPECT_EQ(cart[std::size_t(i)].values[0], i < 9 ? "8" : "10");
+    const std::vector<std::string> drawn(cart[std::size_t(i)].values.begin() + 1, cart[std::size_t(i)].values.end());
+    EXPECT_EQ(drawn, cases[std::size_t(i % 9)].values) << i;
+  }
+}
+
+TEST(SweepSample, ErrorsNameTheKeyAndLine) {
+  auto expect_error = [](const std::string& block, const std::string& where, const std::string& what) {
+    const std::string yaml = "base: b.yaml\ngrid:\n  sample:\n" + block;
+    try {
+      parse(yaml);
+      ADD_FAILURE() << "no error for\n" << yaml;
+    } catch (const flexarm::ConfigError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(where), std::string::npos) << m;
+      EXPECT_NE(m.find(what), std::string::npos) << m;
+    }
+  };
+  const std::string cs = "    count: 4\n    seed: 1\n";
+  expect_error(cs + "    plant.EI: {dist: gauss, mean: 1, sd: 1}\n", "spec.yaml:6:", "unknown distribution 'gauss'");
+  expect_error(cs + "    plant.EI: {dist: uniform, min: 5, max: 4}\n", "grid.sample.plant.EI.max", "greater than min");
+  expect_error(cs + "    plant.EI: {dist: normal, mean: 1}\n", "grid.sample.plant.EI.sd", "missing parameter sd");
+  expect_error(cs + "    plant.EI: {dist: normal, mean: 1, sd: -1}\n", "grid.sample.plant.EI.sd", ">= 0");
+  expect_error(cs + "    plant.EI: {dist: normal, mean: 1, sd: 1, min: 0}\n", "grid.sample.plant.EI.min", "unknown parameter");
+  expect_error(cs + "    plant.EI: {dist: uniform, min: a, max: 4}\n", "spec.yaml:6:", "finite number");
+  expect_error(cs + "    plant.EI: {dist: choice, values: [1, 2], weights: [1]}\n", "grid.sample.plant.EI.weights", "2 weights");
+  expect_error(cs + "    plant.EI: {dist: choice, values: [1, 2], weights: [0, 0]}\n", "grid.sample.plant.EI.weights", "> 0");
+  expect_error(cs + "    plant.EI: [1, 2]\n", "spec.yaml:6:", "distribution map");
+  expect_error(cs + "    plant.EJ: {dist: uniform, min: 1, max: 2}\n", "spec.yaml:6:5", "unknown configuration key 'plant.EJ'");
+  expect_error("    seed: 1\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "grid.sample.count", "missing count");
+  expect_error("    count: 0\n    seed: 1\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "spec.yaml:4:", "integer >= 1");
+  expect_error("    count: 3\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "grid.sample.seed", "missing seed");
+  expect_error("    count: 3\n    seed: -1\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "spec.yaml:5:", "integer >= 0");
+  expect_error(cs, "grid.sample", "no key to draw");
+  // a key drawn and swept
+  try {
+    parse("base: b.yaml\ngrid:\n  cartesian:\n    plant.EI: [1]\n  sample:\n" + cs + "    plant.EI: {dist: uniform, min: 1, max: 2}\n");
+    ADD_FAILURE() << "no error";
+  } catch (const flexarm::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("spec.yaml:8:5: grid.sample.plant.EI: key is set or swept more than once"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(SweepSample, ADrawnValueTheLoaderRejectsIsReportedAtTheKeysLine) {
+  const fs::path dir = make_temp_dir("sweepsample");
+  write_file(dir / "base.yaml", kBase);
+  write_file(dir / "spec.yaml",
+             "base: base.yaml\ngrid:\n  sample:\n    count: 3\n    seed: 5\n    plant.EI: {dist: uniform, min: -2, max: -1}\n");
+  const auto spec = flexarm::load_sweep_spec((dir / "spec.yaml").string());
+  try {
+    flexarm::load_sweep_configs(spec, flexarm::expand_sweep(spec));
+    FAIL() << "no error";
+  } catch (const flexarm::ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("spec.yaml:6:5: grid.sample.plant.EI: case_0000 (drawn plant.EI=-1."), std::string::npos) << m;
+    EXPECT_EQ(e.line(), 6);
+  }
+  fs::remove_all(dir);
+}
+
+// ---- statistics (flexarm-sim stats, merge --stats) -----------------------------------------------
+
+TEST(SweepStats, Type7QuantilesMeanAndSdAgainstHandComputedValues) {
+  // {2, 4, 4, 4, 5, 5, 7, 9}: mean 5, sum of squared deviations 32, sd = sqrt(32 / 7);
+  // type 7, h = 7 p: q05 = x0 + 0.35 (x1 - x0) = 2.7, q50 = x3 + 0.5 (x4 - x3) = 4.5, q95 = x6 + 0.65 (x7 - x6) = 8.3
+  const std::vector<double> s{2, 4, 4, 4, 5, 5, 7, 9};
+  EXPECT_NEAR(flexarm::quantile_type7(s, 0.05), 2.7, 1e-14);
+  EXPECT_NEAR(flexarm::quantile_type7(s, 0.5), 4.5, 1e-14);
+  EXPECT_NEAR(flexarm::quantile_type7(s, 0.95), 8.3, 1e-14);
+  EXPECT_EQ(flexarm::quantile_type7(s, 0), 2);
+  EXPECT_EQ(flexarm::quantile_type7(s, 1), 9);
+  EXPECT_EQ(flexarm::quantile_type7({3}, 0.95), 3);
+  EXPECT_TRUE(std::isnan(flexarm::quantile_type7({}, 0.5)));
+
+  // a summary: the eight values in atem_e1 (shuffled), plus a failed case and an ok case with t_c nan
+  std::string h = "case,name,plant.EI";
+  for (const auto& n : flexarm::Metrics::names()) h += "," + n;
+  h += ",status\n";
+  std::string csv = h;
+  const double v[8] = {5, 2, 9, 4, 7, 4, 5, 4};
+  for (int i = 0; i < 8; ++i)
+    csv += std::to_string(i) + ",case_000" + std::to_string(i) + ",4500," + std::to_string(int(v[i])) +
+           ",1,1,1,1,1," + (i == 3 ? "nan" : "0.5") + ",1,100,ok\n";
+  csv += "8,case_0008,4500,nan,nan,nan,nan,nan,nan,nan,nan,nan,failed\n";
+  const std::string st = flexarm::sweep_statistics(csv);
+  std::stringstream ss(st);
+  std::vector<std::string> rows;
+  for (std::string l; std::getline(ss, l);) rows.push_back(l);
+  ASSERT_EQ(rows.size(), 1 + flexarm::Metrics::names().size());
+  EXPECT_EQ(rows[0], "metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max");
+  const std::string sd = flexarm::csv_number(std::sqrt(32.0 / 7.0));
+  EXPECT_EQ(rows[1].rfind("atem_e1,9,1,0,8,5," + sd + ",2,", 0), 0u) << rows[1];
+  auto cell = [&](const std::string& row, int k) {
+    std::stringstream r(row);
+    std::string c;
+    for (int i = 0; i <= k; ++i) std::getline(r, c, ',');
+    return std::stod(c);
+  };
+  EXPECT_NEAR(cell(rows[1], 8), 2.7, 1e-14);
+  EXPECT_NEAR(cell(rows[1], 9), 4.5, 1e-14);
+  EXPECT_NEAR(cell(rows[1], 10), 8.3, 1e-14);
+  EXPECT_EQ(cell(rows[1], 11), 9);
+  // t_c: one ok case non-finite, seven values of 0.5, sd 0
+  EXPECT_EQ(rows[7], "t_c,9,1,1,7,0.5,0,0.5,0.5,0.5,0.5,0.5");
+  EXPECT_THROW(flexarm::sweep_statistics("a,b\n1,2\n"), flexarm::SweepError);
+}
+
+TEST(SweepMerge, AMissingShardIsNamed) {
+  const fs::path dir = make_temp_dir("sweepshards");
+  const std::string h = "case,name,x,status\n";
+  write_file(dir / "summary_shard_1_of_3.csv", h + "0,case_0000,1,ok\n3,case_0003,1,ok\n");
+  write_file(dir / "summary_shard_3_of_3.csv", h + "2,case_0002,1,ok\n");
+  try {
+    flexarm::merge_sweep_summaries({dir.string()});
+    FAIL() << "no error";
+  } catch (const flexarm::SweepError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing shard summary summary_shard_2_of_3.csv (2 of 3 shards present"),
+              std::string::npos)
+        << e.what();
+  }
+  write_file(dir / "summary_shard_2_of_3.csv", h + "1,case_0001,1,ok\n");
+  EXPECT_EQ(flexarm::merge_sweep_summaries({dir.string()}),
+            h + "0,case_0000,1,ok\n1,case_0001,1,ok\n2,case_0002,1,ok\n3,case_0003,1,ok\n");
+  // a stale shard of another sharding in the same directory
+  write_file(dir / "summary_shard_1_of_2.csv", h + "0,case_0000,1,ok\n");
+  EXPECT_THROW(flexarm::merge_sweep_summaries({dir.string()}), flexarm::SweepError);
+  fs::remove(dir / "summary_shard_1_of_2.csv");
+  // a row in the wrong shard
+  write_file(dir / "summary_shard_2_of_3.csv", h + "2,case_0002,1,ok\n");
+  try {
+    flexarm::merge_sweep_summaries({dir.string()});
+    FAIL() << "no error";
+  } catch (const flexarm::SweepError& e) {
+    EXPECT_NE(std::string(e.what()).find("case 2 does not belong to shard 2 of 3"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 #ifdef FLEXARM_SIM_PATH
 namespace {
 using Result = CommandResult;
@@ -280,5 +561,51 @@ TEST_F(SweepCli, FailedCaseIsReportedInStatusAndLog) {
   EXPECT_EQ(again.code, 3) << again.err;
   EXPECT_NE(again.out.find("1 already done, skipped"), std::string::npos) << again.out;
   EXPECT_EQ(file("out/summary.csv"), s);
+}
+#endif
+
+#ifdef FLEXARM_SIM_PATH
+TEST_F(SweepCli, SampledSweepDoesNotDependOnShardingOrResuming) {
+  write_file(dir_ / "mc.yaml", kSampleSpec);
+  const Result all = sim("sweep mc.yaml -d all");
+  ASSERT_EQ(all.code, 0) << all.err;
+  const std::string summary = file("all/summary.csv");
+  // the drawn values are the summary's columns
+  const auto spec = flexarm::load_sweep_spec((dir_ / "mc.yaml").string());
+  const auto cases = flexarm::expand_sweep(spec);
+  for (const auto& c : cases) {
+    std::string row = std::to_string(c.index) + "," + c.name;
+    for (const auto& v : c.values) row += "," + v;
+    EXPECT_NE(summary.find("\n" + row + ","), std::string::npos) << row;
+  }
+  // 3 shards, in reverse order, with 2 jobs: same summary and case CSVs
+  for (int k = 3; k >= 1; --k) {
+    const Result r = sim("sweep mc.yaml -d shards --jobs 2 --shard " + std::to_string(k) + "/3");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  ASSERT_EQ(sim("merge shards -o merged.csv --stats merged_stats.csv").code, 0);
+  EXPECT_EQ(file("merged.csv"), summary);
+  for (const auto& c : cases) EXPECT_EQ(file("shards/" + c.name + ".csv"), file("all/" + c.name + ".csv")) << c.name;
+  // stats: the merge's and the stats command's (on the directory or the file) are the library's
+  const std::string st = flexarm::sweep_statistics(summary);
+  EXPECT_EQ(file("merged_stats.csv"), st);
+  ASSERT_EQ(sim("stats all -o st.csv").code, 0);
+  EXPECT_EQ(file("st.csv"), st);
+  const Result out = sim("stats merged.csv");
+  ASSERT_EQ(out.code, 0) << out.err;
+  EXPECT_EQ(out.out, st);
+  // shard 2 "cancelled" after one case: its summary and one case gone; merge names it, --resume completes it
+  fs::remove(dir_ / "shards" / "summary_shard_2_of_3.csv");
+  fs::remove(dir_ / "shards" / "case_0004.csv");
+  fs::remove(dir_ / "shards" / "case_0004.summary.csv");
+  const Result miss = sim("merge shards -o m2.csv");
+  EXPECT_EQ(miss.code, 2);
+  EXPECT_NE(miss.err.find("missing shard summary summary_shard_2_of_3.csv"), std::string::npos) << miss.err;
+  EXPECT_FALSE(fs::exists(dir_ / "m2.csv"));
+  const Result res = sim("sweep mc.yaml -d shards --shard 2/3 --resume");
+  ASSERT_EQ(res.code, 0) << res.err;
+  EXPECT_NE(res.out.find("3 cases (2 already done, skipped), 1 run"), std::string::npos) << res.out;
+  ASSERT_EQ(sim("merge shards -o m2.csv").code, 0);
+  EXPECT_EQ(file("m2.csv"), summary);
 }
 #endif

@@ -1,10 +1,18 @@
 #!/usr/bin/python3
-"""Plot flexarm-sim sweep results: Table 4 as a figure, Figures 6 and 8 of the paper.
+"""Plot flexarm-sim sweep results: Table 4 as a figure, Figures 6 and 8 of the paper, and
+histograms / scatter plots of Monte-Carlo sweeps.
 
 usage:
   tools/plot_sweep.py table4  SWEEP_DIR -o table4.png     configs/paper/table4.yaml's sweep
   tools/plot_sweep.py figure6 SWEEP_DIR -o fig6.png       configs/paper/figure6.yaml (c_delta)
   tools/plot_sweep.py figure8 SWEEP_DIR -o fig8.png       configs/paper/figure8.yaml (uncertainty %)
+  tools/plot_sweep.py hist    SWEEP -o hist.png --metric atem_w_tip [--metric ...] [--log]
+  tools/plot_sweep.py scatter SWEEP -o sc.png --metric atem_w_tip [--key plant.EI ...] [--log]
+
+hist: one histogram per metric over the ok cases, with the mean and the 5/50/95 % quantiles
+(type 7, as `flexarm-sim stats`) marked. scatter: the metric against each drawn / swept key
+(default: every swept column of the summary), one panel per key; failed cases are counted in the
+title. With --log the metric axis is logarithmic (hist: log-spaced bins).
 
 SWEEP_DIR is a `flexarm-sim sweep -d` output directory (its summary.csv, and for figure8 the
 per-case CSVs) or, for table4 and figure6, a summary CSV file itself. Headless (Agg).
@@ -149,16 +157,93 @@ def figure8(a):
     return fig
 
 
+def metric_columns(rows):
+    """The swept-key columns of a summary: between name and the first metric (atem_e1)."""
+    cols = list(rows[0])
+    if "name" not in cols or "atem_e1" not in cols:
+        sys.exit("plot_sweep.py: not a sweep summary (needs the columns name and atem_e1)")
+    return cols[cols.index("name") + 1:cols.index("atem_e1")]
+
+
+def ok_rows(rows):
+    return [r for r in rows if r.get("status") == "ok"]
+
+
+def quantile7(x, p):
+    """Hyndman-Fan type 7 (numpy's default linear), written out so that the figure does not
+    depend on the numpy version's default."""
+    x = np.sort(x)
+    h = (len(x) - 1) * p
+    lo = int(np.floor(h))
+    return x[-1] if lo + 1 >= len(x) else x[lo] + (h - lo) * (x[lo + 1] - x[lo])
+
+
+def hist(a):
+    path, rows = read_summary(a.sweep)
+    metrics = a.metric or ["atem_w_tip"]
+    good = ok_rows(rows)
+    if not good:
+        sys.exit(f"plot_sweep.py: {path}: no ok case to plot")
+    fig, ax = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 4), squeeze=False)
+    for axis, m in zip(ax[0], metrics):
+        x = column(good, path, m)
+        x = x[np.isfinite(x)]
+        if len(x) == 0:
+            sys.exit(f"plot_sweep.py: {path}: {m}: no finite value")
+        if a.log and np.all(x > 0) and x.max() > x.min():
+            bins = np.logspace(np.log10(x.min()), np.log10(x.max()), 21)
+            axis.set_xscale("log")
+        else:
+            bins = 20
+        axis.hist(x, bins=bins, color="C0", alpha=0.8)
+        for p, style in ((0.05, ":"), (0.5, "--"), (0.95, ":")):
+            axis.axvline(quantile7(x, p), color="k", ls=style, lw=1, label=f"q{int(round(p * 100)):02d}")
+        axis.axvline(x.mean(), color="C3", lw=1, label="mean")
+        axis.set_xlabel(m)
+        axis.set_ylabel("cases")
+        axis.set_title(f"{m}: {len(x)} ok cases, {len(rows) - len(good)} failed", fontsize=9)
+        axis.legend(fontsize=7)
+        axis.grid(True, alpha=0.3)
+    return fig
+
+
+def scatter(a):
+    path, rows = read_summary(a.sweep)
+    m = (a.metric or ["atem_w_tip"])[0]
+    keys = a.key or metric_columns(rows)
+    if not keys:
+        sys.exit(f"plot_sweep.py: {path}: no swept key to plot against (give --key)")
+    good = ok_rows(rows)
+    y = column(good, path, m)
+    fig, ax = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 3.8), squeeze=False)
+    for axis, k in zip(ax[0], keys):
+        try:
+            x = column(good, path, k)
+        except ValueError:
+            sys.exit(f"plot_sweep.py: {path}: column '{k}' is not numeric (a choice of strings?)")
+        axis.plot(x, y, "o", ms=3, alpha=0.7)
+        if a.log:
+            axis.set_yscale("log")
+        axis.set_xlabel(k)
+        axis.set_ylabel(m)
+        axis.grid(True, alpha=0.3)
+    fig.suptitle(f"{m} against the drawn keys: {len(good)} ok cases, {len(rows) - len(good)} failed", fontsize=10)
+    return fig
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("kind", choices=["table4", "figure6", "figure8"])
+    ap.add_argument("kind", choices=["table4", "figure6", "figure8", "hist", "scatter"])
     ap.add_argument("sweep", help="sweep output directory (or summary CSV for table4 / figure6)")
     ap.add_argument("-o", "--output", required=True)
     ap.add_argument("--dpi", type=int, default=110, help="resolution of the PNG (default 110)")
     ap.add_argument("--text", help="table4: also write Table 4 (paper beside flexarm) as Markdown to this file")
     ap.add_argument("--x", help="swept key for the x axis / the legend (figure6, figure8)")
+    ap.add_argument("--metric", action="append", help="hist, scatter: metric column (repeatable for hist; default atem_w_tip)")
+    ap.add_argument("--key", action="append", help="scatter: drawn / swept key for the x axis (repeatable; default all)")
+    ap.add_argument("--log", action="store_true", help="hist, scatter: logarithmic metric axis")
     a = ap.parse_args()
-    fig = {"table4": table4, "figure6": figure6, "figure8": figure8}[a.kind](a)
+    fig = {"table4": table4, "figure6": figure6, "figure8": figure8, "hist": hist, "scatter": scatter}[a.kind](a)
     fig.tight_layout()
     fig.savefig(a.output, dpi=a.dpi)
     print(f"plot_sweep.py: wrote {a.output}")

@@ -5,7 +5,8 @@
 //   flexarm-sim identify CONFIG.yaml --data RUN.csv -o FITTED.yaml [--fit EI,rho_A,...] [--use-w3]
 //               [--loss none|huber|cauchy] [--loss-scale X] [--set key=value]...
 //   flexarm-sim sweep SPEC.yaml -d OUTDIR [--jobs N] [--shard K/N] [--resume]   (docs/sweeps.md)
-//   flexarm-sim merge OUTDIR_OR_SUMMARY... -o summary.csv
+//   flexarm-sim merge OUTDIR_OR_SUMMARY... -o summary.csv [--stats stats.csv]
+//   flexarm-sim stats OUTDIR_OR_SUMMARY... [-o stats.csv]
 //   flexarm-sim validate CONFIG.yaml [--set key=value]...   (prints the resolved config)
 //   flexarm-sim --version | --help
 //
@@ -200,10 +201,15 @@ CLI::App* add_identify_command(CLI::App& app, IdentifyOptions& io) {
 struct SweepCliOptions {
   std::string spec, outdir, shard;
   int jobs = 1;
-  bool resume = false;
+  bool resume = false, dry_run = false;
 };
 
 struct MergeOptions {
+  std::vector<std::string> inputs;
+  std::string output, stats;
+};
+
+struct StatsOptions {
   std::vector<std::string> inputs;
   std::string output;
 };
@@ -236,6 +242,15 @@ int cmd_sweep(const SweepCliOptions& o) {
   const flexarm::SweepSpec spec = flexarm::load_sweep_spec(o.spec);
   const std::vector<flexarm::SweepCase> cases = flexarm::expand_sweep(spec);
   const std::vector<flexarm::SimulationConfig> configs = flexarm::load_sweep_configs(spec, cases);
+  if (o.dry_run) {
+    int mine = 0;
+    for (const auto& c : cases) mine += c.index % so.shard_n == so.shard_k - 1;
+    std::cout << "flexarm-sim sweep: " << o.spec << ": valid, " << cases.size() << " cases (" << spec.keys().size()
+              << " swept keys)";
+    if (so.shard_n > 1) std::cout << ", " << mine << " in shard " << so.shard_k << "/" << so.shard_n;
+    std::cout << "; nothing run or written (--dry-run)\n";
+    return 0;
+  }
   const bool tty = ::isatty(2) != 0;
   std::cerr << "flexarm-sim sweep: " << cases.size() << " cases (" << spec.keys().size() << " swept keys)";
   if (so.shard_n > 1) std::cerr << ", shard " << so.shard_k << "/" << so.shard_n;
@@ -271,10 +286,38 @@ int cmd_merge(const MergeOptions& o) {
   } catch (const flexarm::SweepError& e) {
     return report(e.what(), kExitConfig);
   }
+  std::string stats;
+  if (!o.stats.empty()) {
+    try {
+      stats = flexarm::sweep_statistics(text, o.output);
+    } catch (const flexarm::SweepError& e) {
+      return report(e.what(), kExitConfig);
+    }
+  }
   flexarm::write_text_atomically(o.output, text);
   std::size_t rows = 0;
   for (char c : text) rows += c == '\n';
   std::cout << "flexarm-sim merge: wrote " << (rows - 1) << " cases to " << o.output << "\n";
+  if (!o.stats.empty()) {
+    flexarm::write_text_atomically(o.stats, stats);
+    std::cout << "flexarm-sim merge: wrote the statistics to " << o.stats << "\n";
+  }
+  return 0;
+}
+
+int cmd_stats(const StatsOptions& o) {
+  std::string stats;
+  try {
+    stats = flexarm::sweep_statistics(flexarm::merge_sweep_summaries(o.inputs), o.inputs.front());
+  } catch (const flexarm::SweepError& e) {
+    return report(e.what(), kExitConfig);
+  }
+  if (o.output.empty() || o.output == "-") {
+    std::cout << stats;
+  } else {
+    flexarm::write_text_atomically(o.output, stats);
+    std::cout << "flexarm-sim stats: wrote " << o.output << "\n";
+  }
   return 0;
 }
 }  // namespace
@@ -324,11 +367,12 @@ int main(int argc, char** argv) {
 
   SweepCliOptions so;
   CLI::App* sweep = app.add_subcommand("sweep", "Run a parameter sweep (docs/sweeps.md): one run per grid case plus summary.csv");
-  sweep->add_option("spec", so.spec, "sweep spec (YAML: base, set, grid.cartesian / grid.zip)")->required();
+  sweep->add_option("spec", so.spec, "sweep spec (YAML: base, set, grid.cartesian / grid.zip / grid.sample)")->required();
   sweep->add_option("-d,--dir", so.outdir, "output directory (case_NNNN.csv, case_NNNN.summary.csv, summary.csv, cases.log)")->required();
   sweep->add_option("-j,--jobs", so.jobs, "cases run in parallel (default 1)")->check(CLI::PositiveNumber);
   sweep->add_option("--shard", so.shard, "run only the cases with index % N == K-1 and write summary_shard_K_of_N.csv");
   sweep->add_flag("--resume", so.resume, "skip cases whose CSV and per-case summary already exist");
+  sweep->add_flag("--dry-run", so.dry_run, "only load and validate the spec and every case config; run and write nothing");
   sweep->footer("Exit codes: 0 ok, 1 command line error, 2 bad spec or case config (nothing written), 3 a case failed\n"
                 "(summary.csv written, status column and cases.log say which) or I/O error.");
 
@@ -336,6 +380,17 @@ int main(int argc, char** argv) {
   CLI::App* merge = app.add_subcommand("merge", "Merge the summaries of sweep shards into one summary CSV sorted by case index");
   merge->add_option("inputs", mgo.inputs, "shard output directories or summary CSV files")->required();
   merge->add_option("-o,--output", mgo.output, "merged summary CSV")->required();
+  merge->add_option("--stats", mgo.stats,
+                    "also write the statistics of the merged summary (as `flexarm-sim stats`) to this CSV");
+
+  StatsOptions sto;
+  CLI::App* stats = app.add_subcommand(
+      "stats", "Per-metric statistics of sweep summaries: mean, sd, 5/50/95 % quantiles, failed cases (docs/sweeps.md)");
+  stats->add_option("inputs", sto.inputs, "summary CSVs or sweep output directories (merged first, as `merge`)")->required();
+  stats->add_option("-o,--output", sto.output, "statistics CSV (default: stdout)");
+  stats->footer("Columns: metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max over the finite values of the ok cases;\n"
+                "sd with divisor n - 1; quantiles of Hyndman-Fan type 7 (numpy's default). Exit codes: 0 ok, 1 command line\n"
+                "error, 2 inconsistent or unreadable summaries.");
 
   ValidateOptions vo;
   CLI::App* validate = app.add_subcommand(
@@ -359,7 +414,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << "\n\n";
-    const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : sweep->parsed() ? sweep : merge->parsed() ? merge
+    const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : sweep->parsed() ? sweep : merge->parsed() ? merge : stats->parsed() ? stats
                             : validate->parsed() ? validate : identify->parsed() ? identify : &app;
     std::cerr << which->help();
     return kExitUsage;
@@ -371,6 +426,7 @@ int main(int argc, char** argv) {
     if (identify->parsed()) return cmd_identify(io);
     if (sweep->parsed()) return cmd_sweep(so);
     if (merge->parsed()) return cmd_merge(mgo);
+    if (stats->parsed()) return cmd_stats(sto);
     if (validate->parsed()) return cmd_validate(vo);
     return report("no subcommand (use run or modes; see --help)", kExitUsage);
   } catch (const flexarm::ConfigError& e) {

@@ -10,9 +10,15 @@
 ///   grid:
 ///     cartesian: {plant.EI: [4000, 4500]}
 ///     zip: {controller.mpoc.lambda_theta: [3, 4], controller.mpoc.c_f: [0.05, 0.05]}
+///     sample:                         # Monte-Carlo block: count draws, one axis
+///       count: 100
+///       seed: 2026
+///       plant.EI: {dist: uniform, min: 3600, max: 5400}
 ///
-/// Case order: the axes are the cartesian keys in file order, then the zip block as one axis; the
-/// last axis varies fastest (as nested loops in that order).
+/// Case order: the axes are the cartesian keys in file order, then the zip block as one axis,
+/// then the sample block as one axis; the last axis varies fastest (as nested loops in that
+/// order). Draw j of the sample block is a pure function of (seed, key, j): see sample_uniform01.
+#include <cstdint>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -36,12 +42,40 @@ struct SweepValue {
   int line = 0, column = 0;
 };
 
+/// A distribution of the sample block (docs/sweeps.md, "Monte-Carlo sampling").
+struct SampleDistribution {
+  enum class Kind { Uniform, Normal, Lognormal, Choice };
+  Kind kind = Kind::Uniform;
+  double a = 0, b = 1;               ///< uniform: min, max; normal: mean, sd; lognormal: mu, sigma of ln X
+  std::vector<SweepValue> values;    ///< choice: the values as written
+  std::vector<double> weights;       ///< choice: relative weights (all 1 when not given)
+  int line = 0, column = 0;          ///< of the key in the spec (messages)
+};
+
 struct SweepAxis {
   bool zip = false;
+  bool sample = false;                            ///< the sample block (values drawn, not listed)
   std::vector<std::string> keys;                 ///< one key (cartesian) or the zipped keys
-  std::vector<std::vector<SweepValue>> values;   ///< values[k][i]: key k, position i
-  std::size_t size() const { return values.empty() ? 0 : values.front().size(); }
+  std::vector<std::vector<SweepValue>> values;   ///< values[k][i]: key k, position i (not for sample)
+  std::vector<SampleDistribution> dists;         ///< sample: one per key
+  std::uint64_t seed = 0;                        ///< sample: the block's seed
+  std::size_t count = 0;                         ///< sample: number of draws
+  std::size_t size() const { return sample ? count : values.empty() ? 0 : values.front().size(); }
 };
+
+/// The counter-based generator of the sample block: a uniform number in (0, 1) that depends only
+/// on (seed, key, draw index j, stream) -- never on other draws, the case order, sharding or
+/// resuming. Bits: h = sm(sm(sm(sm(seed) ^ fnv1a64(key)) ^ j) ^ stream), with sm the SplitMix64
+/// step (x += 0x9E3779B97F4A7C15, then its finaliser); u = ((h >> 11) + 0.5) / 2^53. Integer
+/// arithmetic only, so the same on every platform. RT-safe (no allocation).
+double sample_uniform01(std::uint64_t seed, const std::string& key, std::uint64_t j, std::uint64_t stream);
+/// One SplitMix64 step (x + golden gamma, then the finaliser); exposed for tests.
+std::uint64_t splitmix64(std::uint64_t x);
+/// Draw j of distribution d for key: uniform a + (b - a) u0; normal a + b z, lognormal exp(a + b z)
+/// with z = sqrt(-2 ln u0) cos(2 pi u1) (Box-Muller, first branch; u0, u1 = streams 0, 1); choice:
+/// the first value whose cumulative weight exceeds u0 times the total weight. Returns the value
+/// index for choice, and the number in *x otherwise.
+std::size_t sample_draw(const SampleDistribution& d, std::uint64_t seed, const std::string& key, std::uint64_t j, double* x);
 
 struct SweepSpec {
   std::string path;                     ///< spec file (messages)
@@ -112,8 +146,21 @@ SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases
 
 /// Merges summary CSVs (files, or directories: their summary_shard_*_of_*.csv, else summary.csv):
 /// identical headers, no duplicate case index; returns the CSV text sorted by case index.
-/// Throws SweepError naming the file.
+/// A directory's shard summaries must all have the same N and all K = 1..N (a missing shard is
+/// named), and shard K's rows must have index % N == K - 1. Throws SweepError naming the file.
 std::string merge_sweep_summaries(const std::vector<std::string>& inputs);
+
+/// Statistics of a summary CSV (`flexarm-sim stats`, `merge --stats`): one row per metric column
+/// (Metrics::names()) over the finite values of the rows with status ok:
+///   metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max
+/// cases = rows, failed = rows with status failed, nonfinite = ok rows whose value is NaN/inf,
+/// n = the values used; sd is the sample standard deviation (divisor n - 1; NaN for n < 2);
+/// quantiles are Hyndman-Fan type 7 (numpy's default "linear", R's default): with the sorted
+/// values x_0..x_{n-1} and h = (n - 1) p, q_p = x_floor(h) + (h - floor(h)) (x_floor(h)+1 - x_floor(h)).
+/// Throws SweepError on a text that is not a sweep summary.
+std::string sweep_statistics(const std::string& summary_csv, const std::string& source = "summary");
+/// Type-7 quantile of sorted values (see sweep_statistics); NaN when empty.
+double quantile_type7(const std::vector<double>& sorted, double p);
 
 /// Writes text to path via path.tmp + rename (no partial file on failure). Throws SweepError.
 void write_text_atomically(const std::string& path, const std::string& text);
