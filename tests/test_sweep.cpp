@@ -429,6 +429,34 @@ TEST(SweepMerge, AMissingShardIsNamed) {
   fs::remove_all(dir);
 }
 
+TEST(SweepSpec, MonteCarloPdsSpecDrawsTheFourParametersWithinTwentyPercent) {
+  const std::string path = std::string(FLEXARM_SOURCE_DIR) + "/configs/sweeps/montecarlo_pds.yaml";
+  const auto spec = flexarm::load_sweep_spec(path);
+  const auto cases = flexarm::expand_sweep(spec);
+  ASSERT_EQ(cases.size(), 100u);
+  EXPECT_EQ(spec.keys(), (std::vector<std::string>{"plant.tip_mass", "plant.EI", "plant.rho_A", "plant.hub_inertia"}));
+  const auto cfgs = flexarm::load_sweep_configs(spec, cases);
+  const flexarm::SimulationConfig nominal = flexarm::load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/pds.yaml", {});
+  const double base[4] = {nominal.plant.tip_mass, nominal.plant.EI, nominal.plant.rho_A, nominal.plant.hub_inertia};
+  double lo[4] = {9, 9, 9, 9}, hi[4] = {0, 0, 0, 0};
+  for (const auto& c : cfgs) {
+    const double v[4] = {c.plant.tip_mass, c.plant.EI, c.plant.rho_A, c.plant.hub_inertia};
+    for (int k = 0; k < 4; ++k) {
+      const double r = v[k] / base[k];
+      EXPECT_GT(r, 0.8 - 1e-12) << k;
+      EXPECT_LT(r, 1.2 + 1e-12) << k;
+      lo[k] = std::min(lo[k], r), hi[k] = std::max(hi[k], r);
+    }
+    EXPECT_EQ(c.pds.kp, nominal.pds.kp);  // the controller is the paper's
+    EXPECT_EQ(c.discretization.nodes, 12);
+  }
+  // 100 uniform draws cover the range: P(all above 0.85) = 0.75^100, negligible
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_LT(lo[k], 0.85) << k;
+    EXPECT_GT(hi[k], 1.15) << k;
+  }
+}
+
 #ifdef FLEXARM_SIM_PATH
 namespace {
 using Result = CommandResult;
