@@ -106,21 +106,31 @@ TEST(SweepSpec, ErrorsNameTheKeyAndLine) {
   EXPECT_THROW(parse("base: b.yaml\ngrids: {}\n"), flexarm::ConfigError);
 }
 
-TEST(SweepSpec, BadValueIsReportedAtTheSpecLine) {
+namespace {
+// the ConfigError (message, line) of loading the case configs of spec (over kBase); ("", 0) if none
+std::pair<std::string, int> case_config_error(const std::string& spec_text) {
   const fs::path dir = make_temp_dir("sweepspec");
   write_file(dir / "base.yaml", kBase);
-  write_file(dir / "spec.yaml", "base: base.yaml\ngrid:\n  cartesian:\n    discretization.nodes: [8, -3]\n");
-  const auto spec = flexarm::load_sweep_spec((dir / "spec.yaml").string());
+  write_file(dir / "spec.yaml", spec_text);
+  std::pair<std::string, int> r{"", 0};
   try {
+    const auto spec = flexarm::load_sweep_spec((dir / "spec.yaml").string());
     flexarm::load_sweep_configs(spec, flexarm::expand_sweep(spec));
-    FAIL() << "no error";
   } catch (const flexarm::ConfigError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("spec.yaml:4:"), std::string::npos) << m;
-    EXPECT_NE(m.find("discretization.nodes"), std::string::npos) << m;
-    EXPECT_NE(m.find("case_0001"), std::string::npos) << m;
+    r = {e.what(), e.line()};
   }
   fs::remove_all(dir);
+  return r;
+}
+}  // namespace
+
+TEST(SweepSpec, BadValueIsReportedAtTheSpecLine) {
+  const auto [m, line] = case_config_error("base: base.yaml\ngrid:\n  cartesian:\n    discretization.nodes: [8, -3]\n");
+  ASSERT_FALSE(m.empty()) << "no error";
+  EXPECT_NE(m.find("spec.yaml:4:"), std::string::npos) << m;
+  EXPECT_NE(m.find("discretization.nodes"), std::string::npos) << m;
+  EXPECT_NE(m.find("case_0001"), std::string::npos) << m;
+  EXPECT_EQ(line, 4);
 }
 
 TEST(SweepMerge, RejectsDuplicatesAndHeaderMismatch) {
@@ -136,14 +146,27 @@ TEST(SweepMerge, RejectsDuplicatesAndHeaderMismatch) {
   fs::remove_all(dir);
 }
 
+namespace {
+// a spec shipped in configs/: parsed, expanded, every case config loaded
+struct ShippedSpec {
+  flexarm::SweepSpec spec;
+  std::vector<flexarm::SweepCase> cases;
+  std::vector<flexarm::SimulationConfig> cfgs;
+};
+ShippedSpec load_shipped(const std::string& rel) {
+  ShippedSpec s;
+  s.spec = flexarm::load_sweep_spec(std::string(FLEXARM_SOURCE_DIR) + "/" + rel);
+  s.cases = flexarm::expand_sweep(s.spec);
+  s.cfgs = flexarm::load_sweep_configs(s.spec, s.cases);
+  return s;
+}
+}  // namespace
+
 TEST(SweepSpec, Table4SpecHasTheEightPaperColumns) {
-  const std::string path = std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/table4.yaml";
-  const auto spec = flexarm::load_sweep_spec(path);
-  const auto cases = flexarm::expand_sweep(spec);
+  const auto [spec, cases, cfgs] = load_shipped("configs/paper/table4.yaml");
   ASSERT_EQ(cases.size(), 8u);
   EXPECT_EQ(spec.keys(), (std::vector<std::string>{"controller.mpoc.lambda_theta", "controller.mpoc.lambda_omega",
                                                    "controller.mpoc.c_f"}));
-  const auto cfgs = flexarm::load_sweep_configs(spec, cases);
   const double lam[8] = {3, 4, 5, 6, 5, 5, 5, 5}, cf[8] = {0.05, 0.05, 0.05, 0.05, 0.03, 0.04, 0.05, 0.06};
   for (int i = 0; i < 8; ++i) {
     EXPECT_EQ(cfgs[i].mpoc.settings.lambda_theta, lam[i]) << i;
@@ -335,20 +358,10 @@ TEST(SweepSample, ErrorsNameTheKeyAndLine) {
 }
 
 TEST(SweepSample, ADrawnValueTheLoaderRejectsIsReportedAtTheKeysLine) {
-  const fs::path dir = make_temp_dir("sweepsample");
-  write_file(dir / "base.yaml", kBase);
-  write_file(dir / "spec.yaml",
-             "base: base.yaml\ngrid:\n  sample:\n    count: 3\n    seed: 5\n    plant.EI: {dist: uniform, min: -2, max: -1}\n");
-  const auto spec = flexarm::load_sweep_spec((dir / "spec.yaml").string());
-  try {
-    flexarm::load_sweep_configs(spec, flexarm::expand_sweep(spec));
-    FAIL() << "no error";
-  } catch (const flexarm::ConfigError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("spec.yaml:6:5: grid.sample.plant.EI: case_0000 (drawn plant.EI=-1."), std::string::npos) << m;
-    EXPECT_EQ(e.line(), 6);
-  }
-  fs::remove_all(dir);
+  const auto [m, line] = case_config_error(
+      "base: base.yaml\ngrid:\n  sample:\n    count: 3\n    seed: 5\n    plant.EI: {dist: uniform, min: -2, max: -1}\n");
+  EXPECT_NE(m.find("spec.yaml:6:5: grid.sample.plant.EI: case_0000 (drawn plant.EI=-1."), std::string::npos) << m;
+  EXPECT_EQ(line, 6);
 }
 
 // ---- statistics (flexarm-sim stats, merge --stats) -----------------------------------------------
@@ -430,12 +443,9 @@ TEST(SweepMerge, AMissingShardIsNamed) {
 }
 
 TEST(SweepSpec, MonteCarloPdsSpecDrawsTheFourParametersWithinTwentyPercent) {
-  const std::string path = std::string(FLEXARM_SOURCE_DIR) + "/configs/sweeps/montecarlo_pds.yaml";
-  const auto spec = flexarm::load_sweep_spec(path);
-  const auto cases = flexarm::expand_sweep(spec);
+  const auto [spec, cases, cfgs] = load_shipped("configs/sweeps/montecarlo_pds.yaml");
   ASSERT_EQ(cases.size(), 100u);
   EXPECT_EQ(spec.keys(), (std::vector<std::string>{"plant.tip_mass", "plant.EI", "plant.rho_A", "plant.hub_inertia"}));
-  const auto cfgs = flexarm::load_sweep_configs(spec, cases);
   const flexarm::SimulationConfig nominal = flexarm::load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/pds.yaml", {});
   const double base[4] = {nominal.plant.tip_mass, nominal.plant.EI, nominal.plant.rho_A, nominal.plant.hub_inertia};
   double lo[4] = {9, 9, 9, 9}, hi[4] = {0, 0, 0, 0};
