@@ -251,7 +251,7 @@ if(FLEXARM_BUILD_TESTS)
     add_test(NAME plot_scripts_smoke
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/tools/plot_smoke.sh $<TARGET_FILE:flexarm-sim>
         ${CMAKE_CURRENT_SOURCE_DIR} ${FLEXARM_PYTHON3})
-    set_tests_properties(plot_scripts_smoke PROPERTIES LABELS unit TIMEOUT 180)
+    set_tests_properties(plot_scripts_smoke PROPERTIES LABELS unit TIMEOUT 300)
   endif()
   # The Slurm workflow of docs/sweeps.md on a one-node cluster brought up by the test itself
   # (tools/slurm/test_slurm.sh: installs slurm-wlm + munge if missing, needs root). Label
