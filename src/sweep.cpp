@@ -110,6 +110,7 @@ std::uint64_t unsigned_value(const std::string& source, const YAML::Node& v, con
 }
 
 /// grid.sample: count, seed and one distribution map per key (docs/sweeps.md)
+constexpr std::uint64_t kMaxSampleCount = 10000000;  // every case is expanded in memory before anything runs
 SweepAxis read_sample_block(const std::string& source, const YAML::Node& block, std::set<std::string>& used) {
   if (!block.IsMap()) spec_fail(source, block.Mark(), "grid.sample", "expected a map with count, seed and key: {dist: ...}, got " + describe(block));
   SweepAxis a;
@@ -118,7 +119,11 @@ SweepAxis read_sample_block(const std::string& source, const YAML::Node& block, 
   for (auto it = block.begin(); it != block.end(); ++it) {
     const std::string k = it->first.IsScalar() ? it->first.Scalar() : "";
     if (k == "count") {
-      a.count = std::size_t(unsigned_value(source, it->second, "grid.sample.count", 1));
+      const std::uint64_t n = unsigned_value(source, it->second, "grid.sample.count", 1);
+      if (n > kMaxSampleCount)
+        spec_fail(source, it->second.Mark(), "grid.sample.count",
+                  "at most " + std::to_string(kMaxSampleCount) + " draws, got " + std::to_string(n));
+      a.count = std::size_t(n);
       have_count = true;
       continue;
     }

@@ -344,6 +344,7 @@ TEST(SweepSample, ErrorsNameTheKeyAndLine) {
   expect_error("    seed: 1\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "grid.sample.count", "missing count");
   expect_error("    count: 0\n    seed: 1\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "spec.yaml:4:", "integer >= 1");
   expect_error("    count: 3\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "grid.sample.seed", "missing seed");
+  expect_error("    count: 10000001\n    seed: 1\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "spec.yaml:4:", "at most 10000000");
   expect_error("    count: 3\n    seed: -1\n    plant.EI: {dist: uniform, min: 1, max: 2}\n", "spec.yaml:5:", "integer >= 0");
   expect_error(cs, "grid.sample", "no key to draw");
   // a key drawn and swept
