@@ -606,6 +606,11 @@ TEST_F(SweepCli, FailedCaseIsReportedInStatusAndLog) {
 #ifdef FLEXARM_SIM_PATH
 TEST_F(SweepCli, SampledSweepDoesNotDependOnShardingOrResuming) {
   write_file(dir_ / "mc.yaml", kSampleSpec);
+  // --dry-run validates every case and writes nothing
+  const Result dry = sim("sweep mc.yaml -d all --dry-run --shard 2/3");
+  ASSERT_EQ(dry.code, 0) << dry.err;
+  EXPECT_NE(dry.out.find("valid, 9 cases (4 swept keys), 3 in shard 2/3; nothing run or written"), std::string::npos) << dry.out;
+  EXPECT_FALSE(fs::exists(dir_ / "all"));
   const Result all = sim("sweep mc.yaml -d all");
   ASSERT_EQ(all.code, 0) << all.err;
   const std::string summary = file("all/summary.csv");
@@ -633,6 +638,11 @@ TEST_F(SweepCli, SampledSweepDoesNotDependOnShardingOrResuming) {
   const Result out = sim("stats merged.csv");
   ASSERT_EQ(out.code, 0) << out.err;
   EXPECT_EQ(out.out, st);
+  write_file(dir_ / "not_a_summary.csv", "a,b\n1,2\n");
+  const Result bad = sim("stats not_a_summary.csv -o bad_stats.csv");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("not a sweep summary"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "bad_stats.csv"));
   // shard 2 "cancelled" after one case: its summary and one case gone; merge names it, --resume completes it
   fs::remove(dir_ / "shards" / "summary_shard_2_of_3.csv");
   fs::remove(dir_ / "shards" / "case_0004.csv");
