@@ -63,12 +63,11 @@ fi
 abs() { (cd "$(dirname "$1")" && printf '%s/%s' "$(pwd)" "$(basename "$1")"); }
 sim=$(abs "$sim")
 spec=$(abs "$spec")
-mkdir -p "$outdir/slurm"
-outdir=$(cd "$outdir" && pwd)
-
 # validate the spec and every case config before submitting anything (exit 2 names the file,
 # line and key; nothing is written)
 "$sim" sweep "$spec" -d "$outdir" --dry-run
+mkdir -p "$outdir/slurm"
+outdir=$(cd "$outdir" && pwd)
 q() { printf '%q' "$1"; }
 if [ "$shards" -eq 1 ]; then sumfile=summary.csv; else sumfile="summary_shard_\${SLURM_ARRAY_TASK_ID}_of_$shards.csv"; fi
 task_cmd="$(q "$sim") sweep $(q "$spec") -d $(q "$outdir") --jobs $jobs --shard \${SLURM_ARRAY_TASK_ID}/$shards $resume; rc=\$?; \

@@ -11,7 +11,8 @@
 #     temporary directory (slurmctld and slurmd here, proctrack/linuxproc, task/none, no cgroup,
 #     no accounting, ports SLURM_TEST_PORT and +1, default 16817) and starts munged, slurmctld and
 #     slurmd in the foreground as children of this script;
-#  3. runs a 12-case Monte-Carlo sweep unsharded (the reference), then submits it with
+#  3. checks that run_sweep.sh refuses a bad spec before submitting anything (exit 2, nothing
+#     written), runs a 12-case Monte-Carlo sweep unsharded (the reference), then submits it with
 #     tools/slurm/run_sweep.sh as a 4-task job array plus the dependent merge job, waits, and checks
 #     that the merged summary.csv and every case CSV equal the unsharded run's byte for byte (and the
 #     merge job's stats.csv equals `flexarm-sim stats` of the reference);
@@ -87,6 +88,13 @@ cleanup() {
     scancel --quiet --user="$(id -un)" 2>/dev/null
     for _ in $(seq 1 100); do [ -z "$(squeue -h 2>/dev/null)" ] && break; sleep 0.2; done
   fi
+  # let the step daemons of the cancelled jobs finish (they outlive squeue's view for a moment)
+  for _ in $(seq 1 50); do
+    local mine=""
+    for p in $(pgrep -x slurmstepd); do case "$steps_before" in *" $p "*) ;; *) mine+=" $p" ;; esac; done
+    [ -z "$mine" ] && break
+    sleep 0.2
+  done
   for ((i = ${#pids[@]} - 1; i >= 0; i--)); do kill -TERM "${pids[i]}" 2>/dev/null; done
   for p in "${pids[@]}"; do
     for _ in $(seq 1 100); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
@@ -229,6 +237,15 @@ same_outputs() {  # DIR: summary.csv and every case CSV byte-identical to the re
   done
   [ "$n" -eq 12 ] || die "expected 12 case CSVs in ref, got $n"
 }
+
+# 0. a bad spec: run_sweep.sh exits 2 naming the key, submits nothing, writes nothing
+sed 's/max: 5400/max: 3000/' mc.yaml > bad.yaml
+rc=0
+"$src/tools/slurm/run_sweep.sh" -n 4 --sim "$sim" bad.yaml outbad > bad.out 2>&1 || rc=$?
+[ $rc -eq 2 ] || die "bad spec: run_sweep.sh exited $rc, expected 2 ($(cat bad.out))"
+grep -q "grid.sample.plant.EI.max: max must be greater than min" bad.out || die "bad spec: unexpected message $(cat bad.out)"
+[ -z "$(squeue -h)" ] && [ ! -e outbad ] || die "bad spec: something was submitted or written"
+log "bad spec refused before submission: $(cat bad.out)"
 
 # A. the plain run: 4 shards + merge (with statistics)
 t_a=$(now)
