@@ -253,6 +253,13 @@ if(FLEXARM_BUILD_TESTS)
         ${CMAKE_CURRENT_SOURCE_DIR} ${FLEXARM_PYTHON3})
     set_tests_properties(plot_scripts_smoke PROPERTIES LABELS unit TIMEOUT 180)
   endif()
+  # The layer rule of docs/architecture.md over the headers (tools/check_layers.py), and a
+  # self-test that the check reports a violation.
+  if(FLEXARM_PYTHON3)
+    add_test(NAME layer_rule COMMAND ${FLEXARM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers.py ${CMAKE_CURRENT_SOURCE_DIR})
+    add_test(NAME layer_rule_self_test COMMAND ${FLEXARM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers.py --self-test)
+    set_tests_properties(layer_rule layer_rule_self_test PROPERTIES LABELS unit TIMEOUT 30)
+  endif()
   if(TARGET flexarm-bench)
     add_test(NAME flexarm_bench_smoke
       COMMAND flexarm-bench --benchmark_min_time=0.001 "--benchmark_filter=^BM_(LoopStep|ObserverStep_FD|ControllerStep_Fixed)/(8|20)$")

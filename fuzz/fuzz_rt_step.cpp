@@ -13,6 +13,7 @@
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/reference.hpp"
+#include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/realtime_path.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "fuzz_common.hpp"
@@ -22,16 +23,17 @@ namespace {
 using Path = flexarm::RealTimePath<>;
 
 struct Rig {
+  // the path from the one assembly (loop/assembly.hpp), as flexarm-sim and flexarm-rt build it
   Rig() {
-    flexarm::Parameters p;
-    p.hub_inertia = 1.0;  // flexarm-rt's heavy hub: the sampled law is stable at T = 1 ms
-    const flexarm::Model model(p);
-    const flexarm::SpatialOperator<double> op = flexarm::ChebyshevOperator<double>(p.length, 8);
-    path = std::make_unique<Path>(model, op);
-    flexarm::SensorSettings ss;
-    flexarm::MpocSettings ms;
-    ms.adaptation.enabled = true;
-    path->configure(flexarm::ObserverSettings{}, ms, ss, 1e-3);
+    flexarm::SimulationConfig c;
+    c.plant.hub_inertia = 1.0;  // flexarm-rt's heavy hub: the sampled law is stable at T = 1 ms
+    c.discretization.nodes = 8;
+    c.controller = "mpoc";
+    c.observer.type = "pde";
+    c.mpoc.settings.adaptation.enabled = true;
+    c.sampling_period = 1e-3;
+    const flexarm::SpatialOperator<double> op = flexarm::make_operator(c);
+    path = std::make_unique<Path>(flexarm::make_realtime_path(c, op));
     w0 = flexarm::tip_load_shape(op, 0.02);
     v0 = Eigen::VectorXd::Zero(op.dofs());
   }
@@ -65,10 +67,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     double* ch[5] = {&m.theta, &m.theta_d, &m.w_tip, &m.w_tip_d, &m.w3_tip};
     for (int i = 0; i < 5; ++i) *ch[i] = word(data + k + 1 + 8 * i, (c >> i) & 1, scales[i]);
     const double t = 1e-3 * double(k / kSample) + ((c >> 5) & 3) * 0.25;
-    const flexarm::MpocOutput u = path.command(m, rig.ref.evaluate(t));
+    const auto u = path.command(t, m, rig.ref.evaluate(t));
     if (!std::isfinite(u.tau) || !std::isfinite(u.F_b)) flexarm_fuzz::property_failed("non-finite command");
     (void)path.advance_observer(m, u);
-    if (!path.observer().w_hat().allFinite() || !path.observer().v_hat().allFinite())
+    if (!path.w_hat().allFinite() || !path.v_hat().allFinite())
       flexarm_fuzz::property_failed("non-finite estimate");
   }
   return 0;

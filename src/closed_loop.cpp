@@ -8,65 +8,14 @@
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/excitation.hpp"
-#include "flexarm/control/pds.hpp"
+#include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/continuous_mpoc.hpp"
-#include "flexarm/observer/modal_observer.hpp"
-#include "flexarm/io/input_table.hpp"
-#include "flexarm/operators/chebyshev_operator.hpp"
-#include "flexarm/operators/finite_difference_operator.hpp"
-#include "flexarm/sensors/measurement.hpp"
-#include "flexarm/sensors/sensor_model.hpp"
+#include "flexarm/loop/continuous_pds.hpp"
+#include "flexarm/observer/pde_observer.hpp"
 
 namespace flexarm {
 
-SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool /*allow_zero_tip_mass*/) {
-  const auto& d = cfg.discretization;
-  if (d.method == "chebyshev") return ChebyshevOperator<double>(cfg.plant.length, d.nodes);
-  if (d.method == "fd") return FiniteDifferenceOperator<double>(cfg.plant.length, d.nodes);
-  throw std::invalid_argument("discretization.method must be 'chebyshev' or 'fd' (got '" + d.method + "')");
-}
-
-Reference make_reference(const ReferenceConfig& r) {
-  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega);
-  if (r.type == "constant") return Reference::constant(r.value);
-  if (r.type == "quintic") return Reference::quintic(r.start, r.target, r.t0, r.duration);
-  if (r.type == "spin_up") return Reference::spin_up(r.spin_rate, r.spin_time);
-  throw std::invalid_argument("reference.type must be 'cosine', 'constant', 'quintic' or 'spin_up' (got '" + r.type + "')");
-}
-
 namespace {
-std::optional<Excitation> make_loop_excitation(const InputsConfig& in, bool has_controller) {
-  const std::string& ty = in.type;
-  if (ty != "auto" && ty != "constant" && ty != "file" && ty != "chirp" && ty != "multisine")
-    throw std::invalid_argument("inputs.type must be 'auto', 'constant', 'file', 'chirp' or 'multisine' (got '" + ty + "')");
-  if (has_controller) return std::nullopt;
-  if (ty == "chirp") return Excitation::chirp(in.chirp, in.tau, in.F_b);
-  if (ty == "multisine") return Excitation::multisine(in.multisine, in.tau, in.F_b);
-  return std::nullopt;
-}
-
-// actuators.tau_rate_max / F_rate_max: per-sample slew limit on the (saturated) command,
-// |u_k - u_{k-1}| <= rate T, the actuators starting from u = 0. Returns bits 4 (tau), 8 (F_b).
-struct RateLimiter {
-  double tau_rate = 0, F_rate = 0, T = 0, last_tau = 0, last_F = 0;
-  bool active() const noexcept { return tau_rate > 0 || F_rate > 0; }
-  static int limit(double& u, double& last, double rate, double T, int bit) noexcept {
-    int b = 0;
-    if (rate > 0) {
-      const double d = rate * T;
-      if (u > last + d) {
-        u = last + d;
-        b = bit;
-      } else if (u < last - d) {
-        u = last - d;
-        b = bit;
-      }
-    }
-    last = u;
-    return b;
-  }
-  int apply(double& tau, double& F) noexcept { return limit(tau, last_tau, tau_rate, T, 4) | limit(F, last_F, F_rate, T, 8); }
-};
 
 SampleRecord record(const Plant& p, const Reference& ref) {
   SampleRecord s;
@@ -85,38 +34,7 @@ SampleRecord record(const Plant& p, const Reference& ref) {
   s.input_power = p.input_power();
   return s;
 }
-}  // namespace
 
-void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample) {
-  run_closed_loop(cfg, std::function<void(const SampleRecord&, const LoopView&)>(
-                           [&](const SampleRecord& r, const LoopView& v) { on_sample(r, v.plant); }));
-}
-
-Parameters nominal_parameters(const SimulationConfig& cfg) {
-  Parameters p = cfg.plant;
-  const double f = 1.0 + cfg.uncertainty.percent / 100.0;
-  p.rho_A *= f;
-  p.EI *= f;
-  p.tip_mass *= f;
-  p.hub_inertia *= f;
-  return p;
-}
-
-MpocSettings mpoc_settings(const SimulationConfig& cfg) {
-  MpocSettings s = cfg.mpoc.settings;
-  const std::string& r = cfg.mpoc.regularization;
-  if (r == "saturation") s.regularization = Regularization::Saturation;
-  else if (r == "tanh") s.regularization = Regularization::Tanh;
-  else if (r == "none") s.regularization = Regularization::None;
-  else throw std::invalid_argument("controller.mpoc.regularization must be 'saturation', 'tanh' or 'none' (got '" + r + "')");
-  if (cfg.mpoc.fault_action != "hold" && cfg.mpoc.fault_action != "zero")
-    throw std::invalid_argument("controller.mpoc.fault_action must be 'hold' or 'zero' (got '" + cfg.mpoc.fault_action + "')");
-  s.fault_hold = cfg.mpoc.fault_action == "hold";
-  s.limits = cfg.faults;
-  return s;
-}
-
-namespace {
 void set_mpoc_record(SampleRecord& r, const MpocOutput& o) {
   r.e1 = o.e1;
   r.e2 = o.e2;
@@ -130,219 +48,180 @@ void set_mpoc_record(SampleRecord& r, const MpocOutput& o) {
   r.s_hat_s1 = o.s_hat[1];
   r.s_hat_s2 = o.s_hat[2];
   r.s_hat_m = o.s_hat[3];
-  r.controller_fault = o.fault;
+  r.controller_fault = static_cast<int>(o.fault);
 }
-void clear_mpoc_record(SampleRecord& r) {
+void clear_mpoc_record(SampleRecord& r, ControllerFault fault) {
   MpocOutput o;
   const double nan = std::nan("");
   o.e1 = o.e2 = o.V = o.V_t = o.V_f = o.delta1 = o.delta2 = o.xi0 = nan;
   o.s_hat = {{nan, nan, nan, nan}};
+  o.fault = fault;
   set_mpoc_record(r, o);
 }
-}  // namespace
 
-void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const LoopView&)>& on_sample) {
-  const Model model(cfg.plant);
-  const SpatialOperator<double> op = make_operator(cfg);
-  const Reference ref = make_reference(cfg.reference);
-  if (!(cfg.sampling_period > 0)) throw std::invalid_argument("sampling.period must be > 0");
-  if (!(cfg.t_end > 0)) throw std::invalid_argument("simulation.t_end must be > 0");
-  if (cfg.controller != "pds" && cfg.controller != "none" && cfg.controller != "mpoc")
-    throw std::invalid_argument("controller.type must be 'none', 'pds' or 'mpoc' (got '" + cfg.controller + "')");
-  const bool use_pds = cfg.controller == "pds", use_mpoc = cfg.controller == "mpoc";
-  const bool continuous_mpoc = use_mpoc && cfg.loop_mode == "continuous";
-  if (cfg.loop_mode != "sampled" && cfg.loop_mode != "continuous")
-    throw std::invalid_argument("loop.mode must be 'sampled' or 'continuous' (got '" + cfg.loop_mode + "')");
-  if (cfg.loop_mode == "continuous" && !use_mpoc)
-    throw std::invalid_argument("loop.mode: 'continuous' is for controller.type 'mpoc'");
-  // The controller's and observer's model: the plant's, or off by uncertainty.percent, with the
-  // extension switches of observer.internal_model / controller.internal_model (docs/model.md).
-  const Model nominal(apply_internal_model(nominal_parameters(cfg), cfg, cfg.observer.internal_model));
-  const Model nominal_ctl(apply_internal_model(nominal_parameters(cfg), cfg, cfg.controller_internal_model));
-  Plant plant(model, op, cfg.integrator);
-  if (cfg.hub != "free" && cfg.hub != "prescribed")
-    throw std::invalid_argument("plant.hub must be 'free' or 'prescribed' (got '" + cfg.hub + "')");
-  if (cfg.hub == "prescribed") {
-    if (cfg.controller != "none") throw std::invalid_argument("plant.hub: 'prescribed' needs controller.type 'none'");
-    plant.set_prescribed_hub([ref](double t, double& th, double& thd, double& thdd) {
-      const ReferenceSample r = ref.evaluate(t);
-      th = r.r;
-      thd = r.rd;
-      thdd = r.rdd;
-    });
+/// One run of the loop of a config: the plant, the real-time path built by the assembly, and
+/// for the continuous modes the law inside the plant residual. Table 2 at t = nT: one
+/// measurement, the command, the record, the observer step over [nT, (n+1)T], the plant advance.
+class ClosedLoopRun {
+ public:
+  explicit ClosedLoopRun(const SimulationConfig& cfg)
+      : cfg_(cfg),
+        op_(make_operator(cfg)),
+        ref_(make_reference(cfg.reference)),
+        plant_(Model(cfg.plant), op_, cfg.integrator),
+        path_(make_realtime_path(cfg, op_)),
+        disturbance_(input_disturbance(cfg)),
+        w_cont_(initial_estimate(cfg, op_)),
+        v_cont_(Eigen::VectorXd::Zero(op_.dofs())) {
+    continuous_pds_ = cfg.controller == "pds" && cfg.pds.continuous;
+    mpoc_ = cfg.controller == "mpoc";
+    if (cfg.hub == "prescribed") {
+      const Reference ref = ref_;
+      plant_.set_prescribed_hub([ref](double t, double& th, double& thd, double& thdd) {
+        const ReferenceSample r = ref.evaluate(t);
+        th = r.r;
+        thd = r.rd;
+        thdd = r.rdd;
+      });
+    }
+    if (continuous_pds_) {
+      pds_law_ = std::make_unique<ContinuousPds>(cfg.pds, ref_, plant_);
+      plant_.set_feedback(pds_law_.get());
+    }
+    plant_.set_state(0.0, cfg.theta0, cfg.theta_d0);
+    if (mpoc_ && cfg.loop_mode == "continuous") start_continuous_mpoc();
+    inputs_.d1 = cfg.disturbance.d1;
+    inputs_.d2 = cfg.disturbance.d2;
+    // the continuous laws see the sensor's noise factors, held over each sample
+    held_noise_ = cfg.sensors.type == "noisy" && (mpoc_law_ || continuous_pds_);
   }
-  std::unique_ptr<ContinuousPds> cont;
-  PdsController sampled;
-  InputTable table;
-  if (cfg.controller == "none" && !cfg.inputs.file.empty()) table = InputTable::read(cfg.inputs.file);
-  const std::optional<Excitation> excitation = make_loop_excitation(cfg.inputs, cfg.controller != "none");  // inputs.type chirp | multisine
-  if (use_pds && cfg.pds.continuous) {
-    cont = std::make_unique<ContinuousPds>(cfg.pds, ref, plant);
-    plant.set_feedback(cont.get());
+
+  void run(const std::function<void(const SampleRecord&, const LoopView&)>& on_sample) {
+    const LoopView view{plant_, has_observer() ? &w_hat() : nullptr};
+    const long steps = std::max(1L, std::lround(cfg_.t_end / cfg_.sampling_period));
+    command(0.0);
+    if (!mpoc_law_) plant_.set_state(0.0, cfg_.theta0, cfg_.theta_d0);  // consistent accelerations with the first command
+    on_sample(make_record(), view);
+    for (long k = 1; k <= steps; ++k) {
+      estimate();
+      plant_.advance(cfg_.sampling_period);
+      command(plant_.time());
+      if (k % std::max(1, cfg_.output_every) == 0 || k == steps) on_sample(make_record(), view);
+    }
   }
-  if (use_pds) sampled.configure(cfg.pds, cfg.sampling_period);
-  const ActuatorPath actuators{cfg.actuators.tau_max, cfg.actuators.F_max, cfg.disturbance.input_ratio, cfg.disturbance.tau,
-                               cfg.disturbance.F_b};
-  RateLimiter rate{cfg.actuators.tau_rate_max, cfg.actuators.F_rate_max, cfg.sampling_period};
-  if (rate.active() && (continuous_mpoc || (use_pds && cfg.pds.continuous)))
-    throw std::invalid_argument("actuators.tau_rate_max / F_rate_max act per sample: not with a law inside the plant residual");
-  // What the sampled controller and the observer measure (exact, or the paper's noise model and
-  // a w'''(l) estimator). The continuous laws read the plant's exact quantities inside the residual;
-  // the continuous MPOC multiplies them by the sensor's noise factors, held per sample.
-  SensorModel sensor(op, cfg.sensors);
-  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
-  // Observer: the same beam equations, driven by the measurements (faulty initial estimate).
-  std::unique_ptr<PdeObserver<double>> pde;
-  std::unique_ptr<ModalObserver<double>> modal;
-  ObserverSettings os = cfg.observer.settings;
-  os.thdd_from_model = cfg.observer.joint_acceleration == "model";
-  os.paper_injection = cfg.observer.injection == "paper";
-  os.limits = cfg.faults;
-  const Eigen::VectorXd w_hat0 = tip_load_shape(op, cfg.w_tip_hat0), v_hat0 = Eigen::VectorXd::Zero(op.dofs());
-  if (cfg.observer.type == "pde") {
-    pde = std::make_unique<PdeObserver<double>>(nominal, op);
-    pde->configure(os, cfg.sampling_period);
-    pde->reset(w_hat0, v_hat0);
-  } else if (cfg.observer.type == "modal") {
-    if (continuous_mpoc) throw std::invalid_argument("loop.mode: 'continuous' supports observer.type 'pde' or 'none'");
-    modal = std::make_unique<ModalObserver<double>>(nominal, op);
-    modal->configure(os, cfg.observer.modes, cfg.sampling_period);
-    modal->reset(w_hat0, v_hat0);
-  } else if (cfg.observer.type != "none") {
-    throw std::invalid_argument("observer.type must be 'pde', 'modal' or 'none' (got '" + cfg.observer.type + "')");
+
+ private:
+  // loop.mode: continuous: the observer's estimate and s_hat become auxiliary states of the plant
+  void start_continuous_mpoc() {
+    auto* mpoc = path_.controller_if<MpocController<double>>();
+    mpoc_law_ = std::make_unique<ContinuousMpoc>(*mpoc, path_.observer_if<PdeObserver<double>>(), ref_, plant_,
+                                                 actuator_path(cfg_));
+    plant_.set_feedback(mpoc_law_.get());
+    Eigen::VectorXd y0 = Eigen::VectorXd::Zero(2 * op_.dofs() + 2 + mpoc_law_->aux_size());
+    y0(0) = cfg_.theta0;
+    y0(op_.dofs() + 1) = cfg_.theta_d0;
+    y0.tail(mpoc_law_->aux_size()) = mpoc_law_->initial_aux(w_cont_, v_cont_);
+    plant_.set_full_state(0.0, y0);
   }
-  if (continuous_mpoc && os.paper_injection)
-    throw std::invalid_argument("loop.mode: 'continuous' supports only observer.injection 'pd'");
-  std::unique_ptr<MpocController<double>> mpoc;
-  if (use_mpoc) {
-    mpoc = std::make_unique<MpocController<double>>(nominal_ctl, op);
-    mpoc->configure(mpoc_settings(cfg), cfg.sampling_period);
+
+  bool has_observer() const { return path_.has_observer(); }
+  const Eigen::VectorXd& w_hat() const { return mpoc_law_ ? w_cont_ : path_.w_hat(); }
+  const Eigen::VectorXd& v_hat() const { return mpoc_law_ ? v_cont_ : path_.v_hat(); }
+
+  // the measurement of sample t and the command held over [t, t + T]
+  void command(double t) {
+    if (held_noise_) {
+      // a continuous law: this sample's noise factors, held over [t, t + T] on its exact inputs
+      // (and the same factors in the sampled observer's measurement)
+      const NoiseFactors f = path_.sensor().draw_noise();
+      if (mpoc_law_) mpoc_law_->hold_noise(f);
+      else pds_law_->hold_noise(f);
+      plant_.restart_history();
+      if (!mpoc_law_) meas_ = path_.measure_with_noise(plant_.theta(), plant_.theta_d(), plant_.w(), plant_.w_t(),
+                                                      plant_.theta_dd(), f);
+    } else if (!mpoc_law_) {
+      meas_ = path_.measure(plant_.theta(), plant_.theta_d(), plant_.w(), plant_.w_t(), plant_.theta_dd());
+    }
+    if (!mpoc_law_ && !continuous_pds_) {
+      cmd_ = path_.command(t, meas_, ref_.evaluate(t));
+      disturbance_.apply(cmd_.tau, cmd_.F_b, inputs_.tau, inputs_.F_b);
+    }
+    plant_.set_inputs(inputs_);  // with a law in the residual only d1, d2: tau and F_b come from the law
   }
-  std::unique_ptr<ContinuousMpoc> cmpoc;
-  if (continuous_mpoc) {
-    cmpoc = std::make_unique<ContinuousMpoc>(*mpoc, pde.get(), ref, plant, actuators);
-    plant.set_feedback(cmpoc.get());
-    Eigen::VectorXd y0 = Eigen::VectorXd::Zero(2 * op.dofs() + 2 + cmpoc->aux_size());
-    y0(0) = cfg.theta0;
-    y0(op.dofs() + 1) = cfg.theta_d0;
-    y0.tail(cmpoc->aux_size()) = cmpoc->initial_aux(w_hat0, v_hat0);
-    plant.set_full_state(0.0, y0);
+
+  // the observer step over [t, t + T]: it knows the command, not the actuators' disturbance
+  void estimate() {
+    if (!has_observer() || mpoc_law_) return;
+    double tau = cmd_.tau, F = cmd_.F_b;
+    if (continuous_pds_ || plant_.hub_prescribed()) {  // the torque the hub actually applies
+      const ArmInputs<double> a = plant_.current_inputs();
+      tau = a.tau;
+      F = a.F_b;
+    }
+    obs_status_ = static_cast<int>(path_.advance_observer(meas_, tau, F));
   }
-  const bool has_observer = pde || modal;
-  // continuous mode: the estimate lives in the plant's auxiliary states; copied out per sample
-  Eigen::VectorXd w_cont = w_hat0, v_cont = v_hat0;
-  auto w_hat = [&]() -> const Eigen::VectorXd& { return cmpoc ? w_cont : (pde ? pde->w_hat() : modal->w_hat()); };
-  auto v_hat = [&]() -> const Eigen::VectorXd& { return cmpoc ? v_cont : (pde ? pde->v_hat() : modal->v_hat()); };
-  int obs_status = 0, saturated = 0;
-  double u_ob_now = 0, cmd_tau = 0, cmd_F = 0;
-  MpocOutput mout;
-  auto rec = [&]() {
-    SampleRecord r = record(plant, ref);
-    if (cmpoc) {
-      mout = cmpoc->evaluate(plant.time(), plant.state(), &w_cont, &v_cont, &u_ob_now, &saturated);
+
+  SampleRecord make_record() {
+    SampleRecord r = record(plant_, ref_);
+    if (mpoc_law_) {
+      int saturated = 0;
+      const MpocOutput o = mpoc_law_->evaluate(plant_.time(), plant_.state(), &w_cont_, &v_cont_, &u_ob_cont_, &saturated);
       double tp = 0, fp = 0;
-      cmd_tau = mout.tau;
-      cmd_F = mout.F_b;
-      actuators.apply(cmd_tau, cmd_F, tp, fp);
+      cmd_.tau = o.tau;
+      cmd_.F_b = o.F_b;
+      actuator_path(cfg_).apply(cmd_.tau, cmd_.F_b, tp, fp);
+      cmd_.saturated = saturated;
+      cmd_.diagnostics = o;
     }
-    if (use_mpoc) {
-      set_mpoc_record(r, mout);
-      r.tau = cmd_tau;  // the controller's (saturated) command; the plant receives it with the disturbance
-      r.F_b = cmd_F;
-      r.saturated = saturated;
+    if (mpoc_) {
+      set_mpoc_record(r, std::get<MpocOutput>(cmd_.diagnostics));
+      r.tau = cmd_.tau;  // the controller's (limited) command; the plant receives it with the disturbance
+      r.F_b = cmd_.F_b;
     } else {
-      clear_mpoc_record(r);
-      r.saturated = saturated;
+      clear_mpoc_record(r, cmd_.fault);
     }
-    if (has_observer) {
-      const int n = op.dofs();
+    r.saturated = cmd_.saturated;
+    if (has_observer()) {
+      const int n = op_.dofs();
       r.w_tip_hat = w_hat()(n - 1);
       r.w_tip_hat_d = v_hat()(n - 1);
-      r.u_ob = cmpoc ? u_ob_now : (pde ? pde->u_ob() : modal->u_ob());
-      r.V_ob = observer_error_energy(plant.beam(), cfg.observer.settings.kp, plant.w(), plant.w_t(), w_hat(), v_hat());
-      r.z_l2 = l2_norm(op, (plant.w() - w_hat()).eval());
-      r.observer_status = obs_status;
+      r.u_ob = mpoc_law_ ? u_ob_cont_ : path_.u_ob();
+      r.V_ob = observer_error_energy(plant_.beam(), cfg_.observer.settings.kp, plant_.w(), plant_.w_t(), w_hat(), v_hat());
+      r.z_l2 = l2_norm(op_, (plant_.w() - w_hat()).eval());
+      r.observer_status = obs_status_;
     } else {
       r.w_tip_hat = r.w_tip_hat_d = r.u_ob = r.V_ob = r.z_l2 = std::nan("");
     }
     return r;
-  };
-  const LoopView view{plant, has_observer ? &w_hat() : nullptr};
-  const long steps = std::max(1L, std::lround(cfg.t_end / cfg.sampling_period));
-  const double T = cfg.sampling_period;
-  ArmInputs<double> u;
-  u.d1 = cfg.disturbance.d1;
-  u.d2 = cfg.disturbance.d2;
-  // Table 2 at t = nT: one measurement, the command, the observer step over [nT, (n+1)T],
-  // then the plant advances.
-  Measurement meas;
-  const bool held_noise = cfg.sensors.type == "noisy" && (continuous_mpoc || (use_pds && cfg.pds.continuous));
-  auto command = [&](double t) {
-    if (held_noise) {
-      // a continuous law: this sample's noise factors, held over [t, t + T] on its exact inputs
-      // (and the same factors in the sampled observer's measurement)
-      const NoiseFactors f = sensor.draw_noise();
-      if (cmpoc) cmpoc->hold_noise(f);
-      else cont->hold_noise(f);
-      plant.restart_history();
-      if (!cmpoc) meas = sensor.measure(plant, f);
-    } else if (!continuous_mpoc) {
-      meas = sensor.measure(plant);
-    }
-    if (continuous_mpoc) {
-      plant.set_inputs(u);  // only d1, d2: tau and F_b come from the law inside the residual
-      return;
-    }
-    if (use_mpoc) {
-      // without an observer: exact-state feedback from the plant's own beam state
-      if (pde) mout = mpoc->step(meas, ref.evaluate(t), pde->w_hat(), pde->v_hat(), pde->injection(meas));
-      else if (modal) mout = mpoc->step(meas, ref.evaluate(t), modal->w_hat(), modal->v_hat(), modal->u_ob());
-      else mout = mpoc->step(meas, ref.evaluate(t), plant.w(), plant.w_t(), 0.0);
-      cmd_tau = mout.tau;
-      cmd_F = mout.F_b;
-    } else if (use_pds && !cfg.pds.continuous) {
-      const PdsCommand c = sampled.step(meas, ref.evaluate(t));
-      cmd_tau = c.tau;
-      cmd_F = c.F_b;
-    } else if (!use_pds) {
-      if (excitation) {
-        excitation->at(t, cmd_tau, cmd_F);
-      } else if (!table.empty()) {
-        table.at(t, cmd_tau, cmd_F);
-      } else {
-        cmd_tau = cfg.inputs.tau;
-        cmd_F = cfg.inputs.F_b;
-      }
-    }
-    if (!(use_pds && cfg.pds.continuous)) {
-      saturated = actuators.apply(cmd_tau, cmd_F, u.tau, u.F_b);
-      if (rate.active()) {  // slew limit on the saturated command, then the disturbance again
-        saturated |= rate.apply(cmd_tau, cmd_F);
-        actuators.apply(cmd_tau, cmd_F, u.tau, u.F_b);
-      }
-    }
-    plant.set_inputs(u);
-  };
-  auto estimate = [&]() {
-    if (!has_observer || cmpoc) return;
-    // the observer knows the command, not the actuators' disturbance
-    double tau = cmd_tau, F = cmd_F;
-    if ((use_pds && cfg.pds.continuous) || plant.hub_prescribed()) {  // the torque the hub actually applies
-      const ArmInputs<double> a = plant.current_inputs();
-      tau = a.tau;
-      F = a.F_b;
-    }
-    obs_status = static_cast<int>(pde ? pde->step(meas, tau, F) : modal->step(meas, tau, F));
-  };
-  command(0.0);
-  if (!cmpoc) plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
-  on_sample(rec(), view);
-  for (long k = 1; k <= steps; ++k) {
-    estimate();
-    plant.advance(T);
-    command(plant.time());
-    if (k % std::max(1, cfg.output_every) == 0 || k == steps) on_sample(rec(), view);
   }
+
+  const SimulationConfig& cfg_;
+  const SpatialOperator<double> op_;
+  const Reference ref_;
+  Plant plant_;
+  RealTimePath<> path_;
+  const InputDisturbance disturbance_;
+  std::unique_ptr<ContinuousPds> pds_law_;
+  std::unique_ptr<ContinuousMpoc> mpoc_law_;
+  bool continuous_pds_ = false, mpoc_ = false, held_noise_ = false;
+  ArmInputs<double> inputs_;
+  Measurement meas_;
+  RealTimePath<>::Command cmd_;
+  int obs_status_ = 0;
+  // loop.mode continuous: the estimate lives in the plant's auxiliary states; copied out per sample
+  Eigen::VectorXd w_cont_, v_cont_;
+  double u_ob_cont_ = 0;
+};
+
+}  // namespace
+
+void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample) {
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const LoopView&)>(
+                           [&](const SampleRecord& r, const LoopView& v) { on_sample(r, v.plant); }));
+}
+
+void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const LoopView&)>& on_sample) {
+  ClosedLoopRun(cfg).run(on_sample);
 }
 
 std::vector<ModeFrequency> compute_modes(const SimulationConfig& cfg, int count) {

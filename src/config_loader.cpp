@@ -66,7 +66,7 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("initial.theta_d", Real, theta_d0),
       FLEXARM_FIELD("initial.w_tip_hat", Real, w_tip_hat0),
       FLEXARM_FIELD("observer.type", String, observer.type),
-      FLEXARM_FIELD("observer.modes", Int, observer.modes),
+      FLEXARM_FIELD("observer.modes", Int, observer.settings.modes),
       FLEXARM_FIELD("observer.kp", Real, observer.settings.kp),
       FLEXARM_FIELD("observer.kd", Real, observer.settings.kd),
       FLEXARM_FIELD("observer.rho_inf", Real, observer.settings.rho_inf),
@@ -582,8 +582,8 @@ class Validator {
     const auto& ob = c_.observer;
     require(ob.type == "pde" || ob.type == "modal" || ob.type == "none", "observer.type",
             "must be 'pde', 'modal' or 'none' (got '" + ob.type + "')");
-    require(ob.modes >= 1 && ob.modes <= c_.discretization.nodes, "observer.modes",
-            "must be in [1, discretization.nodes] (got " + std::to_string(ob.modes) + ")");
+    require(ob.settings.modes >= 1 && ob.settings.modes <= c_.discretization.nodes, "observer.modes",
+            "must be in [1, discretization.nodes] (got " + std::to_string(ob.settings.modes) + ")");
     require(ob.type != "modal" || ob.injection == "pd", "observer.injection",
             "the modal observer supports only 'pd' (got '" + ob.injection + "')");
     require(ob.settings.kp >= 0, "observer.kp", "must be >= 0 (got " + format_number(ob.settings.kp) + ")");

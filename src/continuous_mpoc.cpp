@@ -139,7 +139,7 @@ MpocOutput ContinuousMpoc::evaluate(double t, const Eigen::Ref<const Eigen::Vect
   double tc = o.tau, fc = o.F_b, tp = 0, fp = 0;
   const int s = act_.apply(tc, fc, tp, fp);
   if (saturated) *saturated = s;
-  if (!std::isfinite(o.tau) || !std::isfinite(o.F_b)) o.fault = 2;
+  if (!std::isfinite(o.tau) || !std::isfinite(o.F_b)) o.fault = ControllerFault::NonFiniteCommand;
   return o;
 }
 

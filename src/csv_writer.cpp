@@ -124,4 +124,23 @@ void CsvWriter::commit() {
   committed_ = true;
 }
 
+void write_text_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  const TempFileGuard guard(tmp);  // removed on SIGINT/SIGTERM (install_temp_file_cleanup)
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw std::runtime_error("cannot write '" + tmp + "' (" + std::strerror(errno) + ")");
+  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fflush(f) == 0 && !std::ferror(f);
+  const int err = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (!written || !closed) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("I/O error while writing '" + tmp + "' (" + std::strerror(written ? errno : err) + ")");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + why);
+  }
+}
+
 }  // namespace flexarm

@@ -124,7 +124,11 @@ InputTable InputTable::read(const std::string& path) {
   return tab;
 }
 
-void InputTable::at(double t, double& tau, double& F_b) const {
+void InputTable::at(double t, double& tau, double& F_b) const noexcept {
+  if (t_.empty()) {
+    tau = F_b = 0;
+    return;
+  }
   if (t <= t_.front()) {
     tau = tau_.front();
     F_b = F_b_.front();

@@ -39,7 +39,7 @@ LinearArm linearize_at_rest(const Model& model, const SpatialOperator<double>& o
   return lin;
 }
 
-Eigen::MatrixXd pds_output_gain(const PdsConfig& g) {
+Eigen::MatrixXd pds_output_gain(const PdsSettings& g) {
   Eigen::MatrixXd Kc = Eigen::MatrixXd::Zero(2, 5);
   Kc(0, 0) = g.kp;
   Kc(0, 1) = g.kd;
@@ -49,13 +49,13 @@ Eigen::MatrixXd pds_output_gain(const PdsConfig& g) {
   return Kc;
 }
 
-double pds_continuous_abscissa(const LinearArm& lin, const PdsConfig& g) {
+double pds_continuous_abscissa(const LinearArm& lin, const PdsSettings& g) {
   const Eigen::MatrixXd Acl = lin.A - lin.B * pds_output_gain(g) * lin.C;
   const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl, false).eigenvalues();
   return ev.real().maxCoeff();
 }
 
-double pds_sampled_spectral_radius(const LinearArm& lin, const PdsConfig& g, double T) {
+double pds_sampled_spectral_radius(const LinearArm& lin, const PdsSettings& g, double T) {
   const int s = static_cast<int>(lin.A.rows());
   // exp([[A, B], [0, 0]] T) = [[Phi, Gamma], [0, I]]
   Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(s + 2, s + 2);

@@ -298,30 +298,6 @@ std::string sweep_summary_name(int k, int n) {
   return "summary_shard_" + std::to_string(k) + "_of_" + std::to_string(n) + ".csv";
 }
 
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  const TempFileGuard guard(tmp);  // removed on SIGINT/SIGTERM (install_temp_file_cleanup)
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw SweepError("cannot write '" + tmp + "'");
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw SweepError("I/O error while writing '" + tmp + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;  // keep ec: its message is the rename's
-    fs::remove(tmp, ignored);
-    throw SweepError("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
-  }
-}
-
 SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases,
                       const std::vector<SimulationConfig>& configs, const SweepOptions& opts,
                       const std::function<void(const SweepProgress&)>& progress) {

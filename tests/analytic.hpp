@@ -31,7 +31,7 @@ std::vector<double> sign_change_roots(F f, double x0, double step, int count) {
   return roots;
 }
 
-/// Roots L = beta l of the clamped-free beam with tip mass ratio mu (notes section 1):
+/// Roots L = beta l of the clamped-free beam with tip mass ratio mu (docs/model-interpretation.md R1):
 /// 1 + cos L cosh L + mu L (cos L sinh L - sin L cosh L) = 0, found by bisection after
 /// scaling the equation by 1/cosh L (well conditioned for large L).
 inline std::vector<double> clamped_tip_mass_roots(double mu, int count) {

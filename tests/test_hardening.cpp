@@ -260,23 +260,23 @@ struct Rig {
 
 TEST(FaultInjection, NonFiniteMeasurementHoldsTheLastCommandAndFlagsIt) {
   Rig rig(/*hold=*/true);
-  MpocOutput last;
+  RealTimePath<>::Command last;
   for (int k = 0; k < 20; ++k) {
     last = rig.path.command(rig.good(k * 1e-3), rig.ref.evaluate(k * 1e-3));
-    ASSERT_EQ(last.fault, 0);
+    ASSERT_EQ(last.fault, ControllerFault::Ok);
     ASSERT_EQ(rig.path.advance_observer(rig.good(k * 1e-3), last), ObserverStatus::Ok);
   }
   ASSERT_NE(last.tau, 0.0);
-  const Eigen::VectorXd w_before = rig.path.observer().w_hat();
+  const Eigen::VectorXd w_before = rig.path.w_hat();
   for (double bad : {std::nan(""), double(INFINITY), -double(INFINITY)}) {
     Measurement m = rig.good(0.02);
     m.theta = bad;
-    const MpocOutput u = rig.path.command(m, rig.ref.evaluate(0.02));
-    EXPECT_EQ(u.fault, 1);
+    const auto u = rig.path.command(m, rig.ref.evaluate(0.02));
+    EXPECT_EQ(u.fault, ControllerFault::NonFiniteInput);
     EXPECT_EQ(u.tau, last.tau);  // held
     EXPECT_EQ(u.F_b, last.F_b);
     EXPECT_EQ(rig.path.advance_observer(m, u), ObserverStatus::RejectedMeasurement);
-    EXPECT_EQ(rig.path.observer().w_hat(), w_before);  // state unchanged
+    EXPECT_EQ(rig.path.w_hat(), w_before);  // state unchanged
   }
   Measurement m = rig.good(0.02);
   m.w_tip_d = std::nan("");  // only the observer reads it
@@ -285,7 +285,7 @@ TEST(FaultInjection, NonFiniteMeasurementHoldsTheLastCommandAndFlagsIt) {
 
 TEST(FaultInjection, ZeroActionCommandsZeroTorqueAndForce) {
   Rig rig(/*hold=*/false);
-  MpocOutput u;
+  RealTimePath<>::Command u;
   for (int k = 0; k < 5; ++k) {
     u = rig.path.command(rig.good(k * 1e-3), rig.ref.evaluate(k * 1e-3));
     rig.path.advance_observer(rig.good(k * 1e-3), u);
@@ -294,32 +294,32 @@ TEST(FaultInjection, ZeroActionCommandsZeroTorqueAndForce) {
   Measurement m = rig.good(0.0);
   m.theta_d = std::nan("");
   u = rig.path.command(m, rig.ref.evaluate(0.0));
-  EXPECT_EQ(u.fault, 1);
+  EXPECT_EQ(u.fault, ControllerFault::NonFiniteInput);
   EXPECT_EQ(u.tau, 0.0);
   EXPECT_EQ(u.F_b, 0.0);
 }
 
 TEST(FaultInjection, OutOfRangeMeasurementsAreFaultsNotCommands) {
   Rig rig;
-  const MpocOutput ok = rig.path.command(rig.good(0), rig.ref.evaluate(0));
-  ASSERT_EQ(ok.fault, 0);
+  const auto ok = rig.path.command(rig.good(0), rig.ref.evaluate(0));
+  ASSERT_EQ(ok.fault, ControllerFault::Ok);
   rig.path.advance_observer(rig.good(0), ok);
   struct Case {
     const char* what;
     double Measurement::*field;
     double value;
-    int fault;  // controller's (0: the controller does not read it)
+    ControllerFault fault;  // controller's (Ok: the controller does not read it)
   };
-  const Case cases[] = {{"theta 1e6 rad", &Measurement::theta, 1e6, 4},
-                        {"theta_d 1e5 rad/s", &Measurement::theta_d, 1e5, 4},
-                        {"w_tip 0.9 m > 0.5 l", &Measurement::w_tip, 0.9, 0},
-                        {"w_tip_d 1e4 m/s", &Measurement::w_tip_d, 1e4, 0}};
+  const Case cases[] = {{"theta 1e6 rad", &Measurement::theta, 1e6, ControllerFault::MeasurementOutOfRange},
+                        {"theta_d 1e5 rad/s", &Measurement::theta_d, 1e5, ControllerFault::MeasurementOutOfRange},
+                        {"w_tip 0.9 m > 0.5 l", &Measurement::w_tip, 0.9, ControllerFault::Ok},
+                        {"w_tip_d 1e4 m/s", &Measurement::w_tip_d, 1e4, ControllerFault::Ok}};
   for (const Case& c : cases) {
     Measurement m = rig.good(0);
     m.*c.field = c.value;
-    const MpocOutput u = rig.path.command(m, rig.ref.evaluate(0));
+    const auto u = rig.path.command(m, rig.ref.evaluate(0));
     EXPECT_EQ(u.fault, c.fault) << c.what;
-    if (c.fault) {
+    if (c.fault != ControllerFault::Ok) {
       EXPECT_EQ(u.tau, ok.tau) << c.what;
       EXPECT_EQ(u.F_b, ok.F_b) << c.what;
     }
@@ -333,25 +333,25 @@ TEST(FaultInjection, OutOfRangeMeasurementsAreFaultsNotCommands) {
   open.reset(rig.w0, rig.v0);
   Measurement m = rig.good(0);
   m.theta = 1e6;
-  EXPECT_NE(open.command(m, rig.ref.evaluate(0)).fault, 4);
+  EXPECT_NE(open.command(m, rig.ref.evaluate(0)).fault, ControllerFault::MeasurementOutOfRange);
 }
 
 TEST(FaultInjection, DivergedEstimateIsDetectedAndTheControllerHolds) {
   Rig rig;
-  const MpocOutput ok = rig.path.command(rig.good(0), rig.ref.evaluate(0));
+  const auto ok = rig.path.command(rig.good(0), rig.ref.evaluate(0));
   rig.path.advance_observer(rig.good(0), ok);
   // an estimate beyond faults.estimate_max = 0.5 l: the observer reports Diverged, the
   // controller given that estimate returns the safe command with fault 5
   const Eigen::VectorXd far = tip_load_shape(rig.op, 0.8);
-  rig.path.observer().reset(far, rig.v0);
-  const MpocOutput u = rig.path.command(rig.good(0), rig.ref.evaluate(0));
-  EXPECT_EQ(u.fault, 5);
+  std::get<PdeObserver<double>>(rig.path.observer()).reset(far, rig.v0);  // the observer only
+  const auto u = rig.path.command(rig.good(0), rig.ref.evaluate(0));
+  EXPECT_EQ(u.fault, ControllerFault::EstimateOutOfRange);
   EXPECT_EQ(u.tau, ok.tau);
   EXPECT_EQ(rig.path.advance_observer(rig.good(0), u), ObserverStatus::Diverged);
-  EXPECT_TRUE(rig.path.observer().w_hat().allFinite());
+  EXPECT_TRUE(rig.path.w_hat().allFinite());
   // a reset to a sane estimate recovers
   rig.path.reset(rig.w0, rig.v0);
-  EXPECT_EQ(rig.path.command(rig.good(0), rig.ref.evaluate(0)).fault, 0);
+  EXPECT_EQ(rig.path.command(rig.good(0), rig.ref.evaluate(0)).fault, ControllerFault::Ok);
 }
 
 TEST(FaultInjection, ObserverEstimateLeavingTheBoundIsReportedAsDiverged) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "analytic.hpp"
+#include "flexarm/loop/plant_sensing.hpp"
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/loop/closed_loop.hpp"

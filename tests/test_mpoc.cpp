@@ -56,7 +56,7 @@ struct Rig {
 
 }  // namespace
 
-// The closed form gamma u = rho solves the paper's (99)-(100) with the corrected row 2 (notes 4):
+// The closed form gamma u = rho solves the paper's (99)-(100) with the corrected row 2 (docs/model-interpretation.md R4):
 // built here literally from the reduced form of the beam (an independent evaluation path).
 TEST(MpocLaw, SolvesTheCorrectedTwoByTwoSystem) {
   for (int method = 0; method < 2; ++method) {
@@ -255,17 +255,17 @@ TEST(MpocController, FaultsGiveTheSafeCommand) {
     m.theta = x.theta;
     m.theta_d = x.thd;
     const MpocOutput good = ctl.step(m, ref.evaluate(0.1), x.w, x.v, 0.0);
-    ASSERT_EQ(good.fault, 0);
+    ASSERT_EQ(good.fault, ControllerFault::Ok);
     ASSERT_TRUE(std::isfinite(good.tau) && std::isfinite(good.F_b));
     Measurement bad = m;
     bad.theta_d = std::nan("");
     const MpocOutput f1 = ctl.step(bad, ref.evaluate(0.101), x.w, x.v, 0.0);
-    EXPECT_EQ(f1.fault, 1);
+    EXPECT_EQ(f1.fault, ControllerFault::NonFiniteInput);
     EXPECT_EQ(f1.tau, hold ? good.tau : 0.0);
     EXPECT_EQ(f1.F_b, hold ? good.F_b : 0.0);
     Eigen::VectorXd wbad = x.w;
     wbad(3) = INFINITY;
-    EXPECT_EQ(ctl.step(m, ref.evaluate(0.102), wbad, x.v, 0.0).fault, 1);
+    EXPECT_EQ(ctl.step(m, ref.evaluate(0.102), wbad, x.v, 0.0).fault, ControllerFault::NonFiniteInput);
   }
   // No boundary layer and e2 = 0 exactly with c_f > 0: the law is singular (1/e2)
   MpocSettings s;
@@ -278,17 +278,17 @@ TEST(MpocController, FaultsGiveTheSafeCommand) {
   Eigen::VectorXd w = x.w, v = x.v;
   const int n = op.dofs();
   const MpocOutput ok = ctl.step(m, ref.evaluate(0.0), w, v, 0.0);
-  ASSERT_EQ(ok.fault, 0);
+  ASSERT_EQ(ok.fault, ControllerFault::Ok);
   v(n - 1) = -s.lambda_omega * w(n - 1);  // e2 = 0
   const MpocOutput f2 = ctl.step(m, ref.evaluate(0.0), w, v, 0.0);
-  EXPECT_EQ(f2.fault, 2);
+  EXPECT_EQ(f2.fault, ControllerFault::NonFiniteCommand);
   EXPECT_EQ(f2.tau, ok.tau);
   EXPECT_EQ(f2.F_b, ok.F_b);
   // with the (default) saturation layer the same state gives a finite command
   MpocController<double> reg(model, op);
   reg.configure(MpocSettings{}, 1e-3);
   const MpocOutput f3 = reg.step(m, ref.evaluate(0.0), w, v, 0.0);
-  EXPECT_EQ(f3.fault, 0);
+  EXPECT_EQ(f3.fault, ControllerFault::Ok);
   EXPECT_TRUE(std::isfinite(f3.tau) && std::isfinite(f3.F_b));
 }
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "flexarm/loop/plant_sensing.hpp"
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/loop/closed_loop.hpp"

@@ -1,5 +1,5 @@
 // The PDS baseline: continuous-time stability, the sampled-law instability predicted by the
-// linear analysis (notes section 7), and the nonlinear closed loop showing both.
+// linear analysis (docs/model-interpretation.md R7), and the nonlinear closed loop showing both.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "flexarm/control/pds.hpp"
+#include "flexarm/loop/continuous_pds.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/linear_analysis.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"

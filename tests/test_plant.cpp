@@ -22,7 +22,7 @@ IntegratorSettings tight() {
 }
 }  // namespace
 
-// Free motion under gravity from rest: E = T + V conserved (notes section 1).
+// Free motion under gravity from rest: E = T + V conserved (docs/model-interpretation.md R1).
 TEST(Plant, EnergyConservedInFreeMotionWithGravity) {
   for (const char* method : {"chebyshev", "fd"}) {
     SimulationConfig cfg;
@@ -40,7 +40,7 @@ TEST(Plant, EnergyConservedInFreeMotionWithGravity) {
 
 using test_support::SmoothInputs;
 
-// Both inputs driven: E(t1) - E(t0) = Int (tau thd + F_b (l thd + w_t(l))) dt (notes section 1).
+// Both inputs driven: E(t1) - E(t0) = Int (tau thd + F_b (l thd + w_t(l))) dt (docs/model-interpretation.md R1).
 TEST(Plant, PowerBalanceWithBothInputsDriven) {
   for (const char* method : {"chebyshev", "fd"}) {
     SimulationConfig cfg;

@@ -1,4 +1,4 @@
-// The reduced two-degree-of-freedom form (notes section 3) against the plant's own dynamics.
+// The reduced two-degree-of-freedom form (docs/model-interpretation.md R3) against the plant's own dynamics.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -47,7 +47,7 @@ TEST(ReducedModel, DeterminantIsHubInertiaPlusDeflectionInertia) {
   BeamDynamics<double> beam(model, op);
   Eigen::VectorXd w = Eigen::VectorXd::Zero(op.dofs()), v = w;
   auto rf = reduced_form(beam, 0.2, 0.0, w, v);
-  // at w = 0 the torque-to-acceleration gain is exactly 1 / I_h (notes section 7)
+  // at w = 0 the torque-to-acceleration gain is exactly 1 / I_h (docs/model-interpretation.md R7)
   const Eigen::Matrix2d gamma = rf.M.inverse() * rf.B;
   EXPECT_NEAR(gamma(0, 0), 1.0 / model.hub_inertia(), 1e-9);
   EXPECT_NEAR(gamma(0, 1), 0.0, 1e-9);

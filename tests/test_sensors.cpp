@@ -36,6 +36,7 @@ inline int eigen_assert_failures = 0;
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "flexarm/plant/plant.hpp"
+#include "flexarm/loop/plant_sensing.hpp"
 #include "flexarm/sensors/measurement.hpp"
 #include "flexarm/sensors/sensor_model.hpp"
 
@@ -62,7 +63,7 @@ SENSOR_TEST_FLATTEN Measurement guarded_measure(SensorModel& sm, double th, doub
 SENSOR_TEST_FLATTEN Measurement guarded_measure_refs(SensorModel& sm, const Plant& p) {
   return sm.measure(0.0, 0.0, p.w(), p.w_t());
 }
-SENSOR_TEST_FLATTEN Measurement guarded_measure_plant(SensorModel& sm, const Plant& p) { return sm.measure(p); }
+SENSOR_TEST_FLATTEN Measurement guarded_measure_plant(SensorModel& sm, const Plant& p) { return measure(sm, p); }
 
 const double kRhoA = 2.34, kEI = 4.5e3, kM = 2.0;
 
@@ -481,7 +482,7 @@ TEST(SensorModelPlant, ExactDefaultEqualsExactSensor) {
     plant.advance(0.02);
     SensorModel sm;
     sm.configure(op, SensorSettings{});
-    const Measurement a = sm.measure(plant), b = ExactSensor::measure(plant);
+    const Measurement a = measure(sm, plant), b = ExactSensor::measure(plant);
     EXPECT_EQ(a.theta, b.theta);
     EXPECT_EQ(a.theta_d, b.theta_d);
     EXPECT_EQ(a.w_tip, b.w_tip);
@@ -494,17 +495,17 @@ TEST(SensorModelPlant, ExactDefaultEqualsExactSensor) {
     SensorSettings s;
     s.w3 = "strain_gauge";
     sm.configure(op, s);
-    const double g = sm.measure(plant).w3_tip;
+    const double g = measure(sm, plant).w3_tip;
     s.w3 = "backward_difference";
     sm.configure(op, s);
-    const double bd = sm.measure(plant).w3_tip;
+    const double bd = measure(sm, plant).w3_tip;
     std::printf("[ plant %s ] w3 exact %.6e strain_gauge %.6e backward_difference %.6e\n", method, b.w3_tip, g, bd);
     EXPECT_NEAR(g / b.w3_tip, 1.0, 0.2) << method;
     EXPECT_NEAR(bd / b.w3_tip, 1.0, 0.3) << method;
     // wrong plant size
     SensorModel other;
     other.configure(ChebyshevOperator<double>(1.0, 12), SensorSettings{});
-    EXPECT_THROW(other.measure(plant), std::invalid_argument);
+    EXPECT_THROW(measure(other, plant), std::invalid_argument);
   }
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "flexarm/control/pds.hpp"
+#include "flexarm/loop/continuous_pds.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/plant/plant.hpp"
 

@@ -31,7 +31,7 @@ import numpy as np
 
 TIMEOUT = 400
 BASE_YAML = "controller:\n  type: mpoc\nsimulation:\n  t_end: 1.0\n"
-DET_M = 0.01  # det(M) of the reduced model at small deflection (~I_h), notes section 7
+DET_M = 0.01  # det(M) of the reduced model at small deflection (~I_h), docs/model-interpretation.md R7
 C_DELTA1 = 0.95  # default controller.mpoc.c_delta1
 
 COLS = ["t", "theta", "theta_r", "w_tip", "w_tip_hat", "tau", "F_b", "e1", "e2", "delta1",

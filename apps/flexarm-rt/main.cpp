@@ -34,14 +34,15 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
-#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/io/config_loader.hpp"
+#include "flexarm/io/csv_writer.hpp"
 #include "flexarm/loop/closed_loop.hpp"
-#include "flexarm/loop/continuous_mpoc.hpp"
+#include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/realtime_path.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -135,25 +136,17 @@ struct LoopArgs {
 
 template <int N>
 void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
-  const Model model(cfg.plant);
-  const Model nominal(nominal_parameters(cfg));
+  // the blocks come from the one assembly (loop/assembly.hpp), as in flexarm-sim's sampled loop
   const SpatialOperator<double> op_dyn = make_operator(cfg);
   typename RealTimePath<N>::Op op;
   if constexpr (N == Eigen::Dynamic) op = op_dyn;
   else op = ChebyshevOperator<double, N>(cfg.plant.length);
   const Reference ref = make_reference(cfg.reference);
   const double T = cfg.sampling_period;
-  ObserverSettings os = cfg.observer.settings;
-  os.limits = cfg.faults;
-  os.thdd_from_model = cfg.observer.joint_acceleration == "model";
-  os.paper_injection = cfg.observer.injection == "paper";
-  RealTimePath<N> path(nominal, op);
-  path.configure(os, mpoc_settings(cfg), cfg.sensors, T);
-  path.reset(tip_load_shape(op, cfg.w_tip_hat0), tip_load_shape(op, 0.0));
-  Plant plant(model, op_dyn, cfg.integrator);
+  RealTimePath<N> path = make_realtime_path(cfg, op);
+  Plant plant(Model(cfg.plant), op_dyn, cfg.integrator);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
-  const ActuatorPath act{cfg.actuators.tau_max, cfg.actuators.F_max, cfg.disturbance.input_ratio, cfg.disturbance.tau,
-                         cfg.disturbance.F_b};
+  const InputDisturbance disturbance = input_disturbance(cfg);
   ArmInputs<double> u;
   u.d1 = cfg.disturbance.d1;
   u.d2 = cfg.disturbance.d2;
@@ -172,8 +165,8 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
     const double t = plant.time();
     const ReferenceSample rs = ref.evaluate(t);
     const Measurement m = path.measure(plant.theta(), plant.theta_d(), plant.w(), plant.w_t());
-    MpocOutput c = path.command(m, rs);
-    (void)act.apply(c.tau, c.F_b, u.tau, u.F_b);
+    const auto c = path.command(t, m, rs);  // NaN-guarded, within the actuator limits
+    disturbance.apply(c.tau, c.F_b, u.tau, u.F_b);
     clock_gettime(CLOCK_MONOTONIC, &t_cmd);
     const ObserverStatus st = path.advance_observer(m, c);
     clock_gettime(CLOCK_MONOTONIC, &t_rt);
@@ -189,7 +182,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
     r.plant_advance.push_back(1e-3 * ns_between(t_rt, t_plant));
     prev_wake = wake;
     ++r.periods;
-    if (c.fault != 0) ++r.faults;
+    if (c.fault != ControllerFault::Ok) ++r.faults;
     if (st != ObserverStatus::Ok) ++r.observer_rejects;
     if (!std::isfinite(c.tau) || !std::isfinite(c.F_b)) r.commands_finite = false;
     r.max_abs_tau = std::max(r.max_abs_tau, std::abs(c.tau));
@@ -225,27 +218,17 @@ void print_stats(const Stats& s) {
               s.p999, s.max, s.mean);
 }
 
-bool write_csv(const std::string& path, const std::vector<Stats>& rows, const LoopResult& r, const Options& o) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) return false;
-    f.precision(9);
-    f << "quantity,unit,count,min,median,p99,p999,max,mean\n";
-    for (const Stats& s : rows)
-      f << s.name << ",us," << s.count << ',' << s.min << ',' << s.median << ',' << s.p99 << ',' << s.p999 << ',' << s.max
-        << ',' << s.mean << '\n';
-    f << "# rate_hz=" << o.rate << " duration_s=" << o.duration << " periods=" << r.periods << " overruns=" << r.overruns
-      << " skipped=" << r.skipped << " faults=" << r.faults << " observer_rejects=" << r.observer_rejects << '\n';
-    if (!f.flush()) {
-      f.close();
-      std::remove(tmp.c_str());
-      return false;
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) == 0) return true;
-  std::remove(tmp.c_str());
-  return false;
+// The statistics as CSV, written atomically (io/csv_writer.hpp). Throws std::runtime_error.
+void write_csv(const std::string& path, const std::vector<Stats>& rows, const LoopResult& r, const Options& o) {
+  std::ostringstream f;
+  f.precision(9);
+  f << "quantity,unit,count,min,median,p99,p999,max,mean\n";
+  for (const Stats& s : rows)
+    f << s.name << ",us," << s.count << ',' << s.min << ',' << s.median << ',' << s.p99 << ',' << s.p999 << ',' << s.max
+      << ',' << s.mean << '\n';
+  f << "# rate_hz=" << o.rate << " duration_s=" << o.duration << " periods=" << r.periods << " overruns=" << r.overruns
+    << " skipped=" << r.skipped << " faults=" << r.faults << " observer_rejects=" << r.observer_rejects << '\n';
+  write_text_atomically(path, f.str());
 }
 
 }  // namespace
@@ -273,8 +256,9 @@ int main(int argc, char** argv) {
     std::vector<std::string> ov = {period};
     ov.insert(ov.end(), opt.overrides.begin(), opt.overrides.end());
     cfg = opt.config.empty() ? load_config_string(kDemoYaml, ov, "flexarm-rt demo scenario") : load_config(opt.config, ov);
-    if (cfg.controller != "mpoc" || cfg.observer.type != "pde" || cfg.loop_mode != "sampled")
-      throw std::invalid_argument("flexarm-rt runs controller.type mpoc, observer.type pde, loop.mode sampled");
+    if (cfg.loop_mode != "sampled" || (cfg.controller == "pds" && cfg.pds.continuous) || cfg.hub != "free")
+      throw std::invalid_argument(
+          "flexarm-rt runs a sampled loop: loop.mode sampled, plant.hub free, and for the PDS controller.pds.continuous false");
     if (std::abs(cfg.sampling_period * opt.rate - 1.0) > 1e-6)
       throw std::invalid_argument("sampling.period must be 1 / --rate");
     cfg.sampling_period = 1.0 / opt.rate;
@@ -354,9 +338,13 @@ int main(int argc, char** argv) {
               res.periods, res.overruns, res.skipped, res.faults, res.observer_rejects);
   std::printf("  max |theta - theta_r| = %.3g rad, max |tau| = %.3g N m, max |F_b| = %.3g N, commands %s\n",
               res.max_tracking_error, res.max_abs_tau, res.max_abs_F, res.commands_finite ? "finite" : "NOT FINITE");
-  if (!opt.csv.empty() && !write_csv(opt.csv, rows, res, opt)) {
-    std::fprintf(stderr, "flexarm-rt: cannot write %s\n", opt.csv.c_str());
-    return kExitRuntime;
+  if (!opt.csv.empty()) {
+    try {
+      write_csv(opt.csv, rows, res, opt);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "flexarm-rt: cannot write %s: %s\n", opt.csv.c_str(), e.what());
+      return kExitRuntime;
+    }
   }
   return res.commands_finite ? 0 : kExitRuntime;
 }

@@ -24,6 +24,7 @@
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/reference.hpp"
+#include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/realtime_path.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
@@ -63,11 +64,19 @@ struct Samples {
   }
 };
 
-SensorSettings bench_sensors() {
-  SensorSettings s;
-  s.type = "noisy";
-  s.w3 = "strain_gauge";
-  return s;
+// The benchmarked path comes from the one assembly (loop/assembly.hpp): the paper's arm, the
+// PDE observer, MPOC, a noisy sensor with the strain-gauge estimate of w3 = w_xxx(l), T = 1 ms.
+SimulationConfig bench_config(const SpatialOperator<double>& op) {
+  SimulationConfig c;
+  c.sensors.type = "noisy";
+  c.sensors.w3 = "strain_gauge";
+  c.controller = "mpoc";
+  c.observer.type = "pde";
+  c.sampling_period = kT;
+  c.w_tip_hat0 = 0.0;
+  c.discretization.method = op.method;
+  c.discretization.nodes = op.dofs();
+  return c;
 }
 
 template <int N>
@@ -75,9 +84,8 @@ struct Fixture {
   Samples samples;
   RealTimePath<N> path;
   std::vector<Measurement> meas;
-  Fixture(const SpatialOperator<double, N>& op, const SpatialOperator<double>& op_dyn) : samples(op_dyn), path(Model{}, op) {
-    path.configure(ObserverSettings{}, MpocSettings{}, bench_sensors(), kT);
-    path.reset(tip_load_shape(op, 0.0), tip_load_shape(op, 0.0));
+  Fixture(const SpatialOperator<double, N>& op, const SpatialOperator<double>& op_dyn)
+      : samples(op_dyn), path(make_realtime_path(bench_config(op_dyn), op)) {
     for (int k = 0; k < kSamples; ++k)
       meas.push_back(path.measure(samples.theta[k], samples.theta_d[k], samples.w[k], samples.v[k]));
     for (int k = 0; k < 2 * kSamples; ++k) step(k);  // warm-up
@@ -93,17 +101,16 @@ void observer_bench(benchmark::State& st, Fixture<N>& f) {
   int k = 0;
   for (auto _ : st) {
     const int i = k++ % kSamples;
-    benchmark::DoNotOptimize(f.path.observer().step(f.meas[i], 1.0, 0.5));
+    benchmark::DoNotOptimize(f.path.advance_observer(f.meas[i], 1.0, 0.5));
   }
 }
 template <int N>
 void controller_bench(benchmark::State& st, Fixture<N>& f) {
   int k = 0;
-  auto& obs = f.path.observer();
+  auto& ctl = *f.path.template controller_if<MpocController<double, N>>();
   for (auto _ : st) {
     const int i = k++ % kSamples;
-    benchmark::DoNotOptimize(
-        f.path.controller().step(f.meas[i], f.samples.ref[i], obs.w_hat(), obs.v_hat(), obs.injection(f.meas[i])));
+    benchmark::DoNotOptimize(ctl.step(f.meas[i], f.samples.ref[i], f.path.w_hat(), f.path.v_hat(), f.path.injection(f.meas[i])));
   }
 }
 template <int N>

@@ -89,7 +89,7 @@ RunResult run(Path& path, const SpatialOperator<double>& op, bool feed_back = tr
   Truth truth(op);
   const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
   const ActuatorPath act{};  // no saturation: recorded commands are the law's
-  const typename Path::DofVector w0 = tip_load_shape(path.observer().beam().op(), 0.02), v0 = w0 * 0.0;
+  const typename Path::DofVector w0 = tip_load_shape(path.op(), 0.02), v0 = w0 * 0.0;
   flexarm_test::reset_eigen_assert_failures();
   {
     flexarm_test::MallocArmed armed;
@@ -113,11 +113,11 @@ RunResult run(Path& path, const SpatialOperator<double>& op, bool feed_back = tr
       double tp = 0, fp = 0;
       (void)act.apply(o.u.tau, o.u.F_b, tp, fp);
       if (!std::isfinite(o.u.tau) || !std::isfinite(o.u.F_b)) ++r.nonfinite_commands;
-      if (o.u.fault != 0) ++r.faults_seen;
+      if (o.u.fault != ControllerFault::Ok) ++r.faults_seen;
       if (o.observer != ObserverStatus::Ok) ++r.rejected_seen;
       r.tau.push_back(o.u.tau);  // reserved: no allocation
       r.F.push_back(o.u.F_b);
-      r.w_tip_hat.push_back(path.observer().w_tip_hat());
+      r.w_tip_hat.push_back(path.w_tip_hat());
     }
     Eigen::internal::set_is_malloc_allowed(true);
     r.heap_events = armed.total();

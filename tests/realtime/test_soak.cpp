@@ -105,9 +105,9 @@ TEST(LongSoak, TenMillionNoisyStepsNoAllocationNoNonFiniteNoDrift) {
       applied.tau = 2.0 * std::sin(3.0 * t);
       applied.F_b = std::sin(5.0 * t);
       const ObserverStatus st = path.advance_observer(m, applied);
-      const auto& w_hat = path.observer().w_hat();
+      const auto& w_hat = path.w_hat();
       if (!std::isfinite(u.tau) || !std::isfinite(u.F_b) || !w_hat.allFinite() || !std::isfinite(m.w_tip)) ++nonfinite;
-      if (u.fault != 0) ++faults;
+      if (u.fault != ControllerFault::Ok) ++faults;
       if (st != ObserverStatus::Ok) ++rejected;
       max_abs_tau = std::max(max_abs_tau, std::abs(u.tau));
       max_abs_F = std::max(max_abs_F, std::abs(u.F_b));

@@ -1,6 +1,6 @@
 #pragma once
 /// @file reduced_model.hpp
-/// The reduced two-degree-of-freedom form (71)-(77) with the corrections of notes section 3:
+/// The reduced two-degree-of-freedom form (71)-(77) with the corrections of docs/model-interpretation.md R3:
 ///
 ///   M(q) [thdd; w_tt(l)] + h = B (u + d),   q = [theta, w(l)], u = [tau, F_b]
 ///   M = [[I_h + mu_N l^2 + sum mu w^2, mu_N l], [l, 1]],  B = [[1, l], [0, 1/mu_N]]

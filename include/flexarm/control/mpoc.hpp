@@ -1,7 +1,7 @@
 #pragma once
 /// @file mpoc.hpp
 /// MPOC: the paper's MIMO Lyapunov boundary controller (Section 4, Theorem 2, Table 2), with the
-/// corrections of notes sections 2-4 (derivation: docs/mpoc.md).
+/// corrections of docs/model-interpretation.md R2-R4 (derivation: docs/mpoc.md).
 ///
 /// Block (Drake style)
 ///  - inputs : measured theta, thd; the beam estimate w_hat, v_hat on the unknown nodes (from the
@@ -16,7 +16,7 @@
 ///   v  = -M^-1 h + [-thdd_r + lambda_theta (thd - thd_r); lambda_omega w_t(l)],  gamma = M^-1 B  (80-81)
 ///   V  = e1^2/2 + e2^2/2 + c_f/2 int (w_t^2 + s1 w''^2)                                       (85-87)
 /// and the boundary power identity d/dt c_f/2 int(...) = c_f (thd^2 I_ww - thdd I_xi - s1 w'''(l) w_t(l))
-/// (notes section 4), requiring dV_t/dt = -delta1^2 - xi_d1 and dV_f/dt = -delta2^2 - xi_d2 gives the
+/// (docs/model-interpretation.md R4), requiring dV_t/dt = -delta1^2 - xi_d1 and dV_f/dt = -delta2^2 - xi_d2 gives the
 /// 2x2 system (99)-(100). Its matrix has determinant e1 e2 det(gamma); dividing row 1 by e1 and
 /// row 2 by e2 gives, exactly for e1, e2 != 0,
 ///   gamma u = rho,
@@ -44,6 +44,7 @@
 #include <string>
 
 #include "flexarm/beam/reduced_model.hpp"
+#include "flexarm/control/controller.hpp"
 #include "flexarm/control/reference.hpp"
 #include "flexarm/sensors/measurement.hpp"
 #include "flexarm/sensors/measurement_limits.hpp"
@@ -141,12 +142,11 @@ Scalar regularized_inverse(Scalar e, Scalar zeta, Regularization r) noexcept {
 struct MpocOutput {
   double tau = 0, F_b = 0;
   double e1 = 0, e2 = 0, V = 0, V_t = 0, V_f = 0, delta1 = 0, delta2 = 0, xi0 = 0;
-  /// fault flag: 0 ok, 1 non-finite input (measurement, estimate or reference), 2 non-finite
-  /// command (singular law without boundary layer), 3 non-finite command replaced by zero
-  /// (RealTimePath's last guard), 4 measurement out of range (faults.theta_max, theta_d_max),
-  /// 5 estimate out of range (faults.estimate_max: diverged observer); on a fault the safe
-  /// command is returned (docs/hardening.md)
-  int fault = 0;
+  /// why the safe command was returned (control/controller.hpp): NonFiniteInput (measurement,
+  /// estimate or reference), NonFiniteCommand (singular law without boundary layer),
+  /// CommandReplaced (the loop's last guard), MeasurementOutOfRange (faults.theta_max, theta_d_max),
+  /// EstimateOutOfRange (faults.estimate_max: diverged observer); docs/hardening.md
+  ControllerFault fault = ControllerFault::Ok;
   std::array<double, 4> s_hat{{0, 0, 0, 0}};  ///< parameter estimate used [M, s1, s2, m]
 };
 
@@ -226,8 +226,8 @@ class MpocController {
     const bool finite_in = configured_ && std::isfinite(m.theta) && std::isfinite(m.theta_d) && std::isfinite(ref.r) &&
                            std::isfinite(ref.rd) && std::isfinite(ref.rdd) && std::isfinite(double(u_ob)) &&
                            w_hat.allFinite() && v_hat.allFinite();
-    if (finite_in && !hub_in_range(m, s_.limits)) return safe_output(4);
-    if (finite_in && !estimate_in_range(w_hat, s_.limits, model_.length())) return safe_output(5);
+    if (finite_in && !hub_in_range(m, s_.limits)) return safe_output(ControllerFault::MeasurementOutOfRange);
+    if (finite_in && !estimate_in_range(w_hat, s_.limits, model_.length())) return safe_output(ControllerFault::EstimateOutOfRange);
     if (finite_in) {
       const BeamKinematics<Scalar> k = kin(Scalar(m.theta), Scalar(m.theta_d), w_hat, v_hat, u_ob);
       w2_.noalias() = op_.D[2] * w_hat;
@@ -241,19 +241,25 @@ class MpocController {
         return out;
       }
       // the law's diagnostics are kept, the command is the safe one
-      const MpocOutput safe = safe_output(2);
+      const MpocOutput safe = safe_output(ControllerFault::NonFiniteCommand);
       out.tau = safe.tau;
       out.F_b = safe.F_b;
-      out.fault = 2;
+      out.fault = ControllerFault::NonFiniteCommand;
       out.s_hat = safe.s_hat;
       return out;
     }
-    return safe_output(1);
+    return safe_output(ControllerFault::NonFiniteInput);
+  }
+
+  /// The block-shape step (control/controller.hpp): the same law on the input's estimate. RT-safe.
+  template <int M>
+  MpocOutput step(const ControllerInput<Scalar, M>& in) noexcept {
+    return step(in.m, in.ref, in.w_hat, in.v_hat, in.u_ob);
   }
 
   /// The safe command with the given fault code: the last finite command (fault_action hold)
   /// or zero torque and force (fault_action zero); no state change. RT-safe.
-  MpocOutput safe_output(int fault) const noexcept {
+  MpocOutput safe_output(ControllerFault fault) const noexcept {
     MpocOutput out;
     out.tau = s_.fault_hold ? last_.tau : 0.0;
     out.F_b = s_.fault_hold ? last_.F_b : 0.0;

@@ -33,6 +33,12 @@ class TempFileGuard {
 /// signal handling. At most 1024 files are tracked at once (more are still written, untracked).
 void install_temp_file_cleanup();
 
+/// Writes `text` to `<path>.tmp` and renames it to `path` (the one atomic-write helper; CsvWriter
+/// below is its streaming form): the file appears complete or not at all. Throws
+/// std::runtime_error naming the file; the temporary file is removed on failure and, while it
+/// exists, registered for the interrupt cleanup. Not RT.
+void write_text_atomically(const std::string& path, const std::string& text);
+
 class CsvWriter {
  public:
   /// Opens `<path>.tmp` and writes the header line. Throws std::runtime_error naming the file.

@@ -51,8 +51,9 @@ class InputTable {
   /// Reads and validates the file; throws DataError (a std::runtime_error) naming the file,
   /// line and problem.
   static InputTable read(const std::string& path);
-  /// (tau, F_b) at time t. Not allocation-free-critical; O(log n).
-  void at(double t, double& tau, double& F_b) const;
+  /// (tau, F_b) at time t (linear interpolation, held outside the table; zero for an empty
+  /// table). O(log n), no allocation: RT-safe.
+  void at(double t, double& tau, double& F_b) const noexcept;
   bool empty() const noexcept { return t_.empty(); }
   std::vector<double> t_, tau_, F_b_;
 };

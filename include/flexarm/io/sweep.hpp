@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "flexarm/io/config_loader.hpp"
+#include "flexarm/io/csv_writer.hpp"
 #include "flexarm/loop/simulation_config.hpp"
 
 namespace flexarm {
@@ -114,8 +115,5 @@ SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases
 /// identical headers, no duplicate case index; returns the CSV text sorted by case index.
 /// Throws SweepError naming the file.
 std::string merge_sweep_summaries(const std::vector<std::string>& inputs);
-
-/// Writes text to path via path.tmp + rename (no partial file on failure). Throws SweepError.
-void write_text_atomically(const std::string& path, const std::string& text);
 
 }  // namespace flexarm

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include "flexarm/control/reference.hpp"
+#include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/simulation_config.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
 #include "flexarm/observer/pde_observer.hpp"
@@ -35,16 +36,6 @@ struct LoopView {
   const Plant& plant;
   const Eigen::VectorXd* w_hat;  ///< the estimate on the unknown nodes; nullptr when observer.type is none
 };
-
-/// Build the spatial operator named by the config (throws std::invalid_argument naming the key).
-SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool allow_zero_tip_mass = false);
-/// Build the reference of the config.
-Reference make_reference(const ReferenceConfig& cfg);
-/// The controller's and observer's nominal parameters: the plant's with rho_A, EI, tip_mass and
-/// hub_inertia scaled by (1 + uncertainty.percent / 100).
-Parameters nominal_parameters(const SimulationConfig& cfg);
-/// MPOC settings of the config with the string options resolved.
-MpocSettings mpoc_settings(const SimulationConfig& cfg);
 
 /// Runs the closed loop of the config. on_sample is called at t = 0 and after every sample
 /// with the record and the plant (for profile output). Throws on bad config or solver failure.

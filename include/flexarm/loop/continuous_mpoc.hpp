@@ -19,31 +19,12 @@
 
 #include "flexarm/control/mpoc.hpp"
 #include "flexarm/control/reference.hpp"
+#include "flexarm/loop/actuator_path.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
 #include "flexarm/sensors/measurement.hpp"
 
 namespace flexarm {
-
-/// Actuator path shared by both loop modes: saturation (0 = unlimited) then the input
-/// disturbance d = ratio u + additive of (71). Returns a bit mask: 1 tau saturated, 2 F_b saturated.
-struct ActuatorPath {
-  double tau_max = 0, F_max = 0, ratio = 0, tau_add = 0, F_add = 0;
-  int apply(double& tau, double& F_b, double& tau_plant, double& F_plant) const noexcept {
-    int sat = 0;
-    if (tau_max > 0 && std::abs(tau) > tau_max) {
-      tau = std::copysign(tau_max, tau);
-      sat |= 1;
-    }
-    if (F_max > 0 && std::abs(F_b) > F_max) {
-      F_b = std::copysign(F_max, F_b);
-      sat |= 2;
-    }
-    tau_plant = (1 + ratio) * tau + tau_add;
-    F_plant = (1 + ratio) * F_b + F_add;
-    return sat;
-  }
-};
 
 class ContinuousMpoc : public ContinuousFeedback {
  public:

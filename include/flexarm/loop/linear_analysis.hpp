@@ -3,7 +3,7 @@
 /// Linearisation of the arm at rest (theta = 0, w = 0, no gravity: gravity only shifts the
 /// equilibrium) and the stability of the PDS loop, continuous and sampled with a zero-order
 /// hold. Independent of the nonlinear simulation: used to predict (and test) the sampled
-/// stability limit of the paper's high-gain PDS (notes section 7, docs/pds-sampling.md).
+/// stability limit of the paper's high-gain PDS (docs/model-interpretation.md R7, docs/pds-sampling.md).
 /// Not real-time.
 #include <Eigen/Dense>
 #include "flexarm/loop/simulation_config.hpp"
@@ -20,12 +20,12 @@ struct LinearArm {
 LinearArm linearize_at_rest(const Model& model, const SpatialOperator<double>& op);
 
 /// PDS output-feedback gain: u = -K y (integral term not included: ki = 0).
-Eigen::MatrixXd pds_output_gain(const PdsConfig& g);
+Eigen::MatrixXd pds_output_gain(const PdsSettings& g);
 
 /// Largest real part of the continuous closed loop A - B K C.
-double pds_continuous_abscissa(const LinearArm& lin, const PdsConfig& g);
+double pds_continuous_abscissa(const LinearArm& lin, const PdsSettings& g);
 
 /// Spectral radius of the sampled closed loop Phi - Gamma K C with a zero-order hold of period T.
-double pds_sampled_spectral_radius(const LinearArm& lin, const PdsConfig& g, double T);
+double pds_sampled_spectral_radius(const LinearArm& lin, const PdsSettings& g, double T);
 
 }  // namespace flexarm

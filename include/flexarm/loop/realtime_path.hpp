@@ -1,37 +1,52 @@
 #pragma once
 /// @file realtime_path.hpp
-/// The real-time part of one sample of the sampled loop (src/closed_loop.cpp, Table 2 at t = nT)
-/// as one object: sensor processing -> MPOC step -> PDE observer step. docs/embedding.md.
+/// The real-time part of one sample of the sampled loop (Table 2 at t = nT) as one object:
+/// sensor processing -> controller step -> actuator limits -> observer step. The sampled
+/// simulation (src/closed_loop.cpp), flexarm-rt, the benchmarks and the fuzz target all run this
+/// class; loop/assembly.hpp builds it from a configuration (docs/architecture.md, docs/embedding.md).
 ///
-///   RealTimePath<20> rt(nominal, ChebyshevOperator<double, 20>(l));   // not RT (allocates)
-///   rt.configure(observer_settings, mpoc_settings, sensor_settings, T); // not RT, may throw
-///   rt.reset(w_hat0, v_hat0);                                          // RT
-///   every period:  const RealTimePath<20>::Output o = rt.step(theta, thd, w, v, ref.evaluate(t));
-///                  actuate(o.u.tau, o.u.F_b);                          // always finite
+///   RealTimePath<20> rt(observer_model, controller_model, ChebyshevOperator<double, 20>(l)); // not RT
+///   rt.configure(realtime_settings(cfg), T);   // not RT: picks the blocks, allocates, may throw
+///   rt.reset(w_hat0, v_hat0);                   // RT
+///   every period:  const auto o = rt.step(t, theta, thd, w, v, ref.evaluate(t));
+///                  actuate(o.u.tau, o.u.F_b);   // always finite, within the actuator limits
+///
+/// The blocks (observer: PDE | modal | none; controller: MPOC | PDS | open loop | LQG ...) are
+/// chosen once in configure() and held in std::variant members: step() dispatches with
+/// std::visit (a jump table, no virtual call, no allocation).
 ///
 /// step() is noexcept, allocation-free (tests/realtime/test_realtime_path.cpp), bounded: the
-/// sensor's w''' estimate (one or four dot products of length N), the controller (two N x N
-/// matrix-vector products, O(1) law), the observer (one N x N product, one LU solve of size N,
-/// O(N) updates). The command is computed before the observer step, which only prepares the
-/// next sample: a caller that wants the command out first uses command() + advance_observer().
+/// sensor's w''' estimate (one or four dot products of length N), the controller (MPOC: two
+/// N x N matrix-vector products, O(1) law), the actuator limits (O(1)), the observer (PDE: one
+/// N x N product, one LU solve of size N, O(N) updates). The command is computed before the
+/// observer step, which only prepares the next sample: a caller that wants the command out first
+/// uses measure() + command() + advance_observer().
 ///
 /// Faults: a non-finite measurement or estimate makes the controller return its safe command
-/// (the last finite one, or zero with fault_action zero) with u.fault != 0, and the observer
+/// (the last finite one, or zero with fault_action zero) with u.fault != Ok, and the observer
 /// reject the sample (state unchanged, observer != Ok). So does a measurement outside the
-/// configured plausibility limits (MpocSettings::limits / ObserverSettings::limits, config
-/// faults.*: fault 4, observer RejectedMeasurement), and an estimate beyond
-/// faults.estimate_max (a diverged observer: observer Diverged, controller fault 5). As a last guard step() replaces a
-/// non-finite command by zero and sets fault = 3 (cannot happen with MpocController; kept so that
-/// the actuator never sees NaN whatever the controller does).
+/// configured plausibility limits (faults.*: MeasurementOutOfRange, observer RejectedMeasurement),
+/// and an estimate beyond faults.estimate_max (observer Diverged, controller EstimateOutOfRange).
+/// As a last guard command() replaces a non-finite command by zero with fault CommandReplaced,
+/// so that the actuator never sees NaN whatever the controller does.
 ///
 /// In a real embedding the `sensor` stage is what turns raw readings into a Measurement; here it
-/// is SensorModel (exact or the paper's noise model, and the w''' estimators) applied to the
+/// is SensorModel (exact or noisy, quantised, delayed, and the w''' estimators) applied to the
 /// beam state given to step(), as in the simulation.
 #include <Eigen/Dense>
 #include <cmath>
+#include <stdexcept>
+#include <type_traits>
+#include <variant>
 
+#include "flexarm/control/actuator_limits.hpp"
+#include "flexarm/control/controller.hpp"
 #include "flexarm/control/mpoc.hpp"
+#include "flexarm/control/pds.hpp"
 #include "flexarm/control/reference.hpp"
+#include "flexarm/loop/open_loop.hpp"
+#include "flexarm/observer/modal_observer.hpp"
+#include "flexarm/observer/no_observer.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
 #include "flexarm/sensors/measurement.hpp"
@@ -39,86 +54,232 @@
 
 namespace flexarm {
 
+/// observer.type
+enum class ObserverKind { Pde, Modal, None };
+/// controller.type; External: the law runs inside the plant residual (continuous PDS), the path
+/// only measures and steps the observer.
+enum class ControllerKind { None, Pds, Mpoc, External };
+
+/// Everything the path's blocks are configured with (loop/assembly.hpp fills it from a config).
+struct RealTimePathSettings {
+  ObserverKind observer = ObserverKind::Pde;
+  ObserverSettings observer_settings;
+  ControllerKind controller = ControllerKind::Mpoc;
+  MpocSettings mpoc;
+  PdsSettings pds;
+  OpenLoopSettings open_loop;
+  SensorSettings sensors;
+  ActuatorLimitSettings actuators;
+};
+
 template <int N = Eigen::Dynamic>
 class RealTimePath {
  public:
   using Op = SpatialOperator<double, N>;
-  using Observer = PdeObserver<double, N>;
-  using Controller = MpocController<double, N>;
   using DofVector = typename Op::DofVector;
+  using Observer = std::variant<PdeObserver<double, N>, ModalObserver<double, N>, NoObserver<double, N>>;
+  /// std::monostate: ControllerKind::External (no sampled law).
+  using Controller = std::variant<MpocController<double, N>, PdsController, OpenLoopController, std::monostate>;
+  /// What the controller returned, its own output type (diagnostics for the record).
+  using Diagnostics = std::variant<MpocOutput, ControlCommand>;
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 
+  /// The command of one sample after the actuator limits.
+  struct Command {
+    double tau = 0, F_b = 0;                       ///< what the actuators deliver (finite, limited)
+    ControllerFault fault = ControllerFault::Ok;  ///< the controller's fault flag
+    int saturated = 0;                             ///< ActuatorLimits bits that acted
+    Diagnostics diagnostics;                       ///< the controller's own output (before the limits)
+  };
   struct Output {
     Measurement m;                                  ///< the processed measurement
-    MpocOutput u;                                   ///< command (finite) and diagnostics, fault flag
+    Command u;                                      ///< command (finite) and fault flag
     ObserverStatus observer = ObserverStatus::Ok;  ///< status of the observer step of this sample
   };
 
-  /// The observer's and controller's model and operator (the estimate's grid). Not RT.
-  RealTimePath(const Model& nominal, const Op& op)
-      : observer_(nominal, op), controller_(nominal, op), op_dyn_(op.template cast<double, Eigen::Dynamic>()) {}
+  /// The observer's and the controller's model and the operator (the estimate's grid). Not RT.
+  RealTimePath(const Model& observer_model, const Model& controller_model, const Op& op)
+      : observer_model_(observer_model),
+        controller_model_(controller_model),
+        op_(op),
+        op_dyn_(op.template cast<double, Eigen::Dynamic>()),
+        observer_(std::in_place_type<PdeObserver<double, N>>, observer_model, op),
+        controller_(std::in_place_type<MpocController<double, N>>, controller_model, op) {}
+  /// One model for both. Not RT.
+  RealTimePath(const Model& nominal, const Op& op) : RealTimePath(nominal, nominal, op) {}
 
-  /// Validate, allocate and prefactorise for the period T. Throws std::invalid_argument. Not RT.
+  /// Choose, validate, allocate and prefactorise the blocks for the period T. Throws
+  /// std::invalid_argument naming the key. Not RT.
+  void configure(const RealTimePathSettings& s, double T) {
+    sensor_.configure(op_dyn_, s.sensors);
+    switch (s.observer) {
+      case ObserverKind::Pde:
+        observer_.template emplace<PdeObserver<double, N>>(observer_model_, op_);
+        std::get<PdeObserver<double, N>>(observer_).configure(s.observer_settings, T);
+        break;
+      case ObserverKind::Modal:
+        observer_.template emplace<ModalObserver<double, N>>(observer_model_, op_);
+        std::get<ModalObserver<double, N>>(observer_).configure(s.observer_settings, T);
+        break;
+      case ObserverKind::None:
+        observer_.template emplace<NoObserver<double, N>>(op_.dofs());
+        break;
+    }
+    switch (s.controller) {
+      case ControllerKind::Mpoc:
+        controller_.template emplace<MpocController<double, N>>(controller_model_, op_);
+        std::get<MpocController<double, N>>(controller_).configure(s.mpoc, T);
+        break;
+      case ControllerKind::Pds:
+        controller_.template emplace<PdsController>().configure(s.pds, T);
+        break;
+      case ControllerKind::None:
+        controller_.template emplace<OpenLoopController>().configure(s.open_loop, T);
+        break;
+      case ControllerKind::External:
+        controller_.template emplace<std::monostate>();
+        break;
+    }
+    limits_ = ActuatorLimits(s.actuators, T);
+  }
+  /// The PDE observer and MPOC (the paper's Table 2), no actuator limits. Not RT, may throw.
   void configure(const ObserverSettings& os, const MpocSettings& ms, const SensorSettings& ss, double T) {
-    sensor_.configure(op_dyn_, ss);
-    observer_.configure(os, T);
-    controller_.configure(ms, T);
+    RealTimePathSettings s;
+    s.observer_settings = os;
+    s.mpoc = ms;
+    s.sensors = ss;
+    configure(s, T);
   }
 
-  /// Initial estimate; controller back to nominal parameters and a zero held command. RT-safe.
+  /// Initial estimate; controller back to its configured state, actuators at rest. RT-safe.
   template <typename V1, typename V2>
   void reset(const Eigen::MatrixBase<V1>& w_hat, const Eigen::MatrixBase<V2>& v_hat) noexcept {
-    observer_.reset(w_hat, v_hat);
-    controller_.reset();
+    std::visit([&](auto& o) { o.reset(w_hat, v_hat); }, observer_);
+    std::visit([](auto& c) {
+      if constexpr (!std::is_same_v<std::decay_t<decltype(c)>, std::monostate>) c.reset();
+    }, controller_);
+    limits_.reset();
   }
 
-  /// One sample: measure the beam state (theta, thd, nodal w, v), compute the command held over
-  /// the period, then advance the observer over the period with that command. RT-safe.
+  /// One sample at time t: measure the beam state (theta, thd, nodal w, v), compute the command
+  /// held over the period, then advance the observer over the period with it. RT-safe.
   /// w, v: contiguous vectors (VectorXd, Matrix<double, N, 1>, segments, Plant::w()).
   template <typename V1, typename V2>
-  Output step(double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v,
+  Output step(double t, double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v,
               const ReferenceSample& ref) noexcept {
     Output o;
     o.m = measure(theta, theta_d, w, v);
-    o.u = command(o.m, ref);
-    o.observer = observer_.step(o.m, o.u.tau, o.u.F_b);
+    o.u = command(t, o.m, ref);
+    o.observer = advance_observer(o.m, o.u.tau, o.u.F_b);
     return o;
   }
-
-  /// The deadline-critical half of step(): the command for measurement m (no observer step).
-  /// Call advance_observer(m, u) afterwards in the same period. RT-safe.
-  MpocOutput command(const Measurement& m, const ReferenceSample& ref) noexcept {
-    MpocOutput u = controller_.step(m, ref, observer_.w_hat(), observer_.v_hat(), observer_.injection(m));
-    if (!std::isfinite(u.tau) || !std::isfinite(u.F_b)) {  // never NaN to an actuator
-      u.tau = 0;
-      u.F_b = 0;
-      u.fault = 3;
-    }
-    return u;
-  }
-  /// The second half: advance the observer over the period with the applied command. RT-safe.
-  ObserverStatus advance_observer(const Measurement& m, const MpocOutput& u) noexcept {
-    return observer_.step(m, u.tau, u.F_b);
-  }
-  /// Sensor processing only. RT-safe.
+  /// The same at t = 0 (for controllers that do not read the time). RT-safe.
   template <typename V1, typename V2>
-  Measurement measure(double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v) noexcept {
+  Output step(double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v,
+              const ReferenceSample& ref) noexcept {
+    return step(0.0, theta, theta_d, w, v, ref);
+  }
+
+  /// Sensor processing (and, with observer none, the exact state the controller will see). RT-safe.
+  template <typename V1, typename V2>
+  Measurement measure(double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v,
+                      double theta_dd = std::numeric_limits<double>::quiet_NaN()) noexcept {
     static_assert(is_contiguous_vector<V1>::value && is_contiguous_vector<V2>::value,
                   "RealTimePath: pass contiguous double vectors (no temporary may be made in the RT path)");
-    return sensor_.measure(theta, theta_d, w, v);
+    observe_state(w, v);
+    return sensor_.measure(theta, theta_d, w, v, theta_dd);
+  }
+  /// With given noise factors (sample-and-hold noise of a continuous law: no draw, no delay). RT-safe.
+  template <typename V1, typename V2>
+  Measurement measure_with_noise(double theta, double theta_d, const Eigen::MatrixBase<V1>& w,
+                                 const Eigen::MatrixBase<V2>& v, double theta_dd, const NoiseFactors& f) noexcept {
+    observe_state(w, v);
+    return sensor_.measure_with_noise(theta, theta_d, w, v, theta_dd, f);
   }
 
+  /// The deadline-critical half of step(): the controller's command for measurement m at time t,
+  /// guarded against NaN and limited by the actuators. Call advance_observer() afterwards in the
+  /// same period. RT-safe.
+  Command command(double t, const Measurement& m, const ReferenceSample& ref) noexcept {
+    Command out;
+    std::visit(
+        [&](auto& c) {
+          using C = std::decay_t<decltype(c)>;
+          if constexpr (!std::is_same_v<C, std::monostate>) {
+            const ControllerInput<double, N> in{t, m, ref, w_hat(), v_hat(), injection(m)};
+            const auto r = c.step(in);
+            out.tau = r.tau;
+            out.F_b = r.F_b;
+            out.fault = r.fault;
+            out.diagnostics = r;
+          }
+        },
+        controller_);
+    if (!std::isfinite(out.tau) || !std::isfinite(out.F_b)) {  // never NaN to an actuator
+      out.tau = 0;
+      out.F_b = 0;
+      out.fault = ControllerFault::CommandReplaced;
+    }
+    out.saturated = limits_.apply(out.tau, out.F_b);
+    return out;
+  }
+  /// The same at t = 0. RT-safe.
+  Command command(const Measurement& m, const ReferenceSample& ref) noexcept { return command(0.0, m, ref); }
+
+  /// The second half: advance the observer over the period with the applied inputs. RT-safe.
+  ObserverStatus advance_observer(const Measurement& m, double tau, double F_b) noexcept {
+    return std::visit([&](auto& o) { return o.step(m, tau, F_b); }, observer_);
+  }
+  /// The same with a command (anything with tau and F_b). RT-safe.
+  template <typename U>
+  ObserverStatus advance_observer(const Measurement& m, const U& u) noexcept {
+    return advance_observer(m, u.tau, u.F_b);
+  }
+
+  /// The estimate the controller sees (the exact state with observer none). RT-safe.
+  const DofVector& w_hat() const noexcept {
+    return std::visit([](const auto& o) -> const DofVector& { return o.w_hat(); }, observer_);
+  }
+  const DofVector& v_hat() const noexcept {
+    return std::visit([](const auto& o) -> const DofVector& { return o.v_hat(); }, observer_);
+  }
+  double w_tip_hat() const noexcept { return w_hat()(op_.dofs() - 1); }
+  /// The observer's tip injection of its last step. RT-safe.
+  double u_ob() const noexcept {
+    return std::visit([](const auto& o) { return double(o.u_ob()); }, observer_);
+  }
+  /// The injection a controller sees for measurement m. RT-safe.
+  double injection(const Measurement& m) const noexcept {
+    return std::visit([&](const auto& o) { return double(o.injection(m)); }, observer_);
+  }
+  bool has_observer() const noexcept { return !std::holds_alternative<NoObserver<double, N>>(observer_); }
+
+  const Op& op() const noexcept { return op_; }
   const Observer& observer() const noexcept { return observer_; }
   const Controller& controller() const noexcept { return controller_; }
-  const SensorModel& sensor() const noexcept { return sensor_; }
   Observer& observer() noexcept { return observer_; }
   Controller& controller() noexcept { return controller_; }
+  /// The block of type B, or nullptr (std::get_if). RT-safe.
+  template <typename B> const B* observer_if() const noexcept { return std::get_if<B>(&observer_); }
+  template <typename B> B* observer_if() noexcept { return std::get_if<B>(&observer_); }
+  template <typename B> const B* controller_if() const noexcept { return std::get_if<B>(&controller_); }
+  template <typename B> B* controller_if() noexcept { return std::get_if<B>(&controller_); }
+  const SensorModel& sensor() const noexcept { return sensor_; }
+  SensorModel& sensor() noexcept { return sensor_; }
 
  private:
-  Observer observer_;
-  Controller controller_;
+  template <typename V1, typename V2>
+  void observe_state(const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v) noexcept {
+    if (auto* none = std::get_if<NoObserver<double, N>>(&observer_)) none->observe_state(w, v);
+  }
+
+  Model observer_model_, controller_model_;
+  Op op_;
   SpatialOperator<double> op_dyn_;
   SensorModel sensor_;
+  Observer observer_;
+  Controller controller_;
+  ActuatorLimits limits_;
 };
 
 }  // namespace flexarm

@@ -6,7 +6,9 @@
 #include <string>
 #include <vector>
 #include "flexarm/control/mpoc.hpp"
+#include "flexarm/control/pds.hpp"
 #include "flexarm/model/parameters.hpp"
+#include "flexarm/control/actuator_limits.hpp"
 #include "flexarm/control/excitation.hpp"
 #include "flexarm/loop/identify_config.hpp"
 #include "flexarm/observer/pde_observer.hpp"
@@ -33,10 +35,9 @@ struct ReferenceConfig {
   double spin_time = 15.0;      ///< reference.spin_time [s] (spin_up: duration T_s of the spin-up)
 };
 
-struct PdsConfig {
-  double kp = 50000, kd = 2000, ki = 0;    ///< controller.pds.kp, kd, ki (hub)
-  double kpw = 50000, kdw = 2000, ksw = 5; ///< controller.pds.kpw, kdw, ksw (tip)
-  bool continuous = true;                  ///< controller.pds.continuous: evaluate inside the plant residual
+/// controller.pds.*: the block's gains (control/pds.hpp) and how the simulation runs the law.
+struct PdsConfig : PdsSettings {
+  bool continuous = true;  ///< controller.pds.continuous: evaluate inside the plant residual
 };
 
 struct InputsConfig {
@@ -71,14 +72,6 @@ struct UncertaintyConfig {
   double percent = 0.0;
 };
 
-/// Actuator saturation and rate limits (actuators.*; 0 = unlimited). The CSV column `saturated`
-/// records when they act (bits: 1 tau_max, 2 F_max, 4 tau_rate_max, 8 F_rate_max).
-struct ActuatorConfig {
-  double tau_max = 0.0;  ///< actuators.tau_max [N m]
-  double F_max = 0.0;    ///< actuators.F_max [N]
-  double tau_rate_max = 0.0;  ///< actuators.tau_rate_max [N m/s]: |tau_k - tau_{k-1}| <= tau_rate_max T (sampled loop)
-  double F_rate_max = 0.0;    ///< actuators.F_rate_max [N/s]
-};
 
 /// The extension switches of the observer's and controller's own model (internal_model.*),
 /// used by observer.internal_model / controller.internal_model = own (docs/model.md).
@@ -92,8 +85,7 @@ struct InternalModelConfig {
 /// Observer selection and gains (observer.*).
 struct ObserverConfig {
   std::string type = "pde";            ///< observer.type: pde | modal | none (none: no estimator runs)
-  int modes = 4;                        ///< observer.modes: mode shapes of the modal variant (Remark 7)
-  ObserverSettings settings;            ///< observer.kp, observer.kd, observer.rho_inf, observer.substeps
+  ObserverSettings settings;            ///< observer.kp, observer.kd, observer.rho_inf, observer.substeps, observer.modes
   std::string joint_acceleration = "model";  ///< observer.joint_acceleration: model | measured
   std::string injection = "pd";               ///< observer.injection: pd | paper (observer.epsilon)
   std::string internal_model = "plant";       ///< observer.internal_model: plant | paper | own (docs/model.md)
@@ -130,7 +122,7 @@ struct SimulationConfig {
   /// continuous (plant, observer and controller integrated together by IDA; MPOC only)
   std::string loop_mode = "sampled";
   UncertaintyConfig uncertainty;
-  ActuatorConfig actuators;
+  ActuatorLimitSettings actuators;  ///< actuators.*: saturation and rate limits (CSV column `saturated`)
   MetricsSettings metrics;
   InputsConfig inputs;
   DisturbanceConfig disturbance;

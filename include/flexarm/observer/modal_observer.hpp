@@ -69,6 +69,9 @@ class ModalObserver {
   /// std::runtime_error when the clamped spectrum is not real and positive. Not RT.
   ModalObserver(const Model& model, const Op& op) : beam_(model, op) { compute_modes(); }
 
+  /// The block-shape configure (docs/architecture.md): s.modes modes. Not RT, may throw.
+  void configure(const ObserverSettings& s, Scalar T) { configure(s, s.modes, T); }
+
   /// Validate and prefactorise for `modes` modes and the sample period T. May throw
   /// std::invalid_argument naming the key. Not RT.
   void configure(const ObserverSettings& s, int modes, Scalar T) {
@@ -175,6 +178,9 @@ class ModalObserver {
   Scalar w_tip_hat_d() const noexcept { return p_.dot(nu_); }
   /// observer input u_ob of the last step (an acceleration, as in (23)) [m/s^2]
   Scalar u_ob() const noexcept { return u_ob_; }
+  /// The injection a controller sees at this sample: the modal observer computes it inside
+  /// step(), so this is the one of the last step (the measurement is not used). RT-safe.
+  Scalar injection(const Measurement&) const noexcept { return u_ob_; }
   /// joint acceleration used in the last step (model or measured)
   Scalar theta_dd() const noexcept { return thdd_; }
   /// modal coordinates eta, eta'

@@ -13,7 +13,7 @@
 /// plant uses) driven by the measured theta, thd, with the observer input u_ob at the tip
 /// as in (23): w_hat_tt(l) - w_hat(l) thd^2 + l thdd + g cos(theta) - s2 w_hat'''(l) + u_ob = F_b / M.
 /// The tip error then obeys z_tt(l) = thd^2 z(l) + s2 z'''(l) + u_ob + d2 (28): u_ob must oppose
-/// z_t(l) (notes section 5; the sign printed in (32) would feed the error).
+/// z_t(l) (docs/model-interpretation.md R5; the sign printed in (32) would feed the error).
 /// Injection: u_ob = -kp z(l) - kd z_t(l), z = w - w_hat (docs/observer.md for the paper's variant).
 ///
 /// Time stepping: generalised-alpha (Chung and Hulbert 1993), second order, unconditionally
@@ -46,6 +46,7 @@ struct ObserverSettings {
   bool paper_injection = false;
   double epsilon = 0.1;          ///< observer.epsilon [m/s]: boundary layer of the paper variant's 1/z_t(l) term
   FaultLimits limits{};          ///< faults.*: measurements outside are rejected, an estimate outside is Diverged
+  int modes = 4;                 ///< observer.modes: mode shapes of the modal observer (Remark 7); unused by the PDE observer
 };
 
 /// Checks shared by the observers' configure(); throws std::invalid_argument naming the key.

@@ -14,7 +14,7 @@
 /// Model quadrature: the interpolatory rule on nodes 0..N-1 (Clenshaw-Curtis-Radau, all
 /// weights >= 0, exact to degree N - 1). It gives the tip node zero distributed mass, as in
 /// the continuum where the tip is a point carrying only M; this makes
-/// int xi w'''' = l w'''(l) + w''(0) and the reduced two-degree-of-freedom form (notes 3)
+/// int xi w'''' = l w'''(l) + w''(0) and the reduced two-degree-of-freedom form (docs/model-interpretation.md R3)
 /// hold exactly in the discrete model. The standard Clenshaw-Curtis weights on all N + 1
 /// nodes (exact to degree N) are available for integrating general grid functions.
 ///

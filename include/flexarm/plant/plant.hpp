@@ -25,7 +25,7 @@ namespace flexarm {
 struct IntegratorSettings {
   double rtol = 1e-8;
   double atol = 1e-10;
-  int max_order = 2;  // BDF <= 2 is A-stable: undamped high modes stay bounded (notes section 6)
+  int max_order = 2;  // BDF <= 2 is A-stable: undamped high modes stay bounded (docs/model-interpretation.md R6)
   long max_steps = 200000;  ///< per advance() call
   /// absolute tolerance of the nodal velocities = atol * velocity_atol_scale [1/s]
   double velocity_atol_scale = 1.0;

@@ -1,11 +1,11 @@
 #pragma once
 /// @file measurement.hpp
 /// The measured quantities (Remark 10): theta, thd, w(l), w_t(l), w'''(l).
-/// ExactSensor reads them from the plant without error (noise and strain-gauge models come
-/// with the observer). Block: input = plant state, output = Measurement, no state.
+/// Real-time header: it knows nothing of the simulated plant (reading a Plant is simulation
+/// side, loop/plant_sensing.hpp).
 #include <cmath>
 
-#include "flexarm/plant/plant.hpp"
+#include "flexarm/operators/spatial_operator.hpp"
 
 namespace flexarm {
 
@@ -44,19 +44,5 @@ Measurement measurement_from_state(const SpatialOperator<double>& op, const Vec&
   m.w3_tip = op.tip_third_derivative(y.segment(1, n));
   return m;
 }
-
-struct ExactSensor {
-  /// Not RT-relevant (simulation side). Reads the plant outputs.
-  static Measurement measure(const Plant& p) {
-    Measurement m;
-    m.theta = p.theta();
-    m.theta_d = p.theta_d();
-    m.w_tip = p.w_tip();
-    m.w_tip_d = p.w_tip_d();
-    m.w3_tip = p.w3_tip();
-    m.theta_dd = p.theta_dd();
-    return m;
-  }
-};
 
 }  // namespace flexarm

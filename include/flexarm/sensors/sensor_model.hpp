@@ -46,7 +46,6 @@
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
-#include "flexarm/plant/plant.hpp"
 #include "flexarm/sensors/measurement.hpp"
 
 namespace flexarm {
@@ -230,12 +229,6 @@ class SensorModel {
     ++taken_;
     return out;
   }
-  void check(const Plant& p) const {
-    if (!configured_) throw std::invalid_argument("SensorModel::measure: configure() was not called");
-    if (p.dofs() != n_)
-      throw std::invalid_argument("SensorModel::measure: plant has " + std::to_string(p.dofs()) +
-                                  " nodes, the sensor was configured for " + std::to_string(n_));
-  }
 
  public:
   /// The same for contiguous vectors of any size type (VectorXd, Matrix<double, N, 1>, segments,
@@ -248,30 +241,37 @@ class SensorModel {
     return measure(theta, theta_d, Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(w.derived().data(), w.size())),
                    Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(v.derived().data(), v.size())));
   }
+  /// The contiguous-vector form of measure(theta, theta_d, w, v, theta_dd). RT-safe.
+  template <typename V1, typename V2,
+            typename = std::enable_if_t<is_contiguous_vector<V1>::value && is_contiguous_vector<V2>::value>>
+  Measurement measure(double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v,
+                      double theta_dd) noexcept {
+    return measure(theta, theta_d, Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(w.derived().data(), w.size())),
+                   Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(v.derived().data(), v.size())), theta_dd);
+  }
 
-  /// Convenience: measure the plant's current state. Throws std::invalid_argument if the
-  /// plant has a different number of nodes than the configured operator. Allocation-free.
-  /// Like ExactSensor it also passes the plant's joint acceleration through in theta_dd,
-  /// exactly (no noise, no draw), for the observer's `joint_acceleration: measured` option.
-  Measurement measure(const Plant& p) {
-    check(p);
-    Measurement m = noise_free(p.theta(), p.theta_d(), p.w(), p.w_t());
-    if (noisy_) apply_noise(m, draw_noise());
+  /// The same with a joint-acceleration reading passed through unchanged in theta_dd (no noise,
+  /// no quantisation; delayed with the rest), for the observer's `joint_acceleration: measured`
+  /// option. RT-safe.
+  Measurement measure(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
+                      const Eigen::Ref<const Eigen::VectorXd>& v, double theta_dd) noexcept {
+    Measurement m = noise_free(theta, theta_d, w, v);
+    if (noisy_ && configured_ && w.size() == n_ && v.size() == n_) apply_noise(m, draw_noise());
     m = quantised(m);
-    m.theta_dd = p.theta_dd();
+    m.theta_dd = theta_dd;
     return delayed(m);
   }
 
-  /// The measurement of the plant's current state with given noise factors (no draw): the
-  /// sample-and-hold noise of the continuous loops, where the law and the observer must see the
-  /// same factors. Quantised like measure(); no delay (the continuous loops reject
-  /// sensors.delay). Allocation-free; throws like measure(const Plant&).
-  Measurement measure(const Plant& p, const NoiseFactors& f) {
-    check(p);
-    Measurement m = noise_free(p.theta(), p.theta_d(), p.w(), p.w_t());
+  /// The measurement with given noise factors (no draw): the sample-and-hold noise of the
+  /// continuous loops, where the law and the observer must see the same factors. Quantised like
+  /// measure(); no delay (the continuous loops reject sensors.delay). RT-safe.
+  Measurement measure_with_noise(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
+                                 const Eigen::Ref<const Eigen::VectorXd>& v, double theta_dd,
+                                 const NoiseFactors& f) const noexcept {
+    Measurement m = noise_free(theta, theta_d, w, v);
     apply_noise(m, f);
     m = quantised(m);
-    m.theta_dd = p.theta_dd();
+    m.theta_dd = theta_dd;
     return m;
   }
 
@@ -296,6 +296,8 @@ class SensorModel {
   void reset_delay() noexcept { taken_ = 0; }
 
   bool configured() const noexcept { return configured_; }
+  /// Unknown nodes of the configured operator (0 before configure()).
+  int dofs() const noexcept { return n_; }
   const SensorSettings& settings() const noexcept { return settings_; }
 
  private:
