@@ -1,6 +1,6 @@
 # flexarm -- convenience targets for a Debian 12 machine.
 #
-#   make demo       install missing packages, build, run configs/paper/nominal.yaml (+ Figures 3-5 as PNG)
+#   make demo       install missing packages, build flexarm-sim only, run configs/paper/nominal.yaml (+ Figures 3-5 as PNG)
 #   make test       install missing packages, build, run the unit tests (ctest label `unit`)
 #   make test-long  build, run the long tests (ctest label `long`)
 #   make paper      build, reproduce every table and figure of the paper into out/paper (~25 min)
@@ -27,7 +27,7 @@ FUZZ_SECONDS ?= 60
 
 export DEBIAN_FRONTEND := noninteractive
 
-.PHONY: all deps build test test-long demo paper clean test-sanitize fuzz fuzz-deps validate
+.PHONY: all deps configure build build-cli test test-long demo paper clean test-sanitize fuzz fuzz-deps validate
 
 all: build
 
@@ -52,9 +52,15 @@ deps:
 	  exit 1; \
 	fi
 
-build: deps
+configure: deps
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
+
+build: configure
 	cmake --build $(BUILD_DIR) -j$(JOBS)
+
+# only the CLI (what `make demo` runs): no tests, benchmarks or fuzz replays
+build-cli: configure
+	cmake --build $(BUILD_DIR) -j$(JOBS) --target flexarm-sim
 
 test: build
 	@if ctest --test-dir $(BUILD_DIR) --output-on-failure -L unit -j$(JOBS); then \
@@ -89,7 +95,7 @@ validate: build
 	@test -n "$(CONFIG)" || { echo "usage: make validate CONFIG=configs/default.yaml"; exit 1; }
 	./$(BUILD_DIR)/flexarm-sim validate $(CONFIG)
 
-demo: build
+demo: build-cli
 	@test -x $(BUILD_DIR)/flexarm-sim || { echo "demo: $(BUILD_DIR)/flexarm-sim was not built (apps/flexarm-sim missing?)"; exit 1; }
 	@test -f $(DEMO_CONFIG) || { echo "demo: $(DEMO_CONFIG) not found"; exit 1; }
 	mkdir -p out

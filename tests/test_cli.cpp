@@ -205,6 +205,18 @@ TEST_F(Cli, UsageErrorsExitWithCode1) {
   EXPECT_FALSE(fs::exists(dir_ / "out.csv"));
 }
 
+TEST_F(Cli, MisspeltSubcommandIsNamedWithASuggestion) {
+  const Result r = sim("runn short.yaml -o out.csv");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("unknown subcommand 'runn'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("did you mean 'run'?"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("validate"), std::string::npos) << r.err;  // the list of subcommands
+  const Result far = sim("xyzzy");
+  EXPECT_EQ(far.code, 1);
+  EXPECT_EQ(far.err.find("did you mean"), std::string::npos) << far.err;  // nothing close: no suggestion
+  EXPECT_FALSE(fs::exists(dir_ / "out.csv"));
+}
+
 #ifdef FLEXARM_SOURCE_DIR
 TEST_F(Cli, ModesMatchTheCharacteristicEquation) {
   const std::string cfg = shell_quote(std::string(FLEXARM_SOURCE_DIR) + "/configs/default.yaml");

@@ -19,6 +19,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <cstdio>
@@ -264,6 +265,22 @@ int cmd_sweep(const SweepCliOptions& o) {
   return r.failed ? kExitRuntime : 0;
 }
 
+// Levenshtein distance, for "did you mean" on a misspelt subcommand.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> d(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) d[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = d[0];
+    d[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = d[j];
+      d[j] = std::min({d[j] + 1, d[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return d[b.size()];
+}
+
 int cmd_merge(const MergeOptions& o) {
   std::string text;
   try {
@@ -284,7 +301,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("flexarm-sim ") + FLEXARM_VERSION);
   app.require_subcommand(1);
   app.footer(
-      "Exit codes: 0 ok, 1 command line error, 2 configuration error, 3 run-time error (integration, I/O).\n"
+      "Exit codes: 0 ok, 1 command line error, 2 configuration (data file, sweep spec) error, 3 run-time error\n"
+      "(integration, I/O, a failed sweep case), 4 (identify) a parameter is not identifiable.\n"
       "Configuration keys: docs/config.md; --set takes a full key path, e.g. --set plant.EI=4500.");
 
   RunOptions ro;
@@ -349,6 +367,23 @@ int main(int argc, char** argv) {
                    "2 invalid (the message names the file:line:column and the key).");
 
   flexarm::install_temp_file_cleanup();  // an interrupted run leaves no output and no .tmp file
+  if (argc > 1 && argv[1][0] != '-') {  // name a misspelt subcommand (CLI11 says only "A subcommand is required")
+    const std::string word = argv[1];
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), word) == names.end()) {
+      std::string list, best;
+      std::size_t best_d = 3;  // suggest within an edit distance of 2
+      for (const std::string& n : names) {
+        list += (list.empty() ? "" : ", ") + n;
+        const std::size_t d = edit_distance(word, n);
+        if (d < best_d) best_d = d, best = n;
+      }
+      std::cerr << "flexarm-sim: error: unknown subcommand '" << word << "' (one of: " << list << ")"
+                << (best.empty() ? "" : "; did you mean '" + best + "'?") << "\n";
+      return kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -372,7 +407,7 @@ int main(int argc, char** argv) {
     if (sweep->parsed()) return cmd_sweep(so);
     if (merge->parsed()) return cmd_merge(mgo);
     if (validate->parsed()) return cmd_validate(vo);
-    return report("no subcommand (use run or modes; see --help)", kExitUsage);
+    return report("no subcommand (see --help)", kExitUsage);
   } catch (const flexarm::ConfigError& e) {
     return report(e.what(), kExitConfig);
   } catch (const flexarm::ParameterError& e) {

@@ -1,0 +1,105 @@
+// One loop (docs/architecture.md): the sampled simulation runs the same RealTimePath that
+// flexarm-rt and an embedding run. Here the simulation (run_closed_loop) and a hand-written
+// embedding loop (the assembly's RealTimePath::step driving its own Plant) are run side by side:
+// the commands must be identical sample by sample, with actuator saturation, rate limits and
+// internal models that differ from the plant all switched on.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/assembly.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+
+using namespace flexarm;
+
+namespace {
+
+// flexarm-rt's demo arm (I_h = 1 kg m^2: the sampled MPOC is stable at 1 ms), with Kelvin-Voigt
+// damping in the plant, the observer on the paper's model, the controller on its own model.
+const char* kScenario =
+    "plant: {hub_inertia: 1.0, kelvin_voigt: 1.0e-4}\n"
+    "discretization: {method: chebyshev, nodes: 10}\n"
+    "controller: {type: mpoc, internal_model: own, mpoc: {adaptation: {enabled: true}}}\n"
+    "internal_model: {kelvin_voigt: 2.0e-4}\n"
+    "observer: {type: pde, internal_model: paper}\n"
+    "sensors: {type: noisy, w3: strain_gauge, delay: 1}\n"
+    "actuators: {tau_max: 40, F_max: 30, tau_rate_max: 2000, F_rate_max: 4000}\n"
+    "loop: {mode: sampled}\nsampling: {period: 1.0e-3}\nsimulation: {t_end: 0.15}\n";
+
+struct Trace {
+  std::vector<double> tau, F;
+  int saturated = 0;
+};
+
+Trace simulate(const SimulationConfig& cfg) {
+  Trace tr;
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
+    tr.tau.push_back(r.tau);
+    tr.F.push_back(r.F_b);
+    tr.saturated |= r.saturated;
+  }));
+  return tr;
+}
+
+// What an embedding writes: measure -> RealTimePath::step -> actuate, the plant in lock-step.
+Trace embed(const SimulationConfig& cfg) {
+  Trace tr;
+  const SpatialOperator<double> op = make_operator(cfg);
+  RealTimePath<> path = make_realtime_path(cfg, op);
+  Plant plant(Model(cfg.plant), op, cfg.integrator);
+  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
+  const Reference ref = make_reference(cfg.reference);
+  const InputDisturbance dist = input_disturbance(cfg);
+  const long steps = std::lround(cfg.t_end / cfg.sampling_period);
+  for (long k = 0; k <= steps; ++k) {
+    const double t = plant.time();
+    const auto o = path.step(t, plant.theta(), plant.theta_d(), plant.w(), plant.w_t(), ref.evaluate(t));
+    tr.tau.push_back(o.u.tau);
+    tr.F.push_back(o.u.F_b);
+    tr.saturated |= o.u.saturated;
+    ArmInputs<double> u;
+    dist.apply(o.u.tau, o.u.F_b, u.tau, u.F_b);
+    plant.set_inputs(u);
+    if (k == 0) plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
+    if (k < steps) plant.advance(cfg.sampling_period);
+  }
+  return tr;
+}
+
+}  // namespace
+
+TEST(OneLoop, SimulationAndEmbeddingGiveIdenticalCommandsSampleBySample) {
+  const SimulationConfig cfg = load_config_string(kScenario);
+  const Trace a = simulate(cfg), b = embed(cfg);
+  ASSERT_EQ(a.tau.size(), b.tau.size());
+  ASSERT_EQ(a.tau.size(), 151u);
+  double max_tau = 0;
+  for (std::size_t k = 0; k < a.tau.size(); ++k) {
+    ASSERT_EQ(a.tau[k], b.tau[k]) << "sample " << k;
+    ASSERT_EQ(a.F[k], b.F[k]) << "sample " << k;
+    max_tau = std::max(max_tau, std::abs(a.tau[k]));
+  }
+  EXPECT_GT(max_tau, 1.0);  // the loop did something
+  // the rate limits acted (bits 4, 8) in both
+  EXPECT_NE(a.saturated & 12, 0);
+  EXPECT_EQ(a.saturated, b.saturated);
+}
+
+// flexarm-rt used to ignore the rate limits; the path applies them for every caller: the command
+// never moves by more than rate * T per sample, from rest.
+TEST(OneLoop, RealTimePathAppliesTheRateLimits) {
+  SimulationConfig cfg = load_config_string(kScenario);
+  cfg.actuators.tau_rate_max = 1.0;  // 1 N m/s: 1 mN m per sample
+  cfg.actuators.F_rate_max = 2.0;
+  const Trace b = embed(cfg);
+  double last_tau = 0, last_F = 0;
+  for (std::size_t k = 0; k < b.tau.size(); ++k) {
+    EXPECT_LE(std::abs(b.tau[k] - last_tau), 1.0e-3 * (1 + 1e-12)) << k;
+    EXPECT_LE(std::abs(b.F[k] - last_F), 2.0e-3 * (1 + 1e-12)) << k;
+    last_tau = b.tau[k];
+    last_F = b.F[k];
+  }
+  EXPECT_NE(b.saturated & 4, 0);  // the torque rate limit acted
+}
