@@ -71,10 +71,10 @@ class ClosedLoopRun {
         plant_(Model(cfg.plant), op_, cfg.integrator),
         path_(make_realtime_path(cfg, op_)),
         disturbance_(input_disturbance(cfg)),
+        actuators_(actuator_path(cfg)),
         w_cont_(initial_estimate(cfg, op_)),
         v_cont_(Eigen::VectorXd::Zero(op_.dofs())) {
     continuous_pds_ = cfg.controller == "pds" && cfg.pds.continuous;
-    mpoc_ = cfg.controller == "mpoc";
     if (cfg.hub == "prescribed") {
       const Reference ref = ref_;
       plant_.set_prescribed_hub([ref](double t, double& th, double& thd, double& thdd) {
@@ -89,7 +89,7 @@ class ClosedLoopRun {
       plant_.set_feedback(pds_law_.get());
     }
     plant_.set_state(0.0, cfg.theta0, cfg.theta_d0);
-    if (mpoc_ && cfg.loop_mode == "continuous") start_continuous_mpoc();
+    if (cfg.loop_mode == "continuous") start_continuous_mpoc();  // the validator allows it for MPOC only
     inputs_.d1 = cfg.disturbance.d1;
     inputs_.d2 = cfg.disturbance.d2;
     // the continuous laws see the sensor's noise factors, held over each sample
@@ -114,8 +114,8 @@ class ClosedLoopRun {
   // loop.mode: continuous: the observer's estimate and s_hat become auxiliary states of the plant
   void start_continuous_mpoc() {
     auto* mpoc = path_.controller_if<MpocController<double>>();
-    mpoc_law_ = std::make_unique<ContinuousMpoc>(*mpoc, path_.observer_if<PdeObserver<double>>(), ref_, plant_,
-                                                 actuator_path(cfg_));
+    if (!mpoc) throw std::invalid_argument("loop.mode: 'continuous' is for controller.type 'mpoc' (validate_config)");
+    mpoc_law_ = std::make_unique<ContinuousMpoc>(*mpoc, path_.observer_if<PdeObserver<double>>(), ref_, plant_, actuators_);
     plant_.set_feedback(mpoc_law_.get());
     Eigen::VectorXd y0 = Eigen::VectorXd::Zero(2 * op_.dofs() + 2 + mpoc_law_->aux_size());
     y0(0) = cfg_.theta0;
@@ -169,12 +169,12 @@ class ClosedLoopRun {
       double tp = 0, fp = 0;
       cmd_.tau = o.tau;
       cmd_.F_b = o.F_b;
-      actuator_path(cfg_).apply(cmd_.tau, cmd_.F_b, tp, fp);
+      actuators_.apply(cmd_.tau, cmd_.F_b, tp, fp);
       cmd_.saturated = saturated;
       cmd_.diagnostics = o;
     }
-    if (mpoc_) {
-      set_mpoc_record(r, std::get<MpocOutput>(cmd_.diagnostics));
+    if (const auto* mpoc = std::get_if<MpocOutput>(&cmd_.diagnostics)) {
+      set_mpoc_record(r, *mpoc);
       r.tau = cmd_.tau;  // the controller's (limited) command; the plant receives it with the disturbance
       r.F_b = cmd_.F_b;
     } else {
@@ -200,10 +200,11 @@ class ClosedLoopRun {
   const Reference ref_;
   Plant plant_;
   RealTimePath<> path_;
-  const InputDisturbance disturbance_;
+  const InputDisturbance disturbance_;  // sampled modes: the actuators' input disturbance of (71)
+  const ActuatorPath actuators_;        // continuous MPOC: saturation and disturbance inside the residual
   std::unique_ptr<ContinuousPds> pds_law_;
   std::unique_ptr<ContinuousMpoc> mpoc_law_;
-  bool continuous_pds_ = false, mpoc_ = false, held_noise_ = false;
+  bool continuous_pds_ = false, held_noise_ = false;
   ArmInputs<double> inputs_;
   Measurement meas_;
   RealTimePath<>::Command cmd_;

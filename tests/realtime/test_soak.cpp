@@ -100,7 +100,7 @@ TEST(LongSoak, TenMillionNoisyStepsNoAllocationNoNonFiniteNoDrift) {
       w.noalias() = a * shape;
       v.noalias() = ad * shape;
       const Measurement m = path.measure(theta, theta_d, w, v);
-      const MpocOutput u = path.command(m, ref.evaluate(t));
+      const auto u = path.command(m, ref.evaluate(t));
       MpocOutput applied;
       applied.tau = 2.0 * std::sin(3.0 * t);
       applied.F_b = std::sin(5.0 * t);

@@ -80,8 +80,9 @@ class RealTimePath {
   using Observer = std::variant<PdeObserver<double, N>, ModalObserver<double, N>, NoObserver<double, N>>;
   /// std::monostate: ControllerKind::External (no sampled law).
   using Controller = std::variant<MpocController<double, N>, PdsController, OpenLoopController, std::monostate>;
-  /// What the controller returned, its own output type (diagnostics for the record).
-  using Diagnostics = std::variant<MpocOutput, ControlCommand>;
+  /// What the controller returned, its own output type (diagnostics for the record);
+  /// ControlCommand also for "no sampled law" (External) before any command.
+  using Diagnostics = std::variant<ControlCommand, MpocOutput>;
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 
   /// The command of one sample after the actuator limits.
