@@ -68,11 +68,20 @@ sensors:                    # what the observer and a sampled controller measure
     w_tip: 0                # [m]
     w_tip_d: 0              # [m/s]
     w3: 0                   # [1/m^2]
+  noise:                    # additive Gaussian noise q + sigma N(0,1) per channel (docs/sensors.md)
+    enabled: false
+    seed: 2                 # its own generator
+    theta: 2.0e-5           # [rad] 17-bit encoder
+    theta_d: 4.0e-3         # [rad/s] MEMS rate gyro
+    w_tip: 1.0e-5           # [m] optical tip sensor
+    w_tip_d: 2.0e-3         # [m/s]
+    w3: 2.0e-3              # [1/m^2] strain gauges
 
 reference:                  # joint-angle reference theta_r(t)
   type: cosine              # cosine | constant | quintic | spin_up
   amplitude: 0.62           # cosine: a_r [rad] in theta_r = a_r cos(omega t)
   omega: 2.827433388230814  # cosine: omega_r [rad/s] (0.9 pi)
+  offset: 0.0               # cosine: c in theta_r = c + a_r cos(omega t) [rad]
   value: 0.0                # constant: theta_r [rad]
   start: 0.0                # quintic: start angle theta_0 [rad]
   target: 0.5               # quintic: final angle theta_1 [rad]
@@ -104,6 +113,11 @@ controller:
     d_tau_bound: 0          # bound on the hub input disturbance for the robust term (90) [N m], >= 0
     d_F_bound: 0            # bound on the tip input disturbance for the robust term (98) [N], >= 0
     fault_action: hold      # non-finite input or law: hold the last command | zero
+    discretization: auto    # sampled law: auto (implicit when loop.mode is sampled) | explicit (Table 2) | implicit (docs/mpoc-implicit.md)
+    reach_max1: 200         # implicit: bound on the row-1 reaching gain [rad/s^2] (0 = unbounded)
+    reach_max2: 20          # implicit: bound on the row-2 reaching gain [m/s^2] (0 = unbounded)
+    equivalent_bandwidth: 5 # implicit: low-pass corner of the elastic terms of the equivalent control [Hz] (0 = off)
+    root_damping: 0         # implicit: k_b [rad/(s N m)], hub-rate target thd_r + k_b EI (l w'''(l) + w''(0))
     adaptation:             # online estimate of s = [M, s1, s2, m] (16) with the projection (18)
       enabled: false
       gain_M: 0.0001        # adaptation gains Gamma (s_hat' = Gamma e1 d thdd/d s): ~0.5 relative change

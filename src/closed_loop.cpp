@@ -27,7 +27,7 @@ SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool /*allow_
 }
 
 Reference make_reference(const ReferenceConfig& r) {
-  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega);
+  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega, r.offset);
   if (r.type == "constant") return Reference::constant(r.value);
   if (r.type == "quintic") return Reference::quintic(r.start, r.target, r.t0, r.duration);
   if (r.type == "spin_up") return Reference::spin_up(r.spin_rate, r.spin_time);
@@ -68,6 +68,27 @@ struct RateLimiter {
   int apply(double& tau, double& F) noexcept { return limit(tau, last_tau, tau_rate, T, 4) | limit(F, last_F, F_rate, T, 8); }
 };
 
+// max over xi of |w(xi)|: the interpolant on the uniform points and the nodes themselves
+void set_beam_max(SampleRecord& s, const Plant& p, const Eigen::MatrixXd& E, const Eigen::VectorXd& xi_fine) {
+  const auto w = p.w();
+  const Eigen::VectorXd& xn = p.beam().op().xi;
+  double best = 0, at = 0;
+  for (Eigen::Index j = 0; j < w.size(); ++j)
+    if (std::abs(w(j)) > best) {
+      best = std::abs(w(j));
+      at = xn(j);
+    }
+  for (Eigen::Index i = 0; i < E.rows(); ++i) {
+    const double v = std::abs(E.row(i).dot(w));
+    if (v > best) {
+      best = v;
+      at = xi_fine(i);
+    }
+  }
+  s.w_beam_max = best;
+  s.xi_beam_max = at;
+}
+
 SampleRecord record(const Plant& p, const Reference& ref) {
   SampleRecord s;
   const ArmInputs<double> u = p.current_inputs();
@@ -86,6 +107,19 @@ SampleRecord record(const Plant& p, const Reference& ref) {
   return s;
 }
 }  // namespace
+
+Eigen::MatrixXd beam_interpolation_rows(const SpatialOperator<double>& op, Eigen::VectorXd& xi) {
+  const int n = op.dofs();
+  xi = Eigen::VectorXd::LinSpaced(kBeamMaxPoints, 0.0, op.length);
+  Eigen::MatrixXd E(kBeamMaxPoints, n);
+  auto fill = [&](const auto& built) {
+    for (int i = 0; i < kBeamMaxPoints; ++i) E.row(i) = built.evaluation_row(xi(i), 0);
+  };
+  if (op.method == "chebyshev") fill(ChebyshevOperator<double>(op.length, n));
+  else if (op.method == "fd") fill(FiniteDifferenceOperator<double>(op.length, n));
+  else throw std::invalid_argument("the whole-beam metric needs a 'chebyshev' or 'fd' operator (got '" + op.method + "')");
+  return E;
+}
 
 void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample) {
   run_closed_loop(cfg, std::function<void(const SampleRecord&, const LoopView&)>(
@@ -112,6 +146,12 @@ MpocSettings mpoc_settings(const SimulationConfig& cfg) {
   if (cfg.mpoc.fault_action != "hold" && cfg.mpoc.fault_action != "zero")
     throw std::invalid_argument("controller.mpoc.fault_action must be 'hold' or 'zero' (got '" + cfg.mpoc.fault_action + "')");
   s.fault_hold = cfg.mpoc.fault_action == "hold";
+  const std::string& d = cfg.mpoc.discretization;
+  if (d == "implicit" || (d == "auto" && cfg.loop_mode == "sampled")) s.discretization = MpocDiscretization::Implicit;
+  else if (d == "explicit" || d == "auto") s.discretization = MpocDiscretization::Explicit;
+  else throw std::invalid_argument("controller.mpoc.discretization must be 'auto', 'explicit' or 'implicit' (got '" + d + "')");
+  if (s.discretization == MpocDiscretization::Implicit && cfg.loop_mode != "sampled")
+    throw std::invalid_argument("controller.mpoc.discretization: 'implicit' is a sampled law: needs loop.mode 'sampled'");
   s.limits = cfg.faults;
   return s;
 }
@@ -236,8 +276,11 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   int obs_status = 0, saturated = 0;
   double u_ob_now = 0, cmd_tau = 0, cmd_F = 0;
   MpocOutput mout;
+  Eigen::VectorXd xi_fine;
+  const Eigen::MatrixXd beam_rows = beam_interpolation_rows(op, xi_fine);
   auto rec = [&]() {
     SampleRecord r = record(plant, ref);
+    set_beam_max(r, plant, beam_rows, xi_fine);
     if (cmpoc) {
       mout = cmpoc->evaluate(plant.time(), plant.state(), &w_cont, &v_cont, &u_ob_now, &saturated);
       double tp = 0, fp = 0;

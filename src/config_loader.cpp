@@ -88,9 +88,17 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("sensors.quantisation.w_tip", Real, sensors.lsb_w_tip),
       FLEXARM_FIELD("sensors.quantisation.w_tip_d", Real, sensors.lsb_w_tip_d),
       FLEXARM_FIELD("sensors.quantisation.w3", Real, sensors.lsb_w3),
+      FLEXARM_FIELD("sensors.noise.enabled", Bool, sensors.additive),
+      FLEXARM_FIELD("sensors.noise.seed", Seed, sensors.noise_seed),
+      FLEXARM_FIELD("sensors.noise.theta", Real, sensors.sigma_theta),
+      FLEXARM_FIELD("sensors.noise.theta_d", Real, sensors.sigma_theta_d),
+      FLEXARM_FIELD("sensors.noise.w_tip", Real, sensors.sigma_w_tip),
+      FLEXARM_FIELD("sensors.noise.w_tip_d", Real, sensors.sigma_w_tip_d),
+      FLEXARM_FIELD("sensors.noise.w3", Real, sensors.sigma_w3),
       FLEXARM_FIELD("reference.type", String, reference.type),
       FLEXARM_FIELD("reference.amplitude", Real, reference.amplitude),
       FLEXARM_FIELD("reference.omega", Real, reference.omega),
+      FLEXARM_FIELD("reference.offset", Real, reference.offset),
       FLEXARM_FIELD("reference.value", Real, reference.value),
       FLEXARM_FIELD("reference.start", Real, reference.start),
       FLEXARM_FIELD("reference.target", Real, reference.target),
@@ -118,6 +126,11 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.mpoc.d_tau_bound", Real, mpoc.settings.d_tau_bound),
       FLEXARM_FIELD("controller.mpoc.d_F_bound", Real, mpoc.settings.d_F_bound),
       FLEXARM_FIELD("controller.mpoc.fault_action", String, mpoc.fault_action),
+      FLEXARM_FIELD("controller.mpoc.discretization", String, mpoc.discretization),
+      FLEXARM_FIELD("controller.mpoc.reach_max1", Real, mpoc.settings.reach_max1),
+      FLEXARM_FIELD("controller.mpoc.reach_max2", Real, mpoc.settings.reach_max2),
+      FLEXARM_FIELD("controller.mpoc.equivalent_bandwidth", Real, mpoc.settings.equivalent_bandwidth),
+      FLEXARM_FIELD("controller.mpoc.root_damping", Real, mpoc.settings.root_damping),
       FLEXARM_FIELD("controller.mpoc.adaptation.enabled", Bool, mpoc.settings.adaptation.enabled),
       FLEXARM_FIELD("controller.mpoc.adaptation.gain_M", Real, mpoc.settings.adaptation.gain[0]),
       FLEXARM_FIELD("controller.mpoc.adaptation.gain_s1", Real, mpoc.settings.adaptation.gain[1]),
@@ -606,6 +619,12 @@ class Validator {
     require(se.w3 == "exact" || se.w3 == "strain_gauge" || se.w3 == "backward_difference", "sensors.w3",
             "must be 'exact', 'strain_gauge' or 'backward_difference' (got '" + se.w3 + "')");
     require(se.sigma >= 0, "sensors.sigma", "must be >= 0 (got " + format_number(se.sigma) + ")");
+    for (const auto& [key, v] : {std::pair<const char*, double>{"sensors.noise.theta", se.sigma_theta},
+                                 {"sensors.noise.theta_d", se.sigma_theta_d},
+                                 {"sensors.noise.w_tip", se.sigma_w_tip},
+                                 {"sensors.noise.w_tip_d", se.sigma_w_tip_d},
+                                 {"sensors.noise.w3", se.sigma_w3}})
+      require(std::isfinite(v) && v >= 0, key, "must be >= 0 (got " + format_number(v) + ")");
     require(se.gauge_spacing > 0 && (se.w3 != "strain_gauge" || se.gauge_spacing < c_.plant.length), "sensors.gauge_spacing",
             "must be > 0 (and < plant.length for the strain gauge) (got " + format_number(se.gauge_spacing) + ")");
     require(se.difference_spacing > 0 && (se.w3 != "backward_difference" || 3 * se.difference_spacing < c_.plant.length),
@@ -638,6 +657,20 @@ class Validator {
             "must be >= 0 (got " + format_number(ms.d_F_bound) + ")");
     require(mp.fault_action == "hold" || mp.fault_action == "zero", "controller.mpoc.fault_action",
             "must be 'hold' or 'zero' (got '" + mp.fault_action + "')");
+    require(mp.discretization == "auto" || mp.discretization == "explicit" || mp.discretization == "implicit",
+            "controller.mpoc.discretization", "must be 'auto', 'explicit' or 'implicit' (got '" + mp.discretization + "')");
+    require(mp.discretization != "implicit" || c_.loop_mode == "sampled", "controller.mpoc.discretization",
+            "'implicit' is a sampled law: needs loop.mode 'sampled'");
+    require(mp.discretization != "implicit" || mp.regularization != "tanh", "controller.mpoc.discretization",
+            "'implicit' resolves the saturation layer or the set-valued sign: needs regularization 'saturation' or 'none'");
+    require(std::isfinite(ms.reach_max1) && ms.reach_max1 >= 0, "controller.mpoc.reach_max1",
+            "must be >= 0 (0: unbounded) (got " + format_number(ms.reach_max1) + ")");
+    require(std::isfinite(ms.reach_max2) && ms.reach_max2 >= 0, "controller.mpoc.reach_max2",
+            "must be >= 0 (0: unbounded) (got " + format_number(ms.reach_max2) + ")");
+    require(std::isfinite(ms.equivalent_bandwidth) && ms.equivalent_bandwidth >= 0, "controller.mpoc.equivalent_bandwidth",
+            "must be >= 0 (0: unfiltered) (got " + format_number(ms.equivalent_bandwidth) + ")");
+    require(std::isfinite(ms.root_damping), "controller.mpoc.root_damping",
+            "must be finite (got " + format_number(ms.root_damping) + ")");
     const char* gain_keys[4] = {"controller.mpoc.adaptation.gain_M", "controller.mpoc.adaptation.gain_s1",
                                 "controller.mpoc.adaptation.gain_s2", "controller.mpoc.adaptation.gain_m"};
     for (int i = 0; i < 4; ++i)
@@ -699,6 +732,9 @@ class Validator {
       const char* why = "acts per sample: not with a law inside the plant residual (loop.mode continuous, controller.pds.continuous)";
       require(a.tau_rate_max == 0, "actuators.tau_rate_max", why);
       require(a.F_rate_max == 0, "actuators.F_rate_max", why);
+      require(!c_.sensors.additive, "sensors.noise.enabled",
+              "the additive noise is for sampled laws: not with a law inside the plant residual (loop.mode continuous, "
+              "controller.pds.continuous)");
     }
     const auto& se = c_.sensors;
     require(se.delay >= 0 && se.delay <= 100000, "sensors.delay", "must be in [0, 100000] samples (got " + std::to_string(se.delay) + ")");

@@ -12,7 +12,8 @@ const std::vector<std::string>& run_csv_header() {
       "t",     "theta",   "theta_d",     "theta_r",  "w_tip",    "w_tip_d", "tau",      "F_b",
       "energy", "w3_tip", "w2_root",     "input_power", "w_tip_hat", "w_tip_hat_d", "u_ob", "V_ob",
       "z_l2",  "e1",      "e2",          "V",        "V_t",      "V_f",     "delta1",   "delta2",
-      "xi0",   "s_hat_M", "s_hat_s1",    "s_hat_s2", "s_hat_m",  "controller_fault", "saturated", "observer_status"};
+      "xi0",   "s_hat_M", "s_hat_s1",    "s_hat_s2", "s_hat_m",  "controller_fault", "saturated", "observer_status",
+      "w_beam_max", "xi_beam_max"};
   return h;
 }
 
@@ -20,7 +21,7 @@ void write_run_row(CsvWriter& out, const SampleRecord& s) {
   out.row({s.t, s.theta, s.theta_d, s.theta_r, s.w_tip, s.w_tip_d, s.tau, s.F_b, s.energy, s.w3_tip, s.w2_root,
            s.input_power, s.w_tip_hat, s.w_tip_hat_d, s.u_ob, s.V_ob, s.z_l2, s.e1, s.e2, s.V, s.V_t, s.V_f,
            s.delta1, s.delta2, s.xi0, s.s_hat_M, s.s_hat_s1, s.s_hat_s2, s.s_hat_m, double(s.controller_fault),
-           double(s.saturated), double(s.observer_status)});
+           double(s.saturated), double(s.observer_status), s.w_beam_max, s.xi_beam_max});
 }
 
 RunOutcome run_to_csv(const SimulationConfig& cfg, const RunOutputPaths& paths) {

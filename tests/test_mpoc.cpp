@@ -407,6 +407,7 @@ TEST(MpocLoop, SaturationAndInputDisturbance) {
     cfg.discretization.nodes = 10;
     cfg.t_end = 0.02;
     cfg.sampling_period = std::string(mode) == "sampled" ? 1e-5 : 1e-4;
+    cfg.mpoc.discretization = "explicit";  // Table 2's literal law (whose commands reach the limits)
     cfg.actuators.tau_max = 150;
     cfg.actuators.F_max = 800;
     cfg.disturbance.input_ratio = 0.02;

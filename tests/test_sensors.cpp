@@ -462,6 +462,78 @@ TEST(SensorNoise, BiasAndStandardDeviationOfEachChannel) {
   EXPECT_EQ(m.w3_tip, 0.95 * w3);
 }
 
+// sensors.noise.*: the additive noise has mean 0 and the configured sigma in each channel's own
+// unit, whatever the signal; it is added after the multiplicative model, whose sequence it does
+// not change; the same noise seed reproduces it, another seed differs.
+TEST(SensorAdditiveNoise, MeanSigmaPerChannelAndIndependentOfTheMultiplicativeModel) {
+  const ChebyshevOperator<double> op(1.0, 20);
+  const Eigen::VectorXd w = nodal(op, [](double x) { return 1e-3 * x * x; });
+  const Eigen::VectorXd v = Eigen::VectorXd::Constant(op.dofs(), 0.01);
+  SensorSettings s;
+  s.additive = true;
+  s.noise_seed = 11;
+  const double sig[5] = {2e-5, 4e-3, 1e-5, 2e-3, 2e-3};
+  ASSERT_EQ(s.sigma_theta, sig[0]);  // the documented defaults (docs/sensors.md)
+  ASSERT_EQ(s.sigma_theta_d, sig[1]);
+  ASSERT_EQ(s.sigma_w_tip, sig[2]);
+  ASSERT_EQ(s.sigma_w_tip_d, sig[3]);
+  ASSERT_EQ(s.sigma_w3, sig[4]);
+  SensorModel exact_sm(op, SensorSettings{}), sm(op, s);
+  const Measurement q0 = exact_sm.measure(0.3, -0.2, w, v);
+  const double truth[5] = {q0.theta, q0.theta_d, q0.w_tip, q0.w_tip_d, q0.w3_tip};
+  const int K = 100000;
+  double sum[5] = {0}, sum2[5] = {0};
+  for (int i = 0; i < K; ++i) {
+    const Measurement m = sm.measure(0.3, -0.2, w, v);
+    const double q[5] = {m.theta, m.theta_d, m.w_tip, m.w_tip_d, m.w3_tip};
+    for (int c = 0; c < 5; ++c) {
+      const double d = q[c] - truth[c];
+      sum[c] += d;
+      sum2[c] += d * d;
+    }
+  }
+  const char* names[5] = {"theta", "theta_d", "w_tip", "w_tip_d", "w3"};
+  for (int c = 0; c < 5; ++c) {
+    const double mean = sum[c] / K, sd = std::sqrt((sum2[c] - K * mean * mean) / (K - 1));
+    EXPECT_NEAR(mean / sig[c], 0.0, 0.02) << names[c];  // 6 standard errors of the mean
+    EXPECT_NEAR(sd / sig[c], 1.0, 0.015) << names[c];
+  }
+  // multiplicative + additive: the multiplicative factors are those of the run without it
+  SensorSettings mul;
+  mul.type = "noisy";
+  mul.seed = 5;
+  SensorSettings both = mul;
+  both.additive = true;
+  both.sigma_theta = both.sigma_theta_d = both.sigma_w_tip = both.sigma_w_tip_d = both.sigma_w3 = 0;
+  SensorModel a(op, mul), b(op, both);
+  for (int i = 0; i < 100; ++i) {
+    const Measurement ma = a.measure(0.3, -0.2, w, v), mb = b.measure(0.3, -0.2, w, v);
+    ASSERT_EQ(ma.theta, mb.theta);
+    ASSERT_EQ(ma.w3_tip, mb.w3_tip);
+  }
+  // same noise seed, same sequence; another seed, another
+  SensorModel c1(op, s), c2(op, s);
+  s.noise_seed = 12;
+  SensorModel c3(op, s);
+  int differ = 0;
+  for (int i = 0; i < 50; ++i) {
+    const Measurement m1 = c1.measure(0.3, -0.2, w, v), m2 = c2.measure(0.3, -0.2, w, v), m3 = c3.measure(0.3, -0.2, w, v);
+    ASSERT_EQ(m1.theta, m2.theta);
+    ASSERT_EQ(m1.w3_tip, m2.w3_tip);
+    differ += m1.theta != m3.theta;
+  }
+  EXPECT_GT(differ, 45);
+  // a negative sigma names its key
+  s.sigma_w_tip = -1;
+  SensorModel bad;
+  try {
+    bad.configure(op, s);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sensors.noise.w_tip"), std::string::npos) << e.what();
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Plant, defaults, configuration errors, real-time
 // ---------------------------------------------------------------------------------------------

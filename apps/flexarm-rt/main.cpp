@@ -66,7 +66,7 @@ initial: {theta: 0.62, theta_d: 0.0, w_tip_hat: 0.0}
 observer: {type: pde}
 reference: {type: cosine, amplitude: 0.62, omega: 2.827433388230814}
 loop: {mode: sampled}
-controller: {type: mpoc}
+controller: {type: mpoc, mpoc: {discretization: explicit}}
 )";
 
 struct Stats {

@@ -69,10 +69,11 @@ std::string fmt(const char* f, double v) {
 
 int cmd_run(const RunOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
-  if (cfg.controller == "mpoc" && cfg.loop_mode == "sampled" && cfg.sampling_period > 5e-6)
+  if (cfg.controller == "mpoc" && cfg.loop_mode == "sampled" && cfg.mpoc.discretization == "explicit" &&
+      cfg.sampling_period > 5e-6)
     std::cerr << "flexarm-sim: warning: MPOC sampled with T = " << fmt("%g", cfg.sampling_period)
-              << " s; with the light hub the sampled law diverges for T above a few microseconds "
-                 "(docs/mpoc-sampling.md); loop.mode: continuous runs the law in continuous time\n";
+              << " s and discretization explicit; with the light hub the Table 2 law diverges for T above a few microseconds "
+                 "(docs/mpoc-sampling.md); discretization implicit (docs/mpoc-implicit.md) or loop.mode continuous\n";
   // the outputs are opened before the (possibly long) run, so that a bad path fails at once
   const flexarm::RunOutcome r = flexarm::run_to_csv(cfg, {o.output, o.profile, o.summary});
   const flexarm::Metrics& m = r.metrics;
@@ -84,7 +85,8 @@ int cmd_run(const RunOptions& o) {
             << " samples): ATEM e1 " << fmt("%.4g", m.atem_e1) << ", ATEM theta-theta_r " << fmt("%.4g", m.atem_theta)
             << " rad, ATEM w_hat(l) " << fmt("%.4g", m.atem_w_tip_hat) << " m, ATEM w(l) " << fmt("%.4g", m.atem_w_tip)
             << " m, MIM tau " << fmt("%.5g", m.mim_tau) << " N m, MIM F_b " << fmt("%.5g", m.mim_F_b) << " N; t_c "
-            << fmt("%.4g", m.t_c) << " s, max |tau| on (0, t_c] " << fmt("%.5g", m.mim_tau_tc) << " N m\n";
+            << fmt("%.4g", m.t_c) << " s, max |tau| on (0, t_c] " << fmt("%.5g", m.mim_tau_tc) << " N m; whole beam: max |w(xi, t)| "
+            << fmt("%.4g", m.max_w_beam) << " m, mean of max_xi |w| " << fmt("%.4g", m.atem_w_beam) << " m\n";
   if (!o.summary.empty()) std::cout << "flexarm-sim: wrote the metrics to " << o.summary << "\n";
   return 0;
 }

@@ -2,6 +2,7 @@
 //
 //   BM_ObserverStep/N     PdeObserver::step (PD injection, model thdd, 1 substep, T = 1 ms)
 //   BM_ControllerStep/N   MpocController::step (adaptation off), on the observer's estimate
+//   BM_ImplicitControllerStep[_Fixed]/20  the same with controller.mpoc.discretization implicit
 //   BM_LoopStep/N         RealTimePath::step: sensor processing (noisy, strain-gauge w''') +
 //                         MPOC step + observer step, i.e. everything a control period runs
 //   ..._FD/N              the same with the finite-difference operator
@@ -129,6 +130,42 @@ void fixed_bench(benchmark::State& st) {
   st.counters["N"] = N;
 }
 
+/// The implicit MPOC step (docs/mpoc-implicit.md), fixed size N, on the observer's estimate.
+template <int N>
+void BM_ImplicitControllerStep(benchmark::State& st) {
+  const ChebyshevOperator<double, N> op(1.0);
+  Fixture<N> f(op, ChebyshevOperator<double>(1.0, N));
+  MpocSettings s;
+  s.discretization = MpocDiscretization::Implicit;
+  s.root_damping = 1e-3;
+  MpocController<double, N> ctl(Model{}, op);
+  ctl.configure(s, kT);
+  int k = 0;
+  auto& obs = f.path.observer();
+  for (auto _ : st) {
+    const int i = k++ % kSamples;
+    benchmark::DoNotOptimize(ctl.step(f.meas[i], f.samples.ref[i], obs.w_hat(), obs.v_hat(), obs.injection(f.meas[i])));
+  }
+  st.counters["N"] = N;
+}
+void BM_ImplicitControllerStep_Dynamic(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const SpatialOperator<double> op = make_op(Method::Chebyshev, n);
+  Fixture<Eigen::Dynamic> f(op, op);
+  MpocSettings s;
+  s.discretization = MpocDiscretization::Implicit;
+  s.root_damping = 1e-3;
+  MpocController<double> ctl(Model{}, op);
+  ctl.configure(s, kT);
+  int k = 0;
+  auto& obs = f.path.observer();
+  for (auto _ : st) {
+    const int i = k++ % kSamples;
+    benchmark::DoNotOptimize(ctl.step(f.meas[i], f.samples.ref[i], obs.w_hat(), obs.v_hat(), obs.injection(f.meas[i])));
+  }
+  st.counters["N"] = n;
+}
+
 void BM_ObserverStep(benchmark::State& st) { dynamic_bench<observer_bench<Eigen::Dynamic>>(st, Method::Chebyshev); }
 void BM_ControllerStep(benchmark::State& st) { dynamic_bench<controller_bench<Eigen::Dynamic>>(st, Method::Chebyshev); }
 void BM_LoopStep(benchmark::State& st) { dynamic_bench<loop_bench<Eigen::Dynamic>>(st, Method::Chebyshev); }
@@ -179,6 +216,8 @@ BENCHMARK(BM_LoopStep_FD)->Apply(sizes);
 BENCHMARK(fixed_bench<20, observer_bench<20>>)->Name("BM_ObserverStep_Fixed/20");
 BENCHMARK(fixed_bench<20, controller_bench<20>>)->Name("BM_ControllerStep_Fixed/20");
 BENCHMARK(fixed_bench<20, loop_bench<20>>)->Name("BM_LoopStep_Fixed/20");
+BENCHMARK(BM_ImplicitControllerStep<20>)->Name("BM_ImplicitControllerStep_Fixed/20");
+BENCHMARK(BM_ImplicitControllerStep_Dynamic)->Name("BM_ImplicitControllerStep")->Arg(20);
 BENCHMARK(fixed_bench<24, observer_bench<24>>)->Name("BM_ObserverStep_Fixed/24");
 BENCHMARK(fixed_bench<24, controller_bench<24>>)->Name("BM_ControllerStep_Fixed/24");
 BENCHMARK(fixed_bench<24, loop_bench<24>>)->Name("BM_LoopStep_Fixed/24");

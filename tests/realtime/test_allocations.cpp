@@ -114,6 +114,55 @@ TEST(RealTime, MpocStepDoesNotAllocateAndSizesAgree) {
   static_assert(noexcept(dyn.step(m, ReferenceSample{}, wd, vd, 0.0)), "step() must be noexcept");
 }
 
+// The implicit MPOC (docs/mpoc-implicit.md: implicit layer, bounded gains, low-passed elastic
+// terms, root damping on): step() never allocates and is noexcept, fixed and dynamic size agree.
+TEST(RealTime, ImplicitMpocStepDoesNotAllocateAndSizesAgree) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+  const Model model;
+  const ChebyshevOperator<double, 20> op_fixed(1.0);
+  const SpatialOperator<double> op_dyn = ChebyshevOperator<double>(1.0, 20);
+  MpocSettings s;
+  s.discretization = MpocDiscretization::Implicit;
+  s.root_damping = 1e-3;
+  s.adaptation.enabled = true;
+  MpocController<double, 20> fixed(model, op_fixed);
+  MpocController<double> dyn(model, op_dyn);
+  fixed.configure(s, 1e-3);
+  dyn.configure(s, 1e-3);
+  Eigen::Matrix<double, 20, 1> wf = op_fixed.xi.cwiseAbs2() * 0.01, vf = op_fixed.xi * 0.02;
+  Eigen::VectorXd wd = wf, vd = vf;
+  const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
+  Measurement m;
+  m.theta = 0.1;
+  m.theta_d = 0.4;
+  double max_diff = 0, max_u = 0;
+  long allocs = 0;
+  {
+    flexarm_test::MallocArmed a;
+    for (int k = 0; k < 1000; ++k) {
+      const ReferenceSample r = ref.evaluate(1e-3 * k);
+      m.theta += 1e-3 * m.theta_d;
+      const MpocOutput of = fixed.step(m, r, wf, vf, 0.01);
+      const MpocOutput od = dyn.step(m, r, wd, vd, 0.01);
+      max_diff = std::max({max_diff, std::abs(of.tau - od.tau), std::abs(of.F_b - od.F_b)});
+      max_u = std::max({max_u, std::abs(of.tau), std::abs(of.F_b)});
+      wf *= 0.999;
+      wd *= 0.999;
+    }
+    Measurement bad = m;
+    bad.theta = std::nan("");
+    (void)fixed.step(bad, ref.evaluate(1.0), wf, vf, 0.0);
+    (void)dyn.step(bad, ref.evaluate(1.0), wd, vd, 0.0);
+    allocs = a.count();
+  }
+  EXPECT_EQ(allocs, 0);
+  EXPECT_GT(max_u, 0.0);
+  EXPECT_LE(max_diff, 1e-9 * std::max(1.0, max_u));
+  static_assert(noexcept(fixed.step(m, ReferenceSample{}, wf, vf, 0.0)), "step() must be noexcept");
+}
+
 // The model extensions of docs/model.md (every switch on) in the observer's and MPOC's internal
 // model, and the sensor's delay line and quantisation: still no allocation in step()/measure().
 TEST(RealTime, ModelExtensionsAndSensorDelayDoNotAllocate) {

@@ -53,6 +53,27 @@ namespace flexarm {
 /// Boundary layer of Remark 13.
 enum class Regularization { None = 0, Saturation = 1, Tanh = 2 };
 
+/// How a sampled step discretises the switching / boundary-layer terms (controller.mpoc.discretization):
+/// Explicit = Table 2 literally (the continuous law evaluated at t = nT and held); Implicit = the
+/// backward-Euler (Acary-Brogliato) resolution on the one-sample prediction of the reduced model
+/// (docs/mpoc-implicit.md).
+enum class MpocDiscretization { Explicit = 0, Implicit = 1 };
+
+/// The implicit (backward Euler) boundary layer: the solution x of x = e - step sat(x / zeta)
+/// (zeta > 0), or of x in e - step Sgn(x) with the set-valued sign (zeta = 0). With step = T K
+/// (K >= 0 the reaching gain) and g = step / zeta:
+///  - |e| <= zeta + step: x = e zeta / (zeta + step) = e / (1 + g) (inside the layer);
+///  - otherwise x = e - step sgn(e) (outside: a reaching step of bounded length).
+/// It is the resolvent of a maximal monotone operator, hence |x| <= |e| and
+/// |x(e) - x(e')| <= |e - e'| for every step >= 0 (a contraction for any g). Pure, RT-safe.
+template <typename Scalar>
+Scalar implicit_layer(Scalar e, Scalar step, Scalar zeta) noexcept {
+  using std::abs;
+  if (!(step > Scalar(0))) return e;
+  if (abs(e) <= zeta + step) return zeta > Scalar(0) ? e * (zeta / (zeta + step)) : Scalar(0);
+  return e > Scalar(0) ? e - step : e + step;
+}
+
 /// Parameter adaptation settings (controller.mpoc.adaptation.*).
 struct AdaptationSettings {
   bool enabled = false;
@@ -74,6 +95,13 @@ struct MpocSettings {
   bool fault_hold = true;                          ///< on a fault: hold the last command (true) or command zero
   AdaptationSettings adaptation;
   FaultLimits limits{};                            ///< faults.*: plausible measurement and estimate ranges
+  /// controller.mpoc.discretization (the loader resolves its default: implicit when loop.mode is
+  /// sampled); the keys below act only in the implicit form (docs/mpoc-implicit.md)
+  MpocDiscretization discretization = MpocDiscretization::Explicit;
+  double reach_max1 = 200.0;          ///< bound on the row-1 reaching gain K1 [rad/s^2] (0 = unbounded)
+  double reach_max2 = 20.0;           ///< bound on the row-2 reaching gain K2 [m/s^2] (0 = unbounded)
+  double equivalent_bandwidth = 5.0;  ///< low-pass corner of the elastic terms in v [Hz] (0 = unfiltered)
+  double root_damping = 0.0;          ///< k_b [rad/(s N m)]: e1 tracks thd_r + k_b EI (l w'''(l) + w''(0)) (0 = off)
 };
 
 /// Throws std::invalid_argument naming the config key.
@@ -97,6 +125,16 @@ inline void validate_mpoc_settings(const MpocSettings& s) {
   if (!(a.lower > 0 && a.lower <= 1)) throw std::invalid_argument("controller.mpoc.adaptation.lower must be in (0, 1]");
   if (!(a.upper >= 1 && std::isfinite(a.upper))) throw std::invalid_argument("controller.mpoc.adaptation.upper must be finite and >= 1");
   validate_fault_limits(s.limits);
+  if (s.discretization == MpocDiscretization::Implicit) {
+    if (s.regularization == Regularization::Tanh)
+      throw std::invalid_argument("controller.mpoc.regularization 'tanh' needs controller.mpoc.discretization 'explicit' "
+                                  "(the implicit layer is the saturation or the set-valued sign)");
+    if (!finite_nonneg(s.reach_max1)) throw std::invalid_argument("controller.mpoc.reach_max1 must be finite and >= 0");
+    if (!finite_nonneg(s.reach_max2)) throw std::invalid_argument("controller.mpoc.reach_max2 must be finite and >= 0");
+    if (!finite_nonneg(s.equivalent_bandwidth))
+      throw std::invalid_argument("controller.mpoc.equivalent_bandwidth must be finite and >= 0");
+    if (!std::isfinite(s.root_damping)) throw std::invalid_argument("controller.mpoc.root_damping must be finite");
+  }
 }
 
 /// Projection (18): the update direction e, zeroed when it would push s_hat out of [lo, hi]. RT-safe.
@@ -174,6 +212,13 @@ class MpocController {
     }
     Sw_.setZero(op_.dofs());
     w2_.setZero(op_.nodes());
+    // implicit form: the elastic hub term l w'''(l) + w''(0) = hub_row . w (as BeamKinematics::hub)
+    // and the low-pass coefficient of the equivalent-control estimate (exact for a held input)
+    const int n = op_.dofs();
+    hub_row_.setZero(n);
+    for (int i = 0; i < n - 1; ++i) hub_row_ += op_.xi(i) * op_.stiffness.row(i).transpose();
+    const double pi = 3.14159265358979323846;
+    lp_a_ = s.equivalent_bandwidth > 0 ? Scalar(std::exp(-2.0 * pi * s.equivalent_bandwidth * double(T))) : Scalar(0);
     configured_ = true;
     reset();
   }
@@ -182,6 +227,8 @@ class MpocController {
   void reset() noexcept {
     params_ = nominal_;
     last_ = MpocOutput{};
+    filter_started_ = false;
+    hub_f_ = w3_f_ = Scalar(0);
     for (int i = 0; i < 4; ++i) last_.s_hat[i] = double(params_.get(i));
   }
 
@@ -215,7 +262,8 @@ class MpocController {
     return r;
   }
 
-  /// One sample of Table 2 (x-xvi): the command held over [nT, (n+1)T), then the adaptation step.
+  /// One sample of Table 2 (x-xvi): the command held over [nT, (n+1)T), then the adaptation step;
+  /// the law is law() (discretization explicit) or law_implicit() on the low-passed elastic terms.
   /// RT-safe: noexcept, no allocation, bounded work (two O(N^2) products, O(1) otherwise). A
   /// non-finite input or command, a measurement or estimate outside settings().limits, returns
   /// the safe command (hold or zero) with fault != 0 (fault codes at MpocOutput::fault).
@@ -225,13 +273,26 @@ class MpocController {
     MpocOutput out;
     const bool finite_in = configured_ && std::isfinite(m.theta) && std::isfinite(m.theta_d) && std::isfinite(ref.r) &&
                            std::isfinite(ref.rd) && std::isfinite(ref.rdd) && std::isfinite(double(u_ob)) &&
-                           w_hat.allFinite() && v_hat.allFinite();
+                           w_hat.allFinite() && v_hat.allFinite() &&
+                           (s_.discretization != MpocDiscretization::Implicit ||
+                            (std::isfinite(m.w_tip) && std::isfinite(m.w_tip_d)));
     if (finite_in && !hub_in_range(m, s_.limits)) return safe_output(4);
     if (finite_in && !estimate_in_range(w_hat, s_.limits, model_.length())) return safe_output(5);
     if (finite_in) {
-      const BeamKinematics<Scalar> k = kin(Scalar(m.theta), Scalar(m.theta_d), w_hat, v_hat, u_ob);
+      BeamKinematics<Scalar> k = kin(Scalar(m.theta), Scalar(m.theta_d), w_hat, v_hat, u_ob);
       w2_.noalias() = op_.D[2] * w_hat;
-      out = law(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()));
+      if (s_.discretization == MpocDiscretization::Implicit) {
+        const Scalar hub_raw = k.hub, hub_rate = hub_row_.dot(v_hat);
+        // the prediction is the arm's: its tip is measured, and the observer's injection u_ob acts
+        // on the observer's copy only (docs/mpoc-implicit.md)
+        k.w_tip = Scalar(m.w_tip);
+        k.v_tip = Scalar(m.w_tip_d);
+        k.u_ob = Scalar(0);
+        filter_elastic(k);
+        out = law_implicit(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()), T_, hub_raw, hub_rate);
+      } else {
+        out = law(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()));
+      }
       if (std::isfinite(out.tau) && std::isfinite(out.F_b)) {
         if (s_.adaptation.enabled) {
           const auto r = adaptation_rates(k, params_, Scalar(out.e1), Scalar(out.tau), Scalar(out.F_b));
@@ -309,6 +370,71 @@ class MpocController {
     return o;
   }
 
+  /// The implicit (backward-Euler) law of one sample (docs/mpoc-implicit.md), on sums k whose
+  /// elastic terms hub and w3 are the caller's estimate (step(): low-passed), with the raw elastic
+  /// hub term hub_raw = l w'''(l) + w''(0) and its rate hub_rate for the root damping. With
+  /// e_i^+ = e_i + T (v_i + (gamma u)_i) the one-sample prediction of the reduced model, the
+  /// command makes e^+ the backward-Euler solution of the set-valued law,
+  ///   e1^+ = e1 - T K1 sat(e1^+ / zeta1),  e2^+ = e2 - T K2 sat(e2^+ / zeta2),
+  /// with the Table 2 gains K1 = c_delta1^2 |v1| + D1 and K2 = max(0, delta2^2 + xi_d2 +
+  /// c_f (X - I_xi rho1)) / max(|e2|, zeta2) (the continuous law written as rho_i = -v_i - K_i
+  /// sat(e_i / zeta_i)), each bounded by reach_max_i; then rho = (e^+ - e) / T - v, gamma u = rho.
+  /// As T -> 0 (no bounds, no filter, k_b = 0) this is law(). Pure, O(1), RT-safe.
+  MpocOutput law_implicit(const BeamKinematics<Scalar>& k, const ReducedParameters<Scalar>& p, const ReferenceSample& ref,
+                          Scalar bend, Scalar T, Scalar hub_raw, Scalar hub_rate) const noexcept {
+    using std::abs;
+    using std::sqrt;
+    const ReducedForm<Scalar> rf = reduced_form(k, p);
+    const Eigen::Matrix<Scalar, 2, 2> Minv = rf.M.inverse();
+    const Eigen::Matrix<Scalar, 2, 1> v0 = -Minv * rf.h;
+    const Eigen::Matrix<Scalar, 2, 2> gamma = Minv * rf.B;
+    const Scalar lt = Scalar(s_.lambda_theta), lw = Scalar(s_.lambda_omega), cf = Scalar(s_.c_f);
+    const Scalar EI = p.s1 * p.m / p.l, kb = Scalar(s_.root_damping) * EI;
+    const Scalar de = k.thd - Scalar(ref.rd), ee = k.theta - Scalar(ref.r);
+    // root damping: the hub rate tracks thd_r + k_b EI (l w'''(l) + w''(0)) (an admittance at the hub)
+    const Scalar e1 = de - kb * hub_raw + lt * ee;
+    const Scalar e2 = k.v_tip + lw * k.w_tip;
+    const Scalar v1 = v0(0) - Scalar(ref.rdd) + lt * de - kb * hub_rate;
+    const Scalar v2 = v0(1) + lw * k.v_tip;
+    const Scalar s1 = p.s1;
+    const Scalar Iww = k.qwv_in, Ixi = k.qxv_in;
+    const Scalar X = k.thd * k.thd * Iww - v0(0) * Ixi - s1 * k.w3 * k.v_tip;
+    const Scalar xi0 = e2 * v2 + cf * X;
+    const Scalar cd1 = Scalar(s_.c_delta1), cd2 = Scalar(s_.c_delta2);
+    const Scalar delta1 = cd1 * sqrt(abs(e1 * v1)), delta2 = cd2 * sqrt(abs(xi0));
+    const bool layer = s_.regularization != Regularization::None;
+    const Scalar z1 = layer ? Scalar(s_.zeta1) : Scalar(0), z2 = layer ? Scalar(s_.zeta2) : Scalar(0);
+    const Scalar Dt = Scalar(s_.d_tau_bound), DF = Scalar(s_.d_F_bound);
+    auto bounded = [](Scalar K, double kmax) { return kmax > 0 && K > Scalar(kmax) ? Scalar(kmax) : K; };
+    const Scalar K1 = bounded(cd1 * cd1 * abs(v1) + abs(gamma(0, 0)) * Dt + abs(gamma(0, 1)) * DF, s_.reach_max1);
+    const Scalar x1 = implicit_layer(e1, T * K1, z1);
+    const Scalar rho1 = (x1 - e1) / T - v1;
+    const Scalar m21 = e2 * gamma(1, 0) - cf * gamma(0, 0) * Ixi, m22 = e2 * gamma(1, 1) - cf * gamma(0, 1) * Ixi;
+    const Scalar num = delta2 * delta2 + abs(m21) * Dt + abs(m22) * DF + cf * (X - Ixi * rho1);
+    const Scalar den = abs(e2) > z2 ? abs(e2) : z2;
+    const Scalar K2 = bounded(num > Scalar(0) && den > Scalar(0) ? num / den : Scalar(0), s_.reach_max2);
+    const Scalar x2 = implicit_layer(e2, T * K2, z2);
+    const Scalar rho2 = (x2 - e2) / T - v2;
+    const Eigen::Matrix<Scalar, 2, 1> u = gamma.inverse() * Eigen::Matrix<Scalar, 2, 1>(rho1, rho2);
+    MpocOutput o;
+    o.tau = double(u(0));
+    o.F_b = double(u(1));
+    o.e1 = double(e1);
+    o.e2 = double(e2);
+    o.V_t = double(Scalar(0.5) * e1 * e1);
+    o.V_f = double(Scalar(0.5) * e2 * e2 + Scalar(0.5) * cf * (k.qv2 + s1 * bend));
+    o.V = o.V_t + o.V_f;
+    o.delta1 = double(delta1);
+    o.delta2 = double(delta2);
+    o.xi0 = double(xi0);
+    for (int i = 0; i < 4; ++i) o.s_hat[i] = double(p.get(i));
+    return o;
+  }
+
+  /// The elastic hub term l w'''(l) + w''(0) of a nodal deflection (as BeamKinematics::hub). RT-safe.
+  template <typename V>
+  Scalar hub_term(const Eigen::MatrixBase<V>& w) const noexcept { return hub_row_.dot(w); }
+
   const ReducedParameters<Scalar>& parameters() const noexcept { return params_; }
   const ReducedParameters<Scalar>& nominal() const noexcept { return nominal_; }
   Scalar lower_bound(int i) const noexcept { return lo_[i]; }
@@ -330,6 +456,22 @@ class MpocController {
     return k;
   }
 
+  // the equivalent-control estimate of the implicit form: a first-order low-pass (corner
+  // equivalent_bandwidth) of the elastic sums hub and w3, started on the first sample
+  void filter_elastic(BeamKinematics<Scalar>& k) noexcept {
+    if (!(lp_a_ > Scalar(0))) return;
+    if (!filter_started_) {
+      hub_f_ = k.hub;
+      w3_f_ = k.w3;
+      filter_started_ = true;
+    } else {
+      hub_f_ = lp_a_ * hub_f_ + (Scalar(1) - lp_a_) * k.hub;
+      w3_f_ = lp_a_ * w3_f_ + (Scalar(1) - lp_a_) * k.w3;
+    }
+    k.hub = hub_f_;
+    k.w3 = w3_f_;
+  }
+
   Model model_;
   Op op_;
   BeamDynamics<Scalar, N> beam_;  ///< the internal model's beam equations (extension terms only)
@@ -339,6 +481,9 @@ class MpocController {
   std::array<Scalar, 4> lo_{}, hi_{};
   DofVector Sw_;
   NodeVector w2_;
+  DofVector hub_row_;
+  Scalar lp_a_{0}, hub_f_{0}, w3_f_{0};
+  bool filter_started_ = false;
   MpocOutput last_;
   bool configured_ = false;
 };

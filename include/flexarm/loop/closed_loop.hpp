@@ -28,7 +28,18 @@ struct SampleRecord {
   double s_hat_M = 0, s_hat_s1 = 0, s_hat_s2 = 0, s_hat_m = 0;
   int controller_fault = 0;  ///< MpocOutput::fault of the last step (0 ok, 1 non-finite input, 2 non-finite law)
   int saturated = 0;         ///< actuator saturation acting: 1 tau, 2 F_b, 3 both
+  /// max over xi in [0, l] of |w(xi, t)| of the true beam: the operator's own interpolant evaluated
+  /// on kBeamMaxPoints uniform points and at the grid nodes (docs/sampled-control.md)
+  double w_beam_max = 0;
+  double xi_beam_max = 0;    ///< where that maximum lies [m]
 };
+
+/// Points of the uniform interpolation grid of SampleRecord::w_beam_max (besides the nodes).
+constexpr int kBeamMaxPoints = 201;
+/// The rows that evaluate the operator's interpolant of w on kBeamMaxPoints uniform points in
+/// [0, l] (points x rows); with the points in xi. Throws for an operator that cannot be evaluated
+/// off the grid. Not RT.
+Eigen::MatrixXd beam_interpolation_rows(const SpatialOperator<double>& op, Eigen::VectorXd& xi);
 
 /// What a sample callback can look at besides the record.
 struct LoopView {

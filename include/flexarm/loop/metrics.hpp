@@ -3,6 +3,7 @@
 /// The paper's error measures (Section 5, Table 4, Figure 6), accumulated sample by sample:
 ///  - ATEM: average tracking error magnitude, mean |x| over the interval [t_from, t_to];
 ///  - MIM: maximum input magnitude, max |u| over the interval;
+///  - whole beam: max over the interval of max_xi |w(xi, t)| (SampleRecord::w_beam_max) and its mean;
 ///  - t_c: first time with |e1(t_c)| <= 0.05 |e1(0)| (Figure 6), and max |tau| on (0, t_c).
 /// The mean is the sample mean over the output samples inside the closed interval (uniform
 /// spacing: equal to the trapezoidal time average up to the end points). Settings: metrics.*
@@ -22,12 +23,15 @@ struct Metrics {
   double t_c = std::numeric_limits<double>::quiet_NaN();                 ///< NaN if never reached
   double mim_tau_tc = 0;                                                  ///< max |tau| on (0, t_c] (whole run if not reached)
   long samples = 0;                                                       ///< samples inside the interval
+  /// whole beam (SampleRecord::w_beam_max): max over the interval and over xi of |w(xi, t)|, and
+  /// its mean over the interval of the per-sample maximum
+  double max_w_beam = 0, atem_w_beam = 0;
   /// column names and values, in the same order (summary CSV)
   static std::vector<std::string> names() {
-    return {"atem_e1", "atem_theta", "atem_w_tip_hat", "atem_w_tip", "mim_tau", "mim_F_b", "t_c", "mim_tau_tc", "samples"};
+    return {"atem_e1", "atem_theta", "atem_w_tip_hat", "atem_w_tip", "mim_tau", "mim_F_b", "t_c", "mim_tau_tc", "samples", "max_w_beam", "atem_w_beam"};
   }
   std::vector<double> values() const {
-    return {atem_e1, atem_theta, atem_w_tip_hat, atem_w_tip, mim_tau, mim_F_b, t_c, mim_tau_tc, double(samples)};
+    return {atem_e1, atem_theta, atem_w_tip_hat, atem_w_tip, mim_tau, mim_F_b, t_c, mim_tau_tc, double(samples), max_w_beam, atem_w_beam};
   }
 };
 
@@ -53,6 +57,8 @@ class MetricsAccumulator {
     sum_w_ += std::abs(r.w_tip);
     m_.mim_tau = std::max(m_.mim_tau, std::abs(r.tau));
     m_.mim_F_b = std::max(m_.mim_F_b, std::abs(r.F_b));
+    m_.max_w_beam = std::max(m_.max_w_beam, r.w_beam_max);
+    sum_wb_ += r.w_beam_max;
   }
   /// The metrics so far (ATEMs are NaN when no sample fell into the interval).
   Metrics result() const {
@@ -63,7 +69,8 @@ class MetricsAccumulator {
     m.atem_theta = n > 0 ? sum_th_ / n : nan;
     m.atem_w_tip_hat = n > 0 ? sum_wh_ / n : nan;
     m.atem_w_tip = n > 0 ? sum_w_ / n : nan;
-    if (n == 0) m.mim_tau = m.mim_F_b = nan;
+    m.atem_w_beam = n > 0 ? sum_wb_ / n : nan;
+    if (n == 0) m.mim_tau = m.mim_F_b = m.max_w_beam = nan;
     return m;
   }
 
@@ -71,7 +78,7 @@ class MetricsAccumulator {
   MetricsSettings s_;
   Metrics m_;
   bool first_ = true;
-  double e10_ = 0, sum_e1_ = 0, sum_th_ = 0, sum_wh_ = 0, sum_w_ = 0;
+  double e10_ = 0, sum_e1_ = 0, sum_th_ = 0, sum_wh_ = 0, sum_w_ = 0, sum_wb_ = 0;
 };
 
 }  // namespace flexarm

@@ -24,6 +24,7 @@ struct ReferenceConfig {
   std::string type = "cosine";  ///< reference.type: cosine | constant | quintic
   double amplitude = 0.62;      ///< reference.amplitude a_r [rad] (cosine)
   double omega = 2.827433388230814;  ///< reference.omega omega_r [rad/s] (cosine; 0.9 pi)
+  double offset = 0.0;          ///< reference.offset c [rad] (cosine: theta_r = c + a_r cos(omega t))
   double value = 0.0;           ///< reference.value [rad] (constant)
   double start = 0.0;           ///< reference.start theta_0 [rad] (quintic)
   double target = 0.5;          ///< reference.target theta_1 [rad] (quintic)
@@ -63,6 +64,9 @@ struct MpocConfig {
   MpocSettings settings;                    ///< lambda_theta, lambda_omega, c_f, c_delta1, c_delta2, zeta1, zeta2, ...
   std::string regularization = "saturation";  ///< controller.mpoc.regularization: saturation | tanh | none
   std::string fault_action = "hold";          ///< controller.mpoc.fault_action: hold | zero
+  /// controller.mpoc.discretization: auto (implicit when loop.mode is sampled; the continuous loop
+  /// evaluates the continuous law) | explicit (Table 2 literally) | implicit (docs/mpoc-implicit.md)
+  std::string discretization = "auto";
 };
 
 /// Parametric uncertainty: the controller's and observer's nominal model is the plant's with

@@ -14,6 +14,8 @@
 ///  - noise (Section 5): q_hat = (bias + sigma n) q with n ~ N(0, 1), one draw per quantity and
 ///    sample, in the fixed order theta, theta_d, w_tip, w_tip_d, w3, from a std::mt19937_64
 ///    seeded with `seed` (runs are reproducible). Applied after the w''' estimate.
+///  - additive noise (sensors.noise.*): q + sigma_q n per channel, its own seeded generator, after
+///    the multiplicative model (off by default);
 ///  - quantisation (sensors.quantisation.*): q = lsb round(q / lsb) per channel (0 = none), after
 ///    the noise; delay (sensors.delay = k samples): the k-th previous processed measurement is
 ///    returned (a ring buffer allocated in configure()); until k measurements were taken, the
@@ -63,6 +65,17 @@ struct SensorSettings {
   int delay = 0;                   ///< sensors.delay: measurement delay in samples (>= 0; the first measurement is held until filled)
   /// sensors.quantisation.*: LSB per channel (0 = none): q = lsb * round(q / lsb), after the noise
   double lsb_theta = 0, lsb_theta_d = 0, lsb_w_tip = 0, lsb_w_tip_d = 0, lsb_w3 = 0;
+  /// sensors.noise.*: additive Gaussian noise q + sigma_q n, n ~ N(0, 1), per channel, after the
+  /// multiplicative model and before quantisation, from its own std::mt19937_64 (sensors.noise.seed),
+  /// so that switching it on does not change the multiplicative sequence. Off by default; the
+  /// default sigmas are those of real sensors (docs/sensors.md, "Additive noise").
+  bool additive = false;                 ///< sensors.noise.enabled
+  std::uint64_t noise_seed = 2;          ///< sensors.noise.seed
+  double sigma_theta = 2e-5;             ///< sensors.noise.theta [rad]: a 17-bit encoder's quantisation-level noise
+  double sigma_theta_d = 4e-3;           ///< sensors.noise.theta_d [rad/s]: MEMS rate gyro, 0.01 deg/s/sqrt(Hz) over 500 Hz
+  double sigma_w_tip = 1e-5;             ///< sensors.noise.w_tip [m]: laser triangulation sensor at 1 kHz
+  double sigma_w_tip_d = 2e-3;           ///< sensors.noise.w_tip_d [m/s]: differentiated w_tip / integrated accelerometer
+  double sigma_w3 = 2e-3;                ///< sensors.noise.w3 [1/m^2]: two gauges 0.05 m apart, 1 microstrain each
 };
 
 /// A column vector of doubles with unit inner stride whose data() can be viewed as a VectorXd.
@@ -107,6 +120,12 @@ class SensorModel {
                                  {"sensors.quantisation.w_tip", s.lsb_w_tip},
                                  {"sensors.quantisation.w_tip_d", s.lsb_w_tip_d},
                                  {"sensors.quantisation.w3", s.lsb_w3}})
+      if (!std::isfinite(v) || v < 0) throw std::invalid_argument(std::string(key) + " must be finite and >= 0 (got " + fmt(v) + ")");
+    for (const auto& [key, v] : {std::pair<const char*, double>{"sensors.noise.theta", s.sigma_theta},
+                                 {"sensors.noise.theta_d", s.sigma_theta_d},
+                                 {"sensors.noise.w_tip", s.sigma_w_tip},
+                                 {"sensors.noise.w_tip_d", s.sigma_w_tip_d},
+                                 {"sensors.noise.w3", s.sigma_w3}})
       if (!std::isfinite(v) || v < 0) throw std::invalid_argument(std::string(key) + " must be finite and >= 0 (got " + fmt(v) + ")");
     if (!std::isfinite(s.bias)) throw std::invalid_argument("sensors.bias must be finite (got " + fmt(s.bias) + ")");
     if (!std::isfinite(s.sigma) || s.sigma < 0)
@@ -165,6 +184,8 @@ class SensorModel {
     inv_d3_ = 1.0 / (s.difference_spacing * s.difference_spacing * s.difference_spacing);
     rng_.seed(s.seed);
     normal_ = std::normal_distribution<double>(0.0, 1.0);
+    add_rng_.seed(s.noise_seed);
+    add_normal_ = std::normal_distribution<double>(0.0, 1.0);
     quantised_ = s.lsb_theta > 0 || s.lsb_theta_d > 0 || s.lsb_w_tip > 0 || s.lsb_w_tip_d > 0 || s.lsb_w3 > 0;
     ring_.assign(static_cast<std::size_t>(s.delay) + 1, Measurement{});
     taken_ = 0;
@@ -180,6 +201,7 @@ class SensorModel {
     Measurement m = noise_free(theta, theta_d, w, v);
     // no draw when misconfigured (all NaN), as before: the sequence depends on valid samples only
     if (noisy_ && configured_ && w.size() == n_ && v.size() == n_) apply_noise(m, draw_noise());
+    if (configured_ && w.size() == n_ && v.size() == n_) add_noise(m);
     return delayed(quantised(m));
   }
 
@@ -257,6 +279,7 @@ class SensorModel {
     check(p);
     Measurement m = noise_free(p.theta(), p.theta_d(), p.w(), p.w_t());
     if (noisy_) apply_noise(m, draw_noise());
+    add_noise(m);
     m = quantised(m);
     m.theta_dd = p.theta_dd();
     return delayed(m);
@@ -270,6 +293,7 @@ class SensorModel {
     check(p);
     Measurement m = noise_free(p.theta(), p.theta_d(), p.w(), p.w_t());
     apply_noise(m, f);
+    add_noise(m);
     m = quantised(m);
     m.theta_dd = p.theta_dd();
     return m;
@@ -292,6 +316,12 @@ class SensorModel {
     rng_.seed(seed);
     normal_.reset();
   }
+  /// Restart the additive-noise sequence (sensors.noise.seed). Real-time safe.
+  void reseed_additive(std::uint64_t seed) noexcept {
+    settings_.noise_seed = seed;
+    add_rng_.seed(seed);
+    add_normal_.reset();
+  }
   /// Empty the delay line (the next measurement is held again until it fills). Real-time safe.
   void reset_delay() noexcept { taken_ = 0; }
 
@@ -302,6 +332,15 @@ class SensorModel {
   enum class W3 { exact, strain_gauge, backward_difference };
 
   double factor() noexcept { return settings_.bias + settings_.sigma * normal_(rng_); }
+  // sensors.noise.*: one draw per channel in the order theta, theta_d, w_tip, w_tip_d, w3 (none when off)
+  void add_noise(Measurement& m) noexcept {
+    if (!settings_.additive) return;
+    m.theta += settings_.sigma_theta * add_normal_(add_rng_);
+    m.theta_d += settings_.sigma_theta_d * add_normal_(add_rng_);
+    m.w_tip += settings_.sigma_w_tip * add_normal_(add_rng_);
+    m.w_tip_d += settings_.sigma_w_tip_d * add_normal_(add_rng_);
+    m.w3_tip += settings_.sigma_w3 * add_normal_(add_rng_);
+  }
 
   /// Same expression as SpatialOperator::tip_third_derivative (a row block of a dynamic
   /// column-major matrix dotted with an Eigen::Ref), so the default sensor reproduces the
@@ -337,6 +376,8 @@ class SensorModel {
   std::vector<Measurement> ring_;  ///< delay line (sensors.delay + 1 entries)
   long taken_ = 0;                 ///< measurements taken since configure() / reset_delay()
   std::normal_distribution<double> normal_{0.0, 1.0};
+  std::mt19937_64 add_rng_{2};                             ///< sensors.noise.* generator
+  std::normal_distribution<double> add_normal_{0.0, 1.0};
 };
 
 }  // namespace flexarm

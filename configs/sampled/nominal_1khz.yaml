@@ -1,0 +1,61 @@
+# The paper's nominal MPOC scenario (Section 5: theta(0) = 0, theta_r = 0.62 cos(0.9 pi t), PDE
+# observer with the faulty initial estimate w_hat(l) = 0.10 m, gravity on) run as a control
+# computer would: the sampled loop at T = 1 ms (zero-order hold), the implicit MPOC
+# (docs/mpoc-implicit.md), additive sensor noise and a 17-bit encoder (docs/sensors.md).
+#   flexarm-sim run configs/sampled/nominal_1khz.yaml -o nominal_1khz.csv --summary nominal_1khz.summary.csv
+# Measured numbers and the comparison with the other controllers: docs/sampled-control.md.
+# Keys not written here keep their defaults (configs/default.yaml, docs/config.md).
+
+plant:                      # paper Table 3
+  rho_A: 2.34
+  EI: 4500
+  length: 1.0
+  tip_mass: 2.0
+  hub_inertia: 0.01
+  gravity: 9.81
+
+discretization:
+  method: chebyshev
+  nodes: 20
+
+sampling:
+  period: 1.0e-3
+
+simulation:
+  t_end: 20.0
+
+initial:
+  theta: 0.0
+  theta_d: 0.0
+  w_tip_hat: 0.10
+
+observer:
+  type: pde
+
+sensors:
+  noise:
+    enabled: true           # default sigmas (docs/sensors.md)
+    seed: 2
+  quantisation:
+    theta: 4.7936899621426287e-05   # 2 pi / 2^17: a 17-bit encoder
+
+reference:
+  type: cosine
+  amplitude: 0.62
+  omega: 2.827433388230814  # 0.9 pi
+
+loop:
+  mode: sampled
+
+controller:
+  type: mpoc
+  mpoc:
+    discretization: implicit
+    lambda_theta: 5
+    lambda_omega: 5
+    c_f: 0.05
+    c_delta1: 0.95
+    c_delta2: 0.9
+    zeta1: 0.05
+    zeta2: 0.05
+    regularization: saturation

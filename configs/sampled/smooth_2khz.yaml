@@ -1,0 +1,63 @@
+# Smooth start: theta_r = 0.62 (1 - cos(0.9 pi t)), the arm at rest on the reference (theta(0) = 0,
+# w_hat = 0), otherwise as configs/sampled/nominal_1khz.yaml (Table 3 arm, PDE
+# observer, gravity on) run as a control
+# computer would: the sampled loop at T = 0.5 ms (zero-order hold), the implicit MPOC
+# (docs/mpoc-implicit.md), additive sensor noise and a 17-bit encoder (docs/sensors.md).
+#   flexarm-sim run configs/sampled/smooth_2khz.yaml -o smooth_2khz.csv --summary smooth_2khz.summary.csv
+# Measured numbers and the comparison with the other controllers: docs/sampled-control.md.
+# Keys not written here keep their defaults (configs/default.yaml, docs/config.md).
+
+plant:                      # paper Table 3
+  rho_A: 2.34
+  EI: 4500
+  length: 1.0
+  tip_mass: 2.0
+  hub_inertia: 0.01
+  gravity: 9.81
+
+discretization:
+  method: chebyshev
+  nodes: 20
+
+sampling:
+  period: 5.0e-4
+
+simulation:
+  t_end: 20.0
+
+initial:
+  theta: 0.0
+  theta_d: 0.0
+  w_tip_hat: 0.0
+
+observer:
+  type: pde
+
+sensors:
+  noise:
+    enabled: true           # default sigmas (docs/sensors.md)
+    seed: 2
+  quantisation:
+    theta: 4.7936899621426287e-05   # 2 pi / 2^17: a 17-bit encoder
+
+reference:
+  type: cosine
+  amplitude: -0.62
+  offset: 0.62              # theta_r(0) = 0, thd_r(0) = 0
+  omega: 2.827433388230814  # 0.9 pi
+
+loop:
+  mode: sampled
+
+controller:
+  type: mpoc
+  mpoc:
+    discretization: implicit
+    lambda_theta: 5
+    lambda_omega: 5
+    c_f: 0.05
+    c_delta1: 0.95
+    c_delta2: 0.9
+    zeta1: 0.05
+    zeta2: 0.05
+    regularization: saturation
