@@ -127,9 +127,12 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.mpoc.d_F_bound", Real, mpoc.settings.d_F_bound),
       FLEXARM_FIELD("controller.mpoc.fault_action", String, mpoc.fault_action),
       FLEXARM_FIELD("controller.mpoc.discretization", String, mpoc.discretization),
+      FLEXARM_FIELD("controller.mpoc.reach_min1", Real, mpoc.settings.reach_min1),
+      FLEXARM_FIELD("controller.mpoc.reach_min2", Real, mpoc.settings.reach_min2),
       FLEXARM_FIELD("controller.mpoc.reach_max1", Real, mpoc.settings.reach_max1),
       FLEXARM_FIELD("controller.mpoc.reach_max2", Real, mpoc.settings.reach_max2),
       FLEXARM_FIELD("controller.mpoc.equivalent_bandwidth", Real, mpoc.settings.equivalent_bandwidth),
+      FLEXARM_FIELD("controller.mpoc.drift_bandwidth", Real, mpoc.settings.drift_bandwidth),
       FLEXARM_FIELD("controller.mpoc.root_damping", Real, mpoc.settings.root_damping),
       FLEXARM_FIELD("controller.mpoc.adaptation.enabled", Bool, mpoc.settings.adaptation.enabled),
       FLEXARM_FIELD("controller.mpoc.adaptation.gain_M", Real, mpoc.settings.adaptation.gain[0]),
@@ -663,12 +666,18 @@ class Validator {
             "'implicit' is a sampled law: needs loop.mode 'sampled'");
     require(mp.discretization != "implicit" || mp.regularization != "tanh", "controller.mpoc.discretization",
             "'implicit' resolves the saturation layer or the set-valued sign: needs regularization 'saturation' or 'none'");
-    require(std::isfinite(ms.reach_max1) && ms.reach_max1 >= 0, "controller.mpoc.reach_max1",
-            "must be >= 0 (0: unbounded) (got " + format_number(ms.reach_max1) + ")");
-    require(std::isfinite(ms.reach_max2) && ms.reach_max2 >= 0, "controller.mpoc.reach_max2",
-            "must be >= 0 (0: unbounded) (got " + format_number(ms.reach_max2) + ")");
+    require(std::isfinite(ms.reach_min1) && ms.reach_min1 >= 0, "controller.mpoc.reach_min1",
+            "must be >= 0 (0: none) (got " + format_number(ms.reach_min1) + ")");
+    require(std::isfinite(ms.reach_min2) && ms.reach_min2 >= 0, "controller.mpoc.reach_min2",
+            "must be >= 0 (0: none) (got " + format_number(ms.reach_min2) + ")");
+    require(std::isfinite(ms.reach_max1) && ms.reach_max1 >= 0 && (ms.reach_max1 == 0 || ms.reach_max1 >= ms.reach_min1),
+            "controller.mpoc.reach_max1", "must be 0 (unbounded) or >= reach_min1 (got " + format_number(ms.reach_max1) + ")");
+    require(std::isfinite(ms.reach_max2) && ms.reach_max2 >= 0 && (ms.reach_max2 == 0 || ms.reach_max2 >= ms.reach_min2),
+            "controller.mpoc.reach_max2", "must be 0 (unbounded) or >= reach_min2 (got " + format_number(ms.reach_max2) + ")");
     require(std::isfinite(ms.equivalent_bandwidth) && ms.equivalent_bandwidth >= 0, "controller.mpoc.equivalent_bandwidth",
             "must be >= 0 (0: unfiltered) (got " + format_number(ms.equivalent_bandwidth) + ")");
+    require(std::isfinite(ms.drift_bandwidth) && ms.drift_bandwidth >= 0, "controller.mpoc.drift_bandwidth",
+            "must be >= 0 (0: no drift correction) (got " + format_number(ms.drift_bandwidth) + ")");
     require(std::isfinite(ms.root_damping), "controller.mpoc.root_damping",
             "must be finite (got " + format_number(ms.root_damping) + ")");
     const char* gain_keys[4] = {"controller.mpoc.adaptation.gain_M", "controller.mpoc.adaptation.gain_s1",

@@ -77,7 +77,7 @@ TEST(ImplicitLaw, TendsToTheContinuousLawAsTheSamplePeriodVanishes) {
   const SpatialOperator<double> op = ChebyshevOperator<double>(1.0, 16);
   MpocSettings s;
   s.discretization = MpocDiscretization::Implicit;
-  s.reach_max1 = s.reach_max2 = 0;
+  s.reach_min1 = s.reach_min2 = s.reach_max1 = s.reach_max2 = 0;
   s.equivalent_bandwidth = 0;
   s.root_damping = 0;
   MpocController<double> ctl(model, op);

@@ -98,9 +98,12 @@ struct MpocSettings {
   /// controller.mpoc.discretization (the loader resolves its default: implicit when loop.mode is
   /// sampled); the keys below act only in the implicit form (docs/mpoc-implicit.md)
   MpocDiscretization discretization = MpocDiscretization::Explicit;
-  double reach_max1 = 200.0;          ///< bound on the row-1 reaching gain K1 [rad/s^2] (0 = unbounded)
-  double reach_max2 = 20.0;           ///< bound on the row-2 reaching gain K2 [m/s^2] (0 = unbounded)
+  double reach_min1 = 10.0;           ///< floor of the row-1 reaching gain K1 [rad/s^2] (0 = none)
+  double reach_min2 = 10.0;           ///< floor of the row-2 reaching gain K2 [m/s^2] (0 = none)
+  double reach_max1 = 0.0;            ///< bound on the row-1 reaching gain K1 [rad/s^2] (0 = unbounded)
+  double reach_max2 = 0.0;            ///< bound on the row-2 reaching gain K2 [m/s^2] (0 = unbounded)
   double equivalent_bandwidth = 5.0;  ///< low-pass corner of the elastic terms in v [Hz] (0 = unfiltered)
+  double drift_bandwidth = 5.0;       ///< corner of the one-step drift correction d [Hz] (0 = off)
   double root_damping = 0.0;          ///< k_b [rad/(s N m)]: e1 tracks thd_r + k_b EI (l w'''(l) + w''(0)) (0 = off)
 };
 
@@ -129,10 +132,17 @@ inline void validate_mpoc_settings(const MpocSettings& s) {
     if (s.regularization == Regularization::Tanh)
       throw std::invalid_argument("controller.mpoc.regularization 'tanh' needs controller.mpoc.discretization 'explicit' "
                                   "(the implicit layer is the saturation or the set-valued sign)");
+    if (!finite_nonneg(s.reach_min1)) throw std::invalid_argument("controller.mpoc.reach_min1 must be finite and >= 0");
+    if (!finite_nonneg(s.reach_min2)) throw std::invalid_argument("controller.mpoc.reach_min2 must be finite and >= 0");
+    if (s.reach_max1 > 0 && s.reach_max1 < s.reach_min1)
+      throw std::invalid_argument("controller.mpoc.reach_max1 must be 0 or >= reach_min1");
+    if (s.reach_max2 > 0 && s.reach_max2 < s.reach_min2)
+      throw std::invalid_argument("controller.mpoc.reach_max2 must be 0 or >= reach_min2");
     if (!finite_nonneg(s.reach_max1)) throw std::invalid_argument("controller.mpoc.reach_max1 must be finite and >= 0");
     if (!finite_nonneg(s.reach_max2)) throw std::invalid_argument("controller.mpoc.reach_max2 must be finite and >= 0");
     if (!finite_nonneg(s.equivalent_bandwidth))
       throw std::invalid_argument("controller.mpoc.equivalent_bandwidth must be finite and >= 0");
+    if (!finite_nonneg(s.drift_bandwidth)) throw std::invalid_argument("controller.mpoc.drift_bandwidth must be finite and >= 0");
     if (!std::isfinite(s.root_damping)) throw std::invalid_argument("controller.mpoc.root_damping must be finite");
   }
 }
@@ -186,6 +196,8 @@ struct MpocOutput {
   /// command is returned (docs/hardening.md)
   int fault = 0;
   std::array<double, 4> s_hat{{0, 0, 0, 0}};  ///< parameter estimate used [M, s1, s2, m]
+  /// implicit form: the predicted sliding variables e^+ of the next sample (0 otherwise)
+  double e1_next = 0, e2_next = 0;
 };
 
 template <typename Scalar = double, int N = Eigen::Dynamic>
@@ -219,6 +231,7 @@ class MpocController {
     for (int i = 0; i < n - 1; ++i) hub_row_ += op_.xi(i) * op_.stiffness.row(i).transpose();
     const double pi = 3.14159265358979323846;
     lp_a_ = s.equivalent_bandwidth > 0 ? Scalar(std::exp(-2.0 * pi * s.equivalent_bandwidth * double(T))) : Scalar(0);
+    lp_b_ = s.drift_bandwidth > 0 ? Scalar(std::exp(-2.0 * pi * s.drift_bandwidth * double(T))) : Scalar(1);
     configured_ = true;
     reset();
   }
@@ -227,8 +240,9 @@ class MpocController {
   void reset() noexcept {
     params_ = nominal_;
     last_ = MpocOutput{};
-    filter_started_ = false;
     hub_f_ = w3_f_ = Scalar(0);
+    d_[0] = d_[1] = pred_[0] = pred_[1] = Scalar(0);
+    have_prediction_ = false;
     for (int i = 0; i < 4; ++i) last_.s_hat[i] = double(params_.get(i));
   }
 
@@ -283,13 +297,26 @@ class MpocController {
       w2_.noalias() = op_.D[2] * w_hat;
       if (s_.discretization == MpocDiscretization::Implicit) {
         const Scalar hub_raw = k.hub, hub_rate = hub_row_.dot(v_hat);
+        const Scalar T = T_;
         // the prediction is the arm's: its tip is measured, and the observer's injection u_ob acts
         // on the observer's copy only (docs/mpoc-implicit.md)
         k.w_tip = Scalar(m.w_tip);
         k.v_tip = Scalar(m.w_tip_d);
         k.u_ob = Scalar(0);
         filter_elastic(k);
-        out = law_implicit(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()), T_, hub_raw, hub_rate);
+        out = law_implicit(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()), T, hub_raw, hub_rate, d_[0], d_[1]);
+        // the drift the reduced model missed over the last period, (e - e^+_predicted) / T, low-passed:
+        // added to v from the next sample on (one-step-delayed equivalent-control estimate)
+        if (std::isfinite(out.tau) && std::isfinite(out.F_b)) {
+          if (have_prediction_) {
+            const Scalar g = Scalar(1) - lp_b_;
+            d_[0] += g * (Scalar(out.e1) - pred_[0]) / T;
+            d_[1] += g * (Scalar(out.e2) - pred_[1]) / T;
+          }
+          pred_[0] = Scalar(out.e1_next);
+          pred_[1] = Scalar(out.e2_next);
+          have_prediction_ = true;
+        }
       } else {
         out = law(k, params_, ref, op_.weights.dot(w2_.cwiseAbs2()));
       }
@@ -378,10 +405,12 @@ class MpocController {
   ///   e1^+ = e1 - T K1 sat(e1^+ / zeta1),  e2^+ = e2 - T K2 sat(e2^+ / zeta2),
   /// with the Table 2 gains K1 = c_delta1^2 |v1| + D1 and K2 = max(0, delta2^2 + xi_d2 +
   /// c_f (X - I_xi rho1)) / max(|e2|, zeta2) (the continuous law written as rho_i = -v_i - K_i
-  /// sat(e_i / zeta_i)), each bounded by reach_max_i; then rho = (e^+ - e) / T - v, gamma u = rho.
-  /// As T -> 0 (no bounds, no filter, k_b = 0) this is law(). Pure, O(1), RT-safe.
+  /// sat(e_i / zeta_i)), each clamped to [reach_min_i, reach_max_i]; then rho = (e^+ - e) / T - v,
+  /// gamma u = rho.
+  /// As T -> 0 (no floors or bounds, no filter, k_b = 0) this is law(). Pure, O(1), RT-safe.
   MpocOutput law_implicit(const BeamKinematics<Scalar>& k, const ReducedParameters<Scalar>& p, const ReferenceSample& ref,
-                          Scalar bend, Scalar T, Scalar hub_raw, Scalar hub_rate) const noexcept {
+                          Scalar bend, Scalar T, Scalar hub_raw, Scalar hub_rate, Scalar d1 = Scalar(0),
+                          Scalar d2 = Scalar(0)) const noexcept {
     using std::abs;
     using std::sqrt;
     const ReducedForm<Scalar> rf = reduced_form(k, p);
@@ -394,8 +423,8 @@ class MpocController {
     // root damping: the hub rate tracks thd_r + k_b EI (l w'''(l) + w''(0)) (an admittance at the hub)
     const Scalar e1 = de - kb * hub_raw + lt * ee;
     const Scalar e2 = k.v_tip + lw * k.w_tip;
-    const Scalar v1 = v0(0) - Scalar(ref.rdd) + lt * de - kb * hub_rate;
-    const Scalar v2 = v0(1) + lw * k.v_tip;
+    const Scalar v1 = v0(0) - Scalar(ref.rdd) + lt * de - kb * hub_rate + d1;
+    const Scalar v2 = v0(1) + lw * k.v_tip + d2;
     const Scalar s1 = p.s1;
     const Scalar Iww = k.qwv_in, Ixi = k.qxv_in;
     const Scalar X = k.thd * k.thd * Iww - v0(0) * Ixi - s1 * k.w3 * k.v_tip;
@@ -405,14 +434,18 @@ class MpocController {
     const bool layer = s_.regularization != Regularization::None;
     const Scalar z1 = layer ? Scalar(s_.zeta1) : Scalar(0), z2 = layer ? Scalar(s_.zeta2) : Scalar(0);
     const Scalar Dt = Scalar(s_.d_tau_bound), DF = Scalar(s_.d_F_bound);
-    auto bounded = [](Scalar K, double kmax) { return kmax > 0 && K > Scalar(kmax) ? Scalar(kmax) : K; };
-    const Scalar K1 = bounded(cd1 * cd1 * abs(v1) + abs(gamma(0, 0)) * Dt + abs(gamma(0, 1)) * DF, s_.reach_max1);
+    auto bounded = [](Scalar K, double kmin, double kmax) {
+      if (K < Scalar(kmin)) K = Scalar(kmin);
+      return kmax > 0 && K > Scalar(kmax) ? Scalar(kmax) : K;
+    };
+    const Scalar K1 =
+        bounded(cd1 * cd1 * abs(v1) + abs(gamma(0, 0)) * Dt + abs(gamma(0, 1)) * DF, s_.reach_min1, s_.reach_max1);
     const Scalar x1 = implicit_layer(e1, T * K1, z1);
     const Scalar rho1 = (x1 - e1) / T - v1;
     const Scalar m21 = e2 * gamma(1, 0) - cf * gamma(0, 0) * Ixi, m22 = e2 * gamma(1, 1) - cf * gamma(0, 1) * Ixi;
     const Scalar num = delta2 * delta2 + abs(m21) * Dt + abs(m22) * DF + cf * (X - Ixi * rho1);
     const Scalar den = abs(e2) > z2 ? abs(e2) : z2;
-    const Scalar K2 = bounded(num > Scalar(0) && den > Scalar(0) ? num / den : Scalar(0), s_.reach_max2);
+    const Scalar K2 = bounded(num > Scalar(0) && den > Scalar(0) ? num / den : Scalar(0), s_.reach_min2, s_.reach_max2);
     const Scalar x2 = implicit_layer(e2, T * K2, z2);
     const Scalar rho2 = (x2 - e2) / T - v2;
     const Eigen::Matrix<Scalar, 2, 1> u = gamma.inverse() * Eigen::Matrix<Scalar, 2, 1>(rho1, rho2);
@@ -427,6 +460,8 @@ class MpocController {
     o.delta1 = double(delta1);
     o.delta2 = double(delta2);
     o.xi0 = double(xi0);
+    o.e1_next = double(x1);
+    o.e2_next = double(x2);
     for (int i = 0; i < 4; ++i) o.s_hat[i] = double(p.get(i));
     return o;
   }
@@ -457,17 +492,12 @@ class MpocController {
   }
 
   // the equivalent-control estimate of the implicit form: a first-order low-pass (corner
-  // equivalent_bandwidth) of the elastic sums hub and w3, started on the first sample
+  // equivalent_bandwidth) of the elastic sums hub and w3, started from zero (an initial estimate
+  // is not trusted before the observer has had time to correct it)
   void filter_elastic(BeamKinematics<Scalar>& k) noexcept {
     if (!(lp_a_ > Scalar(0))) return;
-    if (!filter_started_) {
-      hub_f_ = k.hub;
-      w3_f_ = k.w3;
-      filter_started_ = true;
-    } else {
-      hub_f_ = lp_a_ * hub_f_ + (Scalar(1) - lp_a_) * k.hub;
-      w3_f_ = lp_a_ * w3_f_ + (Scalar(1) - lp_a_) * k.w3;
-    }
+    hub_f_ = lp_a_ * hub_f_ + (Scalar(1) - lp_a_) * k.hub;
+    w3_f_ = lp_a_ * w3_f_ + (Scalar(1) - lp_a_) * k.w3;
     k.hub = hub_f_;
     k.w3 = w3_f_;
   }
@@ -483,7 +513,8 @@ class MpocController {
   NodeVector w2_;
   DofVector hub_row_;
   Scalar lp_a_{0}, hub_f_{0}, w3_f_{0};
-  bool filter_started_ = false;
+  Scalar lp_b_{1}, d_[2] = {0, 0}, pred_[2] = {0, 0};  ///< drift correction d and the last prediction e^+
+  bool have_prediction_ = false;
   MpocOutput last_;
   bool configured_ = false;
 };

@@ -1,0 +1,63 @@
+// The paper's arm at a real sample rate (docs/sampled-control.md): the implicit MPOC of
+// configs/sampled/ (T = 1 ms, PDE observer, gravity, additive sensor noise, 17-bit encoder) stays
+// bounded on the smooth start and on the paper's nominal scenario. The bounds are the measured
+// values of docs/sampled-control.md with a margin (regression bounds, not targets); the short
+// horizons run in the default suite, the full 20 s as Long* tests.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+
+using namespace flexarm;
+
+namespace {
+struct Peaks {
+  double t_last = 0;
+  double th_mean = 0, wl_mean = 0;  // on [3, 5] s (NaN if not reached)
+  double th_late = 0, wl_late = 0, wbeam_late = 0, tau_late = 0, F_all = 0;  // after 0.5 s (F: whole run)
+  bool finite = true;
+};
+
+Peaks run(const std::string& config, double t_end) {
+#ifndef FLEXARM_SOURCE_DIR
+  (void)config;
+  (void)t_end;
+  return {};
+#else
+  SimulationConfig cfg = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/" + config,
+                                     {"simulation.t_end=" + std::to_string(t_end)});
+  Peaks p;
+  double sth = 0, swl = 0;
+  long n = 0;
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
+    p.t_last = r.t;
+    p.finite = p.finite && std::isfinite(r.tau) && std::isfinite(r.F_b) && std::isfinite(r.w_beam_max);
+    p.F_all = std::max(p.F_all, std::abs(r.F_b));
+    if (r.t >= 0.5) {
+      p.th_late = std::max(p.th_late, std::abs(r.theta - r.theta_r));
+      p.wl_late = std::max(p.wl_late, std::abs(r.w_tip));
+      p.wbeam_late = std::max(p.wbeam_late, r.w_beam_max);
+      p.tau_late = std::max(p.tau_late, std::abs(r.tau));
+    }
+    if (r.t >= 3 - 1e-9 && r.t <= 5 + 1e-9) {
+      sth += std::abs(r.theta - r.theta_r);
+      swl += std::abs(r.w_tip);
+      ++n;
+    }
+  }));
+  p.th_mean = n ? sth / n : std::nan("");
+  p.wl_mean = n ? swl / n : std::nan("");
+  std::printf("%s, %g s: after 0.5 s max|th-th_r| %.3g, max|w(l)| %.3g, max_xi|w| %.3g, max|tau| %.3g; max|F_b| %.3g; "
+              "[3,5] mean|th-th_r| %.3g, mean|w(l)| %.3g\n",
+              config.c_str(), t_end, p.th_late, p.wl_late, p.wbeam_late, p.tau_late, p.F_all, p.th_mean, p.wl_mean);
+  return p;
+#endif
+}
+}  // namespace
+
+// BOUNDS_PLACEHOLDER

@@ -1,0 +1,28 @@
+#!/bin/bash
+# The runs of docs/sampled-control.md: every controller x period x scenario, one at a time.
+#   tools/sampled_control_runs.sh OUTDIR [SIM]      (SIM defaults to build/flexarm-sim)
+# Then: /usr/bin/python3 tools/sampled_control_metrics.py OUTDIR/*.csv
+# Each run's wall time is in OUTDIR/NAME.log ("simulated ... in ... s wall time"); a run that
+# fails (diverges: IDA error) or exceeds its timeout keeps its partial log only.
+set -u
+out=${1:?OUTDIR}; sim=${2:-build/flexarm-sim}
+mkdir -p "$out"
+run() {  # NAME TIMEOUT CONFIG ARGS...
+  local name=$1 to=$2 cfg=$3; shift 3
+  [ -f "$out/$name.csv" ] && return
+  timeout "$to" "$sim" run "$cfg" -o "$out/$name.csv" --summary "$out/$name.summary.csv" "$@" > "$out/$name.log" 2>&1
+  echo "$name exit $?" >> "$out/status.txt"
+}
+for sc in smooth nominal; do
+  for p in 1khz 2khz 10khz; do
+    cfg=configs/sampled/${sc}_${p}.yaml
+    run ${sc}_${p}_implicit 3000 "$cfg"
+    run ${sc}_${p}_explicit 300 "$cfg" --set controller.mpoc.discretization=explicit --set simulation.t_end=2
+    run ${sc}_${p}_pds 300 "$cfg" --set controller.type=pds --set controller.pds.continuous=false --set simulation.t_end=2
+  done
+  # the continuous laws read the plant's exact outputs (no additive noise, no quantisation)
+  run ${sc}_cont_mpoc 3000 configs/sampled/${sc}_1khz.yaml --set loop.mode=continuous --set controller.mpoc.discretization=auto \
+      --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
+  run ${sc}_cont_pds 3000 configs/sampled/${sc}_1khz.yaml --set controller.type=pds --set controller.pds.continuous=true \
+      --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
+done
