@@ -114,9 +114,12 @@ controller:
     d_F_bound: 0            # bound on the tip input disturbance for the robust term (98) [N], >= 0
     fault_action: hold      # non-finite input or law: hold the last command | zero
     discretization: auto    # sampled law: auto (implicit when loop.mode is sampled) | explicit (Table 2) | implicit (docs/mpoc-implicit.md)
-    reach_max1: 200         # implicit: bound on the row-1 reaching gain [rad/s^2] (0 = unbounded)
-    reach_max2: 20          # implicit: bound on the row-2 reaching gain [m/s^2] (0 = unbounded)
+    reach_min1: 10          # implicit: floor of the row-1 reaching gain [rad/s^2]
+    reach_min2: 10          # implicit: floor of the row-2 reaching gain [m/s^2]
+    reach_max1: 0           # implicit: bound on the row-1 reaching gain [rad/s^2] (0 = unbounded)
+    reach_max2: 0           # implicit: bound on the row-2 reaching gain [m/s^2] (0 = unbounded)
     equivalent_bandwidth: 5 # implicit: low-pass corner of the elastic terms of the equivalent control [Hz] (0 = off)
+    drift_bandwidth: 5      # implicit: one-step drift correction corner [Hz] (0 = off)
     root_damping: 0         # implicit: k_b [rad/(s N m)], hub-rate target thd_r + k_b EI (l w'''(l) + w''(0))
     adaptation:             # online estimate of s = [M, s1, s2, m] (16) with the projection (18)
       enabled: false

@@ -44,7 +44,8 @@ std::vector<double> cells(const std::string& line) {
 
 const char* kHeader =
     "t,theta,theta_d,theta_r,w_tip,w_tip_d,tau,F_b,energy,w3_tip,w2_root,input_power,w_tip_hat,w_tip_hat_d,u_ob,V_ob,z_l2,"
-    "e1,e2,V,V_t,V_f,delta1,delta2,xi0,s_hat_M,s_hat_s1,s_hat_s2,s_hat_m,controller_fault,saturated,observer_status";
+    "e1,e2,V,V_t,V_f,delta1,delta2,xi0,s_hat_M,s_hat_s1,s_hat_s2,s_hat_m,controller_fault,saturated,observer_status,"
+    "w_beam_max,xi_beam_max";
 
 // The short open-loop scenario: 50 samples, N = 8, constant hub torque.
 const char* kShortConfig =
@@ -104,9 +105,9 @@ TEST_F(Cli, RunSummaryWritesTheMetricsRow) {
   EXPECT_NE(r.out.find("metrics on [0.02, 0.04] s (21 samples)"), std::string::npos) << r.out;
   const auto l = lines(read_file(dir_ / "sum.csv"));
   ASSERT_EQ(l.size(), 2u);
-  EXPECT_EQ(l[0], "atem_e1,atem_theta,atem_w_tip_hat,atem_w_tip,mim_tau,mim_F_b,t_c,mim_tau_tc,samples");
+  EXPECT_EQ(l[0], "atem_e1,atem_theta,atem_w_tip_hat,atem_w_tip,mim_tau,mim_F_b,t_c,mim_tau_tc,samples,max_w_beam,atem_w_beam");
   const auto v = cells(l[1]);
-  ASSERT_EQ(v.size(), 9u);
+  ASSERT_EQ(v.size(), 11u);
   // recompute ATEM of theta - theta_r and max |tau| from the run CSV (columns 1, 3, 6)
   const auto rows = lines(read_file(dir_ / "out.csv"));
   double sum = 0, mim = 0;

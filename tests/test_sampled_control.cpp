@@ -60,4 +60,30 @@ Peaks run(const std::string& config, double t_end) {
 }
 }  // namespace
 
-// BOUNDS_PLACEHOLDER
+// Measured (docs/sampled-control.md) and bounded with a margin of about 2x; the short horizon
+// covers the start transient (the nominal scenario's faulty estimate, the smooth start's sag).
+struct Bounds {
+  double th_late, wl_late, wbeam_late, tau_late, F_all, th_mean, wl_mean;
+};
+void check(const Peaks& p, const Bounds& b, double t_end) {
+  ASSERT_TRUE(p.finite);
+  EXPECT_NEAR(p.t_last, t_end, 1e-6);
+  EXPECT_LE(p.th_late, b.th_late);
+  EXPECT_LE(p.wl_late, b.wl_late);
+  EXPECT_LE(p.wbeam_late, b.wbeam_late);
+  EXPECT_LE(p.tau_late, b.tau_late);
+  EXPECT_LE(p.F_all, b.F_all);
+  if (t_end >= 5) {
+    EXPECT_LE(p.th_mean, b.th_mean);
+    EXPECT_LE(p.wl_mean, b.wl_mean);
+  }
+}
+
+TEST(SampledMpoc, SmoothStartAt1kHzStaysBoundedWithNoise) {
+  check(run("smooth_1khz.yaml", 1.0), SMOOTH_SHORT, 1.0);
+}
+TEST(SampledMpoc, NominalScenarioAt1kHzStaysBoundedWithNoise) {
+  check(run("nominal_1khz.yaml", 1.0), NOMINAL_SHORT, 1.0);
+}
+TEST(LongSampledMpoc, SmoothStartAt1kHz20s) { check(run("smooth_1khz.yaml", 20.0), SMOOTH_LONG, 20.0); }
+TEST(LongSampledMpoc, NominalScenarioAt1kHz20s) { check(run("nominal_1khz.yaml", 20.0), NOMINAL_LONG, 20.0); }

@@ -186,7 +186,7 @@ TEST_F(SweepCli, JobsOneAndTwoGiveByteIdenticalOutputs) {
   ASSERT_EQ(l.size(), 7u);
   EXPECT_EQ(l[0],
             "case,name,inputs.tau,plant.EI,plant.tip_mass,atem_e1,atem_theta,atem_w_tip_hat,atem_w_tip,mim_tau,mim_F_b,t_c,"
-            "mim_tau_tc,samples,status");
+            "mim_tau_tc,samples,max_w_beam,atem_w_beam,status");
   EXPECT_EQ(l[4].rfind("3,case_0003,1.0,5000,2.5,", 0), 0u) << l[4];
   for (std::size_t i = 1; i < l.size(); ++i) EXPECT_EQ(l[i].substr(l[i].size() - 3), ",ok") << l[i];
   // the case CSV is the run CSV of the same overrides (same code path as `flexarm-sim run`)

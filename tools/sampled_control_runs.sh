@@ -3,7 +3,7 @@
 #   tools/sampled_control_runs.sh OUTDIR [SIM]      (SIM defaults to build/flexarm-sim)
 # Then: /usr/bin/python3 tools/sampled_control_metrics.py OUTDIR/*.csv
 # Each run's wall time is in OUTDIR/NAME.log ("simulated ... in ... s wall time"); a run that
-# fails (diverges: IDA error) or exceeds its timeout keeps its partial log only.
+# fails (diverges: IDA error) or exceeds its timeout keeps its log only (OUTDIR/status.txt).
 set -u
 out=${1:?OUTDIR}; sim=${2:-build/flexarm-sim}
 mkdir -p "$out"
@@ -14,15 +14,22 @@ run() {  # NAME TIMEOUT CONFIG ARGS...
   echo "$name exit $?" >> "$out/status.txt"
 }
 for sc in smooth nominal; do
+  run ${sc}_1khz_implicit 1200 configs/sampled/${sc}_1khz.yaml
+done
+for sc in smooth nominal; do
   for p in 1khz 2khz 10khz; do
     cfg=configs/sampled/${sc}_${p}.yaml
-    run ${sc}_${p}_implicit 3000 "$cfg"
-    run ${sc}_${p}_explicit 300 "$cfg" --set controller.mpoc.discretization=explicit --set simulation.t_end=2
-    run ${sc}_${p}_pds 300 "$cfg" --set controller.type=pds --set controller.pds.continuous=false --set simulation.t_end=2
+    run ${sc}_${p}_explicit 120 "$cfg" --set controller.mpoc.discretization=explicit --set simulation.t_end=2
+    run ${sc}_${p}_pds 120 "$cfg" --set controller.type=pds --set controller.pds.continuous=false --set simulation.t_end=2
   done
-  # the continuous laws read the plant's exact outputs (no additive noise, no quantisation)
-  run ${sc}_cont_mpoc 3000 configs/sampled/${sc}_1khz.yaml --set loop.mode=continuous --set controller.mpoc.discretization=auto \
-      --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
-  run ${sc}_cont_pds 3000 configs/sampled/${sc}_1khz.yaml --set controller.type=pds --set controller.pds.continuous=true \
-      --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
+  run ${sc}_2khz_implicit 1200 configs/sampled/${sc}_2khz.yaml
 done
+# the continuous laws read the plant's exact outputs (no additive noise, no quantisation)
+run smooth_cont_pds 600 configs/sampled/smooth_1khz.yaml --set controller.type=pds --set controller.pds.continuous=true \
+    --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
+run smooth_cont_mpoc 1200 configs/sampled/smooth_1khz.yaml --set loop.mode=continuous --set controller.mpoc.discretization=auto \
+    --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
+for sc in smooth nominal; do
+  run ${sc}_10khz_implicit 1800 configs/sampled/${sc}_10khz.yaml --set simulation.t_end=5
+done
+echo alldone >> "$out/status.txt"

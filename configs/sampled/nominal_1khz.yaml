@@ -50,7 +50,14 @@ loop:
 controller:
   type: mpoc
   mpoc:
-    discretization: implicit
+    discretization: implicit  # docs/mpoc-implicit.md; the keys below are its defaults except drift_bandwidth
+    reach_min1: 10
+    reach_min2: 10
+    reach_max1: 0
+    reach_max2: 0
+    equivalent_bandwidth: 5
+    drift_bandwidth: 20       # faster removal of the start transient than the 5 Hz default (docs/sampled-control.md)
+    root_damping: 0
     lambda_theta: 5
     lambda_omega: 5
     c_f: 0.05
