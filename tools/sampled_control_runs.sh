@@ -19,17 +19,18 @@ done
 for sc in smooth nominal; do
   for p in 1khz 2khz 10khz; do
     cfg=configs/sampled/${sc}_${p}.yaml
-    run ${sc}_${p}_explicit 120 "$cfg" --set controller.mpoc.discretization=explicit --set simulation.t_end=2
-    run ${sc}_${p}_pds 120 "$cfg" --set controller.type=pds --set controller.pds.continuous=false --set simulation.t_end=2
+    te=1; [ $p = 10khz ] && te=0.5
+    run ${sc}_${p}_explicit 60 "$cfg" --set controller.mpoc.discretization=explicit --set simulation.t_end=$te
+    run ${sc}_${p}_pds 60 "$cfg" --set controller.type=pds --set controller.pds.continuous=false --set simulation.t_end=$te
   done
-  run ${sc}_2khz_implicit 1200 configs/sampled/${sc}_2khz.yaml
+  run ${sc}_2khz_implicit 1200 configs/sampled/${sc}_2khz.yaml --set simulation.t_end=5
 done
 # the continuous laws read the plant's exact outputs (no additive noise, no quantisation)
 run smooth_cont_pds 600 configs/sampled/smooth_1khz.yaml --set controller.type=pds --set controller.pds.continuous=true \
     --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
-run smooth_cont_mpoc 1200 configs/sampled/smooth_1khz.yaml --set loop.mode=continuous --set controller.mpoc.discretization=auto \
+run smooth_cont_mpoc 1800 configs/sampled/smooth_1khz.yaml --set loop.mode=continuous --set controller.mpoc.discretization=auto \
     --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
 for sc in smooth nominal; do
-  run ${sc}_10khz_implicit 1800 configs/sampled/${sc}_10khz.yaml --set simulation.t_end=5
+  run ${sc}_10khz_implicit 1800 configs/sampled/${sc}_10khz.yaml --set simulation.t_end=${T10:-1}
 done
 echo alldone >> "$out/status.txt"
