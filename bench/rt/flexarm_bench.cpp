@@ -130,11 +130,10 @@ void fixed_bench(benchmark::State& st) {
   st.counters["N"] = N;
 }
 
-/// The implicit MPOC step (docs/mpoc-implicit.md), fixed size N, on the observer's estimate.
+/// The implicit MPOC step (docs/mpoc-implicit.md) on the observer's estimate: one body for the
+/// fixed and the dynamic size.
 template <int N>
-void BM_ImplicitControllerStep(benchmark::State& st) {
-  const ChebyshevOperator<double, N> op(1.0);
-  Fixture<N> f(op, ChebyshevOperator<double>(1.0, N));
+void implicit_controller_bench(benchmark::State& st, Fixture<N>& f, const SpatialOperator<double, N>& op) {
   MpocSettings s;
   s.discretization = MpocDiscretization::Implicit;
   s.root_damping = 1e-3;
@@ -146,24 +145,18 @@ void BM_ImplicitControllerStep(benchmark::State& st) {
     const int i = k++ % kSamples;
     benchmark::DoNotOptimize(ctl.step(f.meas[i], f.samples.ref[i], obs.w_hat(), obs.v_hat(), obs.injection(f.meas[i])));
   }
-  st.counters["N"] = N;
+  st.counters["N"] = op.dofs();
+}
+template <int N>
+void BM_ImplicitControllerStep(benchmark::State& st) {
+  const ChebyshevOperator<double, N> op(1.0);
+  Fixture<N> f(op, ChebyshevOperator<double>(1.0, N));
+  implicit_controller_bench<N>(st, f, op);
 }
 void BM_ImplicitControllerStep_Dynamic(benchmark::State& st) {
-  const int n = static_cast<int>(st.range(0));
-  const SpatialOperator<double> op = make_op(Method::Chebyshev, n);
+  const SpatialOperator<double> op = make_op(Method::Chebyshev, static_cast<int>(st.range(0)));
   Fixture<Eigen::Dynamic> f(op, op);
-  MpocSettings s;
-  s.discretization = MpocDiscretization::Implicit;
-  s.root_damping = 1e-3;
-  MpocController<double> ctl(Model{}, op);
-  ctl.configure(s, kT);
-  int k = 0;
-  auto& obs = f.path.observer();
-  for (auto _ : st) {
-    const int i = k++ % kSamples;
-    benchmark::DoNotOptimize(ctl.step(f.meas[i], f.samples.ref[i], obs.w_hat(), obs.v_hat(), obs.injection(f.meas[i])));
-  }
-  st.counters["N"] = n;
+  implicit_controller_bench<Eigen::Dynamic>(st, f, op);
 }
 
 void BM_ObserverStep(benchmark::State& st) { dynamic_bench<observer_bench<Eigen::Dynamic>>(st, Method::Chebyshev); }

@@ -69,98 +69,76 @@ TEST(RealTime, ObserverStepDoesNotAllocateFixedSize) {
 }
 
 // MPOC: step() (law + adaptation + fault paths) never allocates and is noexcept; the fixed-size
-// and the dynamic-size instantiations give identical commands.
+// and the dynamic-size instantiations give identical commands. One body for both discretisations.
+namespace {
+struct MpocStepRun {
+  long allocs = 0;
+  double max_diff = 0, max_u = 0;
+};
+MpocStepRun run_mpoc_steps(const MpocSettings& s) {
+  const Model model;
+  const ChebyshevOperator<double, 20> op_fixed(1.0);
+  const SpatialOperator<double> op_dyn = ChebyshevOperator<double>(1.0, 20);
+  MpocController<double, 20> fixed(model, op_fixed);
+  MpocController<double> dyn(model, op_dyn);
+  fixed.configure(s, 1e-3);
+  dyn.configure(s, 1e-3);
+  Eigen::Matrix<double, 20, 1> wf = op_fixed.xi.cwiseAbs2() * 0.01, vf = op_fixed.xi * 0.02;
+  Eigen::VectorXd wd = wf, vd = vf;
+  const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
+  Measurement m;
+  m.theta = 0.1;
+  m.theta_d = 0.4;
+  MpocStepRun out;
+  {
+    flexarm_test::MallocArmed a;
+    for (int k = 0; k < 1000; ++k) {
+      const ReferenceSample r = ref.evaluate(1e-3 * k);
+      m.theta += 1e-3 * m.theta_d;
+      const MpocOutput of = fixed.step(m, r, wf, vf, 0.01);
+      const MpocOutput od = dyn.step(m, r, wd, vd, 0.01);
+      out.max_diff = std::max({out.max_diff, std::abs(of.tau - od.tau), std::abs(of.F_b - od.F_b)});
+      out.max_u = std::max({out.max_u, std::abs(of.tau), std::abs(of.F_b)});
+      wf *= 0.999;
+      wd *= 0.999;
+    }
+    Measurement bad = m;
+    bad.theta = std::nan("");
+    (void)fixed.step(bad, ref.evaluate(1.0), wf, vf, 0.0);
+    (void)dyn.step(bad, ref.evaluate(1.0), wd, vd, 0.0);
+    out.allocs = a.count();
+  }
+  static_assert(noexcept(fixed.step(m, ReferenceSample{}, wf, vf, 0.0)), "step() must be noexcept");
+  static_assert(noexcept(dyn.step(m, ReferenceSample{}, wd, vd, 0.0)), "step() must be noexcept");
+  return out;
+}
+}  // namespace
+
 TEST(RealTime, MpocStepDoesNotAllocateAndSizesAgree) {
 #if !FLEXARM_MALLOC_COUNTING
   GTEST_SKIP() << "malloc counting needs glibc";
 #endif
-  const Model model;
-  const ChebyshevOperator<double, 20> op_fixed(1.0);
-  const SpatialOperator<double> op_dyn = ChebyshevOperator<double>(1.0, 20);
   MpocSettings s;
   s.adaptation.enabled = true;
-  MpocController<double, 20> fixed(model, op_fixed);
-  MpocController<double> dyn(model, op_dyn);
-  fixed.configure(s, 1e-3);
-  dyn.configure(s, 1e-3);
-  Eigen::Matrix<double, 20, 1> wf = op_fixed.xi.cwiseAbs2() * 0.01, vf = op_fixed.xi * 0.02;
-  Eigen::VectorXd wd = wf, vd = vf;
-  const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
-  Measurement m;
-  m.theta = 0.1;
-  m.theta_d = 0.4;
-  double max_diff = 0;
-  long allocs = 0;
-  {
-    flexarm_test::MallocArmed a;
-    for (int k = 0; k < 1000; ++k) {
-      const ReferenceSample r = ref.evaluate(1e-3 * k);
-      m.theta += 1e-3 * m.theta_d;
-      const MpocOutput of = fixed.step(m, r, wf, vf, 0.01);
-      const MpocOutput od = dyn.step(m, r, wd, vd, 0.01);
-      max_diff = std::max({max_diff, std::abs(of.tau - od.tau), std::abs(of.F_b - od.F_b)});
-      wf *= 0.999;
-      wd *= 0.999;
-    }
-    Measurement bad = m;
-    bad.theta = std::nan("");
-    (void)fixed.step(bad, ref.evaluate(1.0), wf, vf, 0.0);
-    (void)dyn.step(bad, ref.evaluate(1.0), wd, vd, 0.0);
-    allocs = a.count();
-  }
-  EXPECT_EQ(allocs, 0);
-  EXPECT_LE(max_diff, 1e-9 * 1000);  // same arithmetic up to vectorisation order (N m, N)
-  static_assert(noexcept(fixed.step(m, ReferenceSample{}, wf, vf, 0.0)), "step() must be noexcept");
-  static_assert(noexcept(dyn.step(m, ReferenceSample{}, wd, vd, 0.0)), "step() must be noexcept");
+  const MpocStepRun r = run_mpoc_steps(s);
+  EXPECT_EQ(r.allocs, 0);
+  EXPECT_LE(r.max_diff, 1e-9 * 1000);  // same arithmetic up to vectorisation order (N m, N)
 }
 
-// The implicit MPOC (docs/mpoc-implicit.md: implicit layer, bounded gains, low-passed elastic
-// terms, root damping on): step() never allocates and is noexcept, fixed and dynamic size agree.
+// The implicit MPOC (docs/mpoc-implicit.md: implicit layer, gain floors, low-passed elastic terms,
+// drift correction, root damping on): the same.
 TEST(RealTime, ImplicitMpocStepDoesNotAllocateAndSizesAgree) {
 #if !FLEXARM_MALLOC_COUNTING
   GTEST_SKIP() << "malloc counting needs glibc";
 #endif
-  const Model model;
-  const ChebyshevOperator<double, 20> op_fixed(1.0);
-  const SpatialOperator<double> op_dyn = ChebyshevOperator<double>(1.0, 20);
   MpocSettings s;
   s.discretization = MpocDiscretization::Implicit;
   s.root_damping = 1e-3;
   s.adaptation.enabled = true;
-  MpocController<double, 20> fixed(model, op_fixed);
-  MpocController<double> dyn(model, op_dyn);
-  fixed.configure(s, 1e-3);
-  dyn.configure(s, 1e-3);
-  Eigen::Matrix<double, 20, 1> wf = op_fixed.xi.cwiseAbs2() * 0.01, vf = op_fixed.xi * 0.02;
-  Eigen::VectorXd wd = wf, vd = vf;
-  const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
-  Measurement m;
-  m.theta = 0.1;
-  m.theta_d = 0.4;
-  double max_diff = 0, max_u = 0;
-  long allocs = 0;
-  {
-    flexarm_test::MallocArmed a;
-    for (int k = 0; k < 1000; ++k) {
-      const ReferenceSample r = ref.evaluate(1e-3 * k);
-      m.theta += 1e-3 * m.theta_d;
-      const MpocOutput of = fixed.step(m, r, wf, vf, 0.01);
-      const MpocOutput od = dyn.step(m, r, wd, vd, 0.01);
-      max_diff = std::max({max_diff, std::abs(of.tau - od.tau), std::abs(of.F_b - od.F_b)});
-      max_u = std::max({max_u, std::abs(of.tau), std::abs(of.F_b)});
-      wf *= 0.999;
-      wd *= 0.999;
-    }
-    Measurement bad = m;
-    bad.theta = std::nan("");
-    (void)fixed.step(bad, ref.evaluate(1.0), wf, vf, 0.0);
-    (void)dyn.step(bad, ref.evaluate(1.0), wd, vd, 0.0);
-    allocs = a.count();
-  }
-  EXPECT_EQ(allocs, 0);
-  EXPECT_GT(max_u, 0.0);
-  EXPECT_LE(max_diff, 1e-9 * std::max(1.0, max_u));
-  static_assert(noexcept(fixed.step(m, ReferenceSample{}, wf, vf, 0.0)), "step() must be noexcept");
+  const MpocStepRun r = run_mpoc_steps(s);
+  EXPECT_EQ(r.allocs, 0);
+  EXPECT_GT(r.max_u, 0.0);
+  EXPECT_LE(r.max_diff, 1e-9 * std::max(1.0, r.max_u));
 }
 
 // The model extensions of docs/model.md (every switch on) in the observer's and MPOC's internal
