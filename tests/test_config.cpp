@@ -285,7 +285,7 @@ TEST(ConfigDump, RoundTripsExactlyAndWritesEveryKey) {
   c.profile_every = 7;
   c.theta0 = -1e-300;
   c.theta_d0 = 6.02214076e23;
-  c.reference = {"quintic", 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7};
+  c.reference = {"quintic", 0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7};  // ..., omega, offset, value, ...
   c.controller = "none";
   c.pds.continuous = false;
   c.pds.ksw = std::nextafter(5.0, 6.0);
