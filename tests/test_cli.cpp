@@ -86,13 +86,14 @@ TEST_F(Cli, RunWritesTheDocumentedHeaderAndOneRowPerSample) {
   EXPECT_EQ(l[0], kHeader);
   for (std::size_t i = 1; i < l.size(); ++i) {
     const auto v = cells(l[i]);
-    ASSERT_EQ(v.size(), 32u) << l[i];
+    ASSERT_EQ(v.size(), 34u) << l[i];
     EXPECT_NEAR(v[0], (i - 1) * 1e-3, 1e-12) << l[i];  // t
     EXPECT_EQ(v[6], 1.0) << l[i];                       // tau = inputs.tau
     EXPECT_EQ(v[7], 0.0) << l[i];                       // F_b
     for (std::size_t k = 0; k < 17; ++k) EXPECT_TRUE(std::isfinite(v[k])) << l[i];
     for (std::size_t k = 17; k < 29; ++k) EXPECT_TRUE(std::isnan(v[k])) << l[i];  // MPOC columns: no MPOC here
     for (std::size_t k = 29; k < 32; ++k) EXPECT_EQ(v[k], 0.0) << l[i];          // no fault, no saturation
+    EXPECT_GE(v[32], std::abs(v[4])) << l[i];  // w_beam_max: the tip is one of the points
   }
   EXPECT_EQ(cells(l[1])[1], 0.0);  // initial.theta
 }
