@@ -387,8 +387,8 @@ TEST(SweepStats, Type7QuantilesMeanAndSdAgainstHandComputedValues) {
   const double v[8] = {5, 2, 9, 4, 7, 4, 5, 4};
   for (int i = 0; i < 8; ++i)
     csv += std::to_string(i) + ",case_000" + std::to_string(i) + ",4500," + std::to_string(int(v[i])) +
-           ",1,1,1,1,1," + (i == 3 ? "nan" : "0.5") + ",1,100,ok\n";
-  csv += "8,case_0008,4500,nan,nan,nan,nan,nan,nan,nan,nan,nan,failed\n";
+           ",1,1,1,1,1," + (i == 3 ? "nan" : "0.5") + ",1,100,0.01,0.01,ok\n";  // ..., samples, max_w_beam, atem_w_beam
+  csv += "8,case_0008,4500,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,failed\n";
   const std::string st = flexarm::sweep_statistics(csv);
   std::stringstream ss(st);
   std::vector<std::string> rows;
