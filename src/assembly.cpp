@@ -17,7 +17,7 @@ SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool /*allow_
 }
 
 Reference make_reference(const ReferenceConfig& r) {
-  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega);
+  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega, r.offset);
   if (r.type == "constant") return Reference::constant(r.value);
   if (r.type == "quintic") return Reference::quintic(r.start, r.target, r.t0, r.duration);
   if (r.type == "spin_up") return Reference::spin_up(r.spin_rate, r.spin_time);
@@ -52,6 +52,12 @@ MpocSettings mpoc_settings(const SimulationConfig& cfg) {
   if (cfg.mpoc.fault_action != "hold" && cfg.mpoc.fault_action != "zero")
     throw std::invalid_argument("controller.mpoc.fault_action must be 'hold' or 'zero' (got '" + cfg.mpoc.fault_action + "')");
   s.fault_hold = cfg.mpoc.fault_action == "hold";
+  const std::string& d = cfg.mpoc.discretization;
+  if (d == "implicit" || (d == "auto" && cfg.loop_mode == "sampled")) s.discretization = MpocDiscretization::Implicit;
+  else if (d == "explicit" || d == "auto") s.discretization = MpocDiscretization::Explicit;
+  else throw std::invalid_argument("controller.mpoc.discretization must be 'auto', 'explicit' or 'implicit' (got '" + d + "')");
+  if (s.discretization == MpocDiscretization::Implicit && cfg.loop_mode != "sampled")
+    throw std::invalid_argument("controller.mpoc.discretization: 'implicit' is a sampled law: needs loop.mode 'sampled'");
   s.limits = cfg.faults;
   return s;
 }

@@ -12,6 +12,8 @@
 #include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/loop/continuous_pds.hpp"
 #include "flexarm/observer/pde_observer.hpp"
+#include "flexarm/operators/chebyshev_operator.hpp"
+#include "flexarm/operators/finite_difference_operator.hpp"
 
 namespace flexarm {
 
@@ -33,6 +35,27 @@ SampleRecord record(const Plant& p, const Reference& ref) {
   s.w2_root = p.w2_root();
   s.input_power = p.input_power();
   return s;
+}
+
+// max over xi of |w(xi)|: the interpolant on the uniform points and the nodes themselves
+void set_beam_max(SampleRecord& s, const Plant& p, const Eigen::MatrixXd& E, const Eigen::VectorXd& xi_fine) {
+  const auto w = p.w();
+  const Eigen::VectorXd& xn = p.beam().op().xi;
+  double best = 0, at = 0;
+  for (Eigen::Index j = 0; j < w.size(); ++j)
+    if (std::abs(w(j)) > best) {
+      best = std::abs(w(j));
+      at = xn(j);
+    }
+  for (Eigen::Index i = 0; i < E.rows(); ++i) {
+    const double v = std::abs(E.row(i).dot(w));
+    if (v > best) {
+      best = v;
+      at = xi_fine(i);
+    }
+  }
+  s.w_beam_max = best;
+  s.xi_beam_max = at;
 }
 
 void set_mpoc_record(SampleRecord& r, const MpocOutput& o) {
@@ -73,7 +96,8 @@ class ClosedLoopRun {
         disturbance_(input_disturbance(cfg)),
         actuators_(actuator_path(cfg)),
         w_cont_(initial_estimate(cfg, op_)),
-        v_cont_(Eigen::VectorXd::Zero(op_.dofs())) {
+        v_cont_(Eigen::VectorXd::Zero(op_.dofs())),
+        beam_rows_(beam_interpolation_rows(op_, xi_fine_)) {
     continuous_pds_ = cfg.controller == "pds" && cfg.pds.continuous;
     if (cfg.hub == "prescribed") {
       const Reference ref = ref_;
@@ -163,6 +187,7 @@ class ClosedLoopRun {
 
   SampleRecord make_record() {
     SampleRecord r = record(plant_, ref_);
+    set_beam_max(r, plant_, beam_rows_, xi_fine_);
     if (mpoc_law_) {
       int saturated = 0;
       const MpocOutput o = mpoc_law_->evaluate(plant_.time(), plant_.state(), &w_cont_, &v_cont_, &u_ob_cont_, &saturated);
@@ -212,9 +237,25 @@ class ClosedLoopRun {
   // loop.mode continuous: the estimate lives in the plant's auxiliary states; copied out per sample
   Eigen::VectorXd w_cont_, v_cont_;
   double u_ob_cont_ = 0;
+  // the whole-beam metric: interpolation rows onto uniform points (beam_interpolation_rows)
+  Eigen::VectorXd xi_fine_;
+  const Eigen::MatrixXd beam_rows_;
 };
 
 }  // namespace
+
+Eigen::MatrixXd beam_interpolation_rows(const SpatialOperator<double>& op, Eigen::VectorXd& xi) {
+  const int n = op.dofs();
+  xi = Eigen::VectorXd::LinSpaced(kBeamMaxPoints, 0.0, op.length);
+  Eigen::MatrixXd E(kBeamMaxPoints, n);
+  auto fill = [&](const auto& built) {
+    for (int i = 0; i < kBeamMaxPoints; ++i) E.row(i) = built.evaluation_row(xi(i), 0);
+  };
+  if (op.method == "chebyshev") fill(ChebyshevOperator<double>(op.length, n));
+  else if (op.method == "fd") fill(FiniteDifferenceOperator<double>(op.length, n));
+  else throw std::invalid_argument("the whole-beam metric needs a 'chebyshev' or 'fd' operator (got '" + op.method + "')");
+  return E;
+}
 
 void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const SampleRecord&, const Plant&)>& on_sample) {
   run_closed_loop(cfg, std::function<void(const SampleRecord&, const LoopView&)>(

@@ -387,8 +387,8 @@ TEST(SweepStats, Type7QuantilesMeanAndSdAgainstHandComputedValues) {
   const double v[8] = {5, 2, 9, 4, 7, 4, 5, 4};
   for (int i = 0; i < 8; ++i)
     csv += std::to_string(i) + ",case_000" + std::to_string(i) + ",4500," + std::to_string(int(v[i])) +
-           ",1,1,1,1,1," + (i == 3 ? "nan" : "0.5") + ",1,100,ok\n";
-  csv += "8,case_0008,4500,nan,nan,nan,nan,nan,nan,nan,nan,nan,failed\n";
+           ",1,1,1,1,1," + (i == 3 ? "nan" : "0.5") + ",1,100,0.01,0.01,ok\n";  // ..., samples, max_w_beam, atem_w_beam
+  csv += "8,case_0008,4500,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,failed\n";
   const std::string st = flexarm::sweep_statistics(csv);
   std::stringstream ss(st);
   std::vector<std::string> rows;
@@ -506,7 +506,7 @@ TEST_F(SweepCli, JobsOneAndTwoGiveByteIdenticalOutputs) {
   ASSERT_EQ(l.size(), 7u);
   EXPECT_EQ(l[0],
             "case,name,inputs.tau,plant.EI,plant.tip_mass,atem_e1,atem_theta,atem_w_tip_hat,atem_w_tip,mim_tau,mim_F_b,t_c,"
-            "mim_tau_tc,samples,status");
+            "mim_tau_tc,samples,max_w_beam,atem_w_beam,status");
   EXPECT_EQ(l[4].rfind("3,case_0003,1.0,5000,2.5,", 0), 0u) << l[4];
   for (std::size_t i = 1; i < l.size(); ++i) EXPECT_EQ(l[i].substr(l[i].size() - 3), ",ok") << l[i];
   // the case CSV is the run CSV of the same overrides (same code path as `flexarm-sim run`)

@@ -1,0 +1,99 @@
+// The paper's arm at a real sample rate (docs/sampled-control.md): the implicit MPOC of
+// configs/sampled/ (T = 1 ms, PDE observer, gravity, additive sensor noise, 17-bit encoder) stays
+// bounded on the smooth start and on the paper's nominal scenario. The bounds are the measured
+// values of docs/sampled-control.md with a margin (regression bounds, not targets); the short
+// horizons run in the default suite, the full 20 s as Long* tests.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+
+using namespace flexarm;
+
+namespace {
+struct Peaks {
+  double t_last = 0;
+  double th_mean = 0, wl_mean = 0;  // on [3, 5] s (NaN if not reached)
+  double th_late = 0, wl_late = 0, wbeam_late = 0, tau_late = 0, F_all = 0;  // after 0.5 s (F: whole run)
+  bool finite = true;
+};
+
+Peaks run(const std::string& config, double t_end) {
+#ifndef FLEXARM_SOURCE_DIR
+  (void)config;
+  (void)t_end;
+  return {};
+#else
+  SimulationConfig cfg = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/" + config,
+                                     {"simulation.t_end=" + std::to_string(t_end)});
+  Peaks p;
+  double sth = 0, swl = 0;
+  long n = 0;
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
+    p.t_last = r.t;
+    p.finite = p.finite && std::isfinite(r.tau) && std::isfinite(r.F_b) && std::isfinite(r.w_beam_max);
+    p.F_all = std::max(p.F_all, std::abs(r.F_b));
+    if (r.t >= 0.5) {
+      p.th_late = std::max(p.th_late, std::abs(r.theta - r.theta_r));
+      p.wl_late = std::max(p.wl_late, std::abs(r.w_tip));
+      p.wbeam_late = std::max(p.wbeam_late, r.w_beam_max);
+      p.tau_late = std::max(p.tau_late, std::abs(r.tau));
+    }
+    if (r.t >= 3 - 1e-9 && r.t <= 5 + 1e-9) {
+      sth += std::abs(r.theta - r.theta_r);
+      swl += std::abs(r.w_tip);
+      ++n;
+    }
+  }));
+  p.th_mean = n ? sth / n : std::nan("");
+  p.wl_mean = n ? swl / n : std::nan("");
+  std::printf("%s, %g s: after 0.5 s max|th-th_r| %.3g, max|w(l)| %.3g, max_xi|w| %.3g, max|tau| %.3g; max|F_b| %.3g; "
+              "[3,5] mean|th-th_r| %.3g, mean|w(l)| %.3g\n",
+              config.c_str(), t_end, p.th_late, p.wl_late, p.wbeam_late, p.tau_late, p.F_all, p.th_mean, p.wl_mean);
+  return p;
+#endif
+}
+}  // namespace
+
+// Measured (docs/sampled-control.md) and bounded with a margin of about 2x; the short horizon
+// covers the start transient (the nominal scenario's faulty estimate, the smooth start's sag).
+struct Bounds {
+  double th_late, wl_late, wbeam_late, tau_late, F_all, th_mean, wl_mean;
+};
+void check(const Peaks& p, const Bounds& b, double t_end) {
+  ASSERT_TRUE(p.finite);
+  EXPECT_NEAR(p.t_last, t_end, 1e-6);
+  EXPECT_LE(p.th_late, b.th_late);
+  EXPECT_LE(p.wl_late, b.wl_late);
+  EXPECT_LE(p.wbeam_late, b.wbeam_late);
+  EXPECT_LE(p.tau_late, b.tau_late);
+  EXPECT_LE(p.F_all, b.F_all);
+  if (t_end >= 5) {
+    EXPECT_LE(p.th_mean, b.th_mean);
+    EXPECT_LE(p.wl_mean, b.wl_mean);
+  }
+}
+
+// Measured (1 s): smooth start after 0.5 s max|th - th_r| 1.26e-4 rad, max|w(l)| = max_xi|w| 9.3e-5 m,
+// max|tau| 11.4 N m, max|F_b| 70.9 N; nominal after 0.5 s 0.045 rad, 0.0114 m, 164 N m, max|F_b|
+// 3.58e3 N (the first sample, against the faulty estimate).
+TEST(SampledMpoc, SmoothStartAt1kHzStaysBoundedWithNoise) {
+  check(run("smooth_1khz.yaml", 1.0), {3e-4, 2e-4, 2e-4, 25, 150, 0, 0}, 1.0);
+}
+TEST(SampledMpoc, NominalScenarioAt1kHzStaysBoundedWithNoise) {
+  check(run("nominal_1khz.yaml", 1.0), {0.1, 0.025, 0.025, 350, 7200, 0, 0}, 1.0);
+}
+// 5 s (Table 4's interval [3, 5] s). Measured: smooth 2.6e-4 rad, 1.8e-4 m, 1.8e-4 m, 14.2 N m,
+// 70.9 N; on [3, 5] s mean|th - th_r| 8.4e-5 rad, mean|w(l)| 6.9e-5 m. Nominal: on [3, 5] s
+// 2.2e-4 rad and 2.1e-4 m. NOT over 20 s: both runs diverge later (smooth from ~10 s, |w(l)|
+// 0.29 m at 18 s; nominal from ~8 s), with the observer error growing from the start
+// (docs/sampled-control.md); a 20-s regression test would assert a known failure.
+TEST(LongSampledMpoc, SmoothStartAt1kHz5s) { check(run("smooth_1khz.yaml", 5.0), {5e-4, 4e-4, 4e-4, 30, 150, 2e-4, 1.5e-4}, 5.0); }
+TEST(LongSampledMpoc, NominalScenarioAt1kHz5s) {
+  check(run("nominal_1khz.yaml", 5.0), {0.1, 0.025, 0.025, 350, 7200, 5e-4, 5e-4}, 5.0);
+}
