@@ -50,8 +50,13 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("plant.air_damping", Real, plant.air_damping),
       FLEXARM_FIELD("plant.geometric_stiffening", Bool, plant.geometric_stiffening),
       FLEXARM_FIELD("plant.hub", String, hub),
+      FLEXARM_FIELD("plant.model", String, integrator.model),
+      FLEXARM_FIELD("plant.modes", Int, integrator.modes),
       FLEXARM_FIELD("discretization.method", String, discretization.method),
       FLEXARM_FIELD("discretization.nodes", Int, discretization.nodes),
+      FLEXARM_FIELD("integrator.type", String, integrator.type),
+      FLEXARM_FIELD("integrator.step", Real, integrator.step),
+      FLEXARM_FIELD("integrator.rho_inf", Real, integrator.rho_inf),
       FLEXARM_FIELD("integrator.rtol", Real, integrator.rtol),
       FLEXARM_FIELD("integrator.atol", Real, integrator.atol),
       FLEXARM_FIELD("integrator.max_order", Int, integrator.max_order),
@@ -559,6 +564,24 @@ class Validator {
     require(in.max_steps >= 1, "integrator.max_steps", "must be >= 1 (got " + std::to_string(in.max_steps) + ")");
     require(in.velocity_atol_scale > 0, "integrator.velocity_atol_scale",
             "must be > 0 (got " + format_number(in.velocity_atol_scale) + ")");
+    require(in.type == "ida" || in.type == "generalized_alpha", "integrator.type",
+            "must be 'ida' or 'generalized_alpha' (got '" + in.type + "')");
+    require(in.step > 0 && std::isfinite(in.step), "integrator.step", "must be > 0 (got " + format_number(in.step) + ")");
+    require(in.rho_inf >= 0 && in.rho_inf <= 1, "integrator.rho_inf", "must be in [0, 1] (got " + format_number(in.rho_inf) + ")");
+    if (in.type == "generalized_alpha") {
+      const double k = c_.sampling_period / in.step;
+      require(in.step <= c_.sampling_period * (1 + 1e-12) && std::fabs(k - std::round(k)) <= 1e-9 * k, "integrator.step",
+              "must divide sampling.period (" + format_number(c_.sampling_period) + " s) into a whole number of steps (got " +
+                  format_number(in.step) + ")");
+      const bool aux = (c_.controller == "mpoc" && c_.loop_mode == "continuous") ||
+                       (c_.controller == "pds" && c_.pds.continuous && c_.pds.ki != 0);
+      require(!aux, "integrator.type",
+              "'generalized_alpha' does not integrate a feedback law's own states (loop.mode continuous, or "
+              "controller.pds.continuous with controller.pds.ki != 0): use 'ida'");
+    }
+    require(in.model == "full" || in.model == "modal", "plant.model", "must be 'full' or 'modal' (got '" + in.model + "')");
+    require(in.model == "full" || (in.modes >= 1 && in.modes <= d.nodes), "plant.modes",
+            "must be in [1, discretization.nodes = " + std::to_string(d.nodes) + "] (got " + std::to_string(in.modes) + ")");
 
     require(c_.sampling_period > 0, "sampling.period", "must be > 0 (got " + format_number(c_.sampling_period) + ")");
     require(c_.t_end > 0, "simulation.t_end", "must be > 0 (got " + format_number(c_.t_end) + ")");

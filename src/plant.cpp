@@ -8,7 +8,10 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <sstream>
+
+#include "flexarm/observer/modal_observer.hpp"  // clamped_modes: the modal observer's mode shapes
 
 #include <sundials/sundials_linearsolver.h>
 
@@ -125,7 +128,33 @@ Plant::Plant(const Model& model, const Op& op, const IntegratorSettings& setting
   if (!(settings.rtol > 0) || !(settings.atol > 0)) throw std::invalid_argument("integrator.rtol and integrator.atol must be > 0");
   if (settings.max_order < 1 || settings.max_order > 5) throw std::invalid_argument("integrator.max_order must be in [1, 5]");
   if (model.tip_mass() <= 0) throw ParameterError("plant.tip_mass must be > 0 for time simulation");
+  if (settings.type != "ida" && settings.type != "generalized_alpha")
+    throw std::invalid_argument("integrator.type must be 'ida' or 'generalized_alpha' (got '" + settings.type + "')");
+  ga_mode_ = settings.type == "generalized_alpha";
+  if (ga_mode_ && (!(settings.step > 0) || !std::isfinite(settings.step)))
+    throw std::invalid_argument("integrator.step must be > 0 and finite");
+  if (ga_mode_ && !(settings.rho_inf >= 0 && settings.rho_inf <= 1))
+    throw std::invalid_argument("integrator.rho_inf must be in [0, 1]");
+  if (settings.model != "full" && settings.model != "modal")
+    throw std::invalid_argument("plant.model must be 'full' or 'modal' (got '" + settings.model + "')");
   n_ = op.dofs();
+  modal_ = settings.model == "modal";
+  nr_ = n_;
+  if (modal_) {
+    if (settings.modes < 1 || settings.modes > n_)
+      throw std::invalid_argument("plant.modes must be in [1, " + std::to_string(n_) + "] (the number of unknown nodes), got " +
+                                  std::to_string(settings.modes));
+    nr_ = settings.modes;
+    Eigen::MatrixXd all;
+    Eigen::VectorXd om;
+    double imag_ratio = 0;
+    clamped_modes(beam_, all, om, imag_ratio);
+    Phi_ = all.leftCols(nr_);
+    omega_ = om.head(nr_);
+    const Eigen::MatrixXd PtM = Phi_.transpose() * beam_.node_masses().asDiagonal();
+    const Eigen::MatrixXd Mm = PtM * Phi_;
+    Pi_ = Mm.ldlt().solve(PtM);  // eta = Mm^-1 Phi^T diag(mu) w: exact on the span of the modes
+  }
   set_feedback(nullptr);
   check_flag(SUNContext_Create(nullptr, &ida_->ctx), "SUNContext_Create");
 }
@@ -134,20 +163,22 @@ Plant::~Plant() = default;
 
 void Plant::set_feedback(ContinuousFeedback* law) {
   if (law && hub_motion_) throw std::invalid_argument("Plant::set_feedback: not with a prescribed hub motion");
+  if (law && ga_mode_ && law->aux_size() > 0)
+    throw std::invalid_argument(
+        "integrator.type: 'generalized_alpha' does not integrate a feedback law's own states (loop.mode continuous, or "
+        "controller.pds.continuous with controller.pds.ki != 0); use integrator.type 'ida'");
   law_ = law;
   const int naux = law ? law->aux_size() : 0;
   if (naux != naux_ || size_ == 0) {
-    const Eigen::VectorXd old = y_;
+    const Eigen::VectorXd old = y_, oldx = x_;
     naux_ = naux;
     size_ = 2 * n_ + 2 + naux_;
+    rsize_ = 2 * nr_ + 2 + naux_;
     y_ = Eigen::VectorXd::Zero(size_);
     yp_ = Eigen::VectorXd::Zero(size_);
     if (old.size() >= 2 * n_ + 2) y_.head(2 * n_ + 2) = old.head(2 * n_ + 2);
-    rw_.resize(n_);
-    grad_tau_.resize(size_);
-    grad_F_.resize(size_);
-    Jb_.resize(n_ + 1, 2 * n_ + 2);
-    dz_.resize(naux_, size_);
+    resize_state();
+    if (modal_ && oldx.size() >= 2 * nr_ + 2) x_.head(2 * nr_ + 2) = oldx.head(2 * nr_ + 2);
     if (ida_ && ida_->mem) {  // size changed: rebuild IDA objects
       IDAFree(&ida_->mem);
       SUNLinSolFree(ida_->LS);
@@ -162,6 +193,53 @@ void Plant::set_feedback(ContinuousFeedback* law) {
     }
   }
   need_reinit_ = true;
+}
+
+void Plant::resize_state() {
+  rw_.resize(n_);
+  grad_tau_.resize(size_);
+  grad_F_.resize(size_);
+  Jb_.resize(n_ + 1, 2 * n_ + 2);
+  dz_.resize(naux_, size_);
+  const int q = nr_ + 1;
+  if (modal_) {
+    x_ = Eigen::VectorXd::Zero(rsize_);
+    xp_ = Eigen::VectorXd::Zero(rsize_);
+    yn_.resize(size_);
+    ypn_.resize(size_);
+    rn_.resize(size_);
+    Jn_.resize(size_, size_);
+    Jr0_.resize(size_, rsize_);
+  }
+  acc_ = Eigen::VectorXd::Zero(q);
+  a1_.resize(q);
+  da_.resize(q);
+  xpred_.resize(q);
+  vpred_.resize(q);
+  yal_ = Eigen::VectorXd::Zero(rsize_);
+  ypal_ = Eigen::VectorXd::Zero(rsize_);
+  rres_.resize(rsize_);
+  Jga_.resize(rsize_, rsize_);
+  Gga_.resize(q, q);
+  ga_jac_valid_ = false;
+}
+
+void Plant::expand(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> y) const {
+  const int n = n_, m = nr_;
+  y(0) = x(0);
+  y.segment(1, n).noalias() = Phi_ * x.segment(1, m);
+  y(n + 1) = x(m + 1);
+  y.segment(n + 2, n).noalias() = Phi_ * x.segment(m + 2, m);
+  if (naux_ > 0) y.tail(naux_) = x.tail(naux_);
+}
+
+void Plant::project(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> x) const {
+  const int n = n_, m = nr_;
+  x(0) = y(0);
+  x.segment(1, m).noalias() = Pi_ * y.segment(1, n);
+  x(m + 1) = y(n + 1);
+  x.segment(m + 2, m).noalias() = Pi_ * y.segment(n + 2, n);
+  if (naux_ > 0) x.tail(naux_) = y.tail(naux_);
 }
 
 void Plant::set_prescribed_hub(HubMotion motion) {
@@ -183,6 +261,7 @@ void Plant::set_state(double t, double theta, double theta_d, const Eigen::Vecto
   y_(n_ + 1) = theta_d;
   if (w.size()) y_.segment(1, n_) = w;
   if (v.size()) y_.segment(n_ + 2, n_) = v;
+  if (modal_) project(y_, x_);  // the modal model starts from the projection of (w, v)
   need_reinit_ = true;
   consistent_yp();
 }
@@ -191,6 +270,7 @@ void Plant::set_full_state(double t, const Eigen::VectorXd& y) {
   if (y.size() != size_) throw std::invalid_argument("Plant::set_full_state: state must have " + std::to_string(size_) + " entries");
   t_ = t;
   y_ = y;
+  if (modal_) project(y_, x_);
   need_reinit_ = true;
   consistent_yp();
 }
@@ -220,6 +300,10 @@ ArmInputs<double> Plant::current_inputs() const {
 }
 
 void Plant::consistent_yp() {
+  if (modal_) {
+    consistent_yp_modal();
+    return;
+  }
   const ArmInputs<double> u = inputs_at(t_, y_, nullptr, nullptr);
   yp_.head(1)(0) = y_(n_ + 1);
   yp_.segment(1, n_) = y_.segment(n_ + 2, n_);
@@ -248,16 +332,51 @@ void Plant::consistent_yp() {
   }
 }
 
+// The modal model's accelerations: its residual is affine in them, r(a) = r(0) + M a, with the
+// (m+1) x (m+1) mass matrix M = dr/da taken from the analytic Jacobian (rate columns at cj = 1
+// minus cj = 0). Also expands the state to the nodal y_, yp_ of the outputs.
+void Plant::consistent_yp_modal() {
+  const int q = nr_ + 1;
+  xp_.setZero();
+  xp_.head(q) = x_.segment(q, q);
+  expand(x_, y_);
+  if (naux_ > 0) {
+    Eigen::VectorXd zd(naux_);
+    law_->aux_rhs(t_, y_, zd, nullptr);
+    xp_.tail(naux_) = zd;
+  }
+  residual(t_, x_.data(), xp_.data(), rres_.data());
+  jacobian(t_, 1.0, x_.data(), xp_.data(), Jga_.data());
+  Eigen::MatrixXd M = Jga_.block(q, q, q, q);
+  jacobian(t_, 0.0, x_.data(), xp_.data(), Jga_.data());
+  M -= Jga_.block(q, q, q, q);
+  xp_.segment(q, q) = -M.partialPivLu().solve(rres_.segment(q, q));
+  expand(xp_, yp_);
+  const ArmInputs<double> u = inputs_at(t_, y_, nullptr, nullptr);
+  if (hub_motion_) {  // the torque the hub equation takes: its residual with tau = 0
+    ArmInputs<double> u0 = u;
+    u0.tau = 0;
+    double rth = 0;
+    beam_.residual(y_(0), y_(n_ + 1), y_.segment(1, n_), y_.segment(n_ + 2, n_), yp_(n_ + 1), yp_.segment(n_ + 2, n_), u0, rth,
+                   rw_);
+    hub_torque_ = rth;
+  } else {
+    hub_torque_ = u.tau;
+  }
+}
+
 void Plant::reinit() {
   consistent_yp();
   Ida& I = *ida_;
+  const Eigen::VectorXd& X = xs();
+  const Eigen::VectorXd& XP = xps();
   if (!I.mem) {
-    I.y = N_VNew_Serial(size_, I.ctx);
-    I.yp = N_VNew_Serial(size_, I.ctx);
+    I.y = N_VNew_Serial(rsize_, I.ctx);
+    I.yp = N_VNew_Serial(rsize_, I.ctx);
     if (!I.y || !I.yp) throw IntegrationError("N_VNew_Serial failed");
   }
-  std::copy(y_.data(), y_.data() + size_, N_VGetArrayPointer(I.y));
-  std::copy(yp_.data(), yp_.data() + size_, N_VGetArrayPointer(I.yp));
+  std::copy(X.data(), X.data() + rsize_, N_VGetArrayPointer(I.y));
+  std::copy(XP.data(), XP.data() + rsize_, N_VGetArrayPointer(I.yp));
   if (!I.mem) {
     I.mem = IDACreate(I.ctx);
     if (!I.mem) throw IntegrationError("IDACreate failed");
@@ -265,29 +384,29 @@ void Plant::reinit() {
     check_flag(IDASetUserData(I.mem, this), "IDASetUserData");
     check_flag(IDASetErrHandlerFn(I.mem, quiet_error_handler, &I.last_error), "IDASetErrHandlerFn");
     {
-      N_Vector av = N_VNew_Serial(size_, I.ctx);
+      N_Vector av = N_VNew_Serial(rsize_, I.ctx);
       double* a = N_VGetArrayPointer(av);
-      for (int i = 0; i < size_; ++i) a[i] = settings_.atol;
-      for (int j = 0; j < n_; ++j) a[n_ + 2 + j] = settings_.atol * settings_.velocity_atol_scale;
+      for (int i = 0; i < rsize_; ++i) a[i] = settings_.atol;
+      for (int j = 0; j < nr_; ++j) a[nr_ + 2 + j] = settings_.atol * settings_.velocity_atol_scale;
       const int fl = IDASVtolerances(I.mem, settings_.rtol, av);
       N_VDestroy(av);
       check_flag(fl, "IDASVtolerances");
     }
     if (settings_.error_test_positions_only) {
       // Mark the rates as excluded from the local error test (IDASetId + IDASetSuppressAlg).
-      N_Vector id = N_VNew_Serial(size_, I.ctx);
+      N_Vector id = N_VNew_Serial(rsize_, I.ctx);
       double* a = N_VGetArrayPointer(id);
-      for (int i = 0; i < size_; ++i) a[i] = 1.0;
-      for (int i = n_ + 1; i < 2 * n_ + 2; ++i) a[i] = 0.0;
+      for (int i = 0; i < rsize_; ++i) a[i] = 1.0;
+      for (int i = nr_ + 1; i < 2 * nr_ + 2; ++i) a[i] = 0.0;
       for (int k = 0; k < naux_; ++k)  // a feedback law's own rate states (a continuous observer's v_hat)
-        if (law_->aux_is_rate(k)) a[2 * n_ + 2 + k] = 0.0;
+        if (law_->aux_is_rate(k)) a[2 * nr_ + 2 + k] = 0.0;
       int fl = IDASetId(I.mem, id);
       N_VDestroy(id);
       check_flag(fl, "IDASetId");
       check_flag(IDASetSuppressAlg(I.mem, SUNTRUE), "IDASetSuppressAlg");
     }
-    I.A = SUNDenseMatrix(size_, size_, I.ctx);
-    I.LS = make_structured_solver(I.ctx, n_, size_);
+    I.A = SUNDenseMatrix(rsize_, rsize_, I.ctx);
+    I.LS = make_structured_solver(I.ctx, nr_, rsize_);
     if (!I.A || !I.LS) throw IntegrationError("dense linear solver creation failed");
     check_flag(IDASetLinearSolver(I.mem, I.LS, I.A), "IDASetLinearSolver");
     check_flag(IDASetJacFn(I.mem, jac_trampoline), "IDASetJacFn");
@@ -303,6 +422,10 @@ void Plant::reinit() {
 
 void Plant::advance(double dt) {
   if (!(dt > 0) || !std::isfinite(dt)) throw std::invalid_argument("Plant::advance: dt must be > 0");
+  if (ga_mode_) {
+    advance_ga(dt);
+    return;
+  }
   if (need_reinit_ || !ida_->initialised) reinit();
   Ida& I = *ida_;
   const double tout = t_ + dt;
@@ -330,8 +453,8 @@ void Plant::advance(double dt) {
   stats_.steps += nst - nst0;
   stats_.residual_evals += nre - nre0;
   stats_.jacobian_evals += nje - nje0;
-  std::copy(N_VGetArrayPointer(I.y), N_VGetArrayPointer(I.y) + size_, y_.data());
-  std::copy(N_VGetArrayPointer(I.yp), N_VGetArrayPointer(I.yp) + size_, yp_.data());
+  std::copy(N_VGetArrayPointer(I.y), N_VGetArrayPointer(I.y) + rsize_, xs().data());
+  std::copy(N_VGetArrayPointer(I.yp), N_VGetArrayPointer(I.yp) + rsize_, xps().data());
   if (flag < 0) {
     std::ostringstream os;
     char* name = IDAGetReturnFlagName(flag);  // malloc'd by SUNDIALS: the caller frees it (LeakSanitizer)
@@ -342,15 +465,146 @@ void Plant::advance(double dt) {
     throw IntegrationError(os.str());
   }
   t_ = tout;
-  if (y_.allFinite()) consistent_yp();  // outputs: the model's accelerations at y(tout), not IDA's interpolant
-  if (!y_.allFinite()) {
+  if (xs().allFinite()) consistent_yp();  // outputs: the model's accelerations at y(tout), not IDA's interpolant
+  if (!xs().allFinite() || !y_.allFinite()) {
     std::ostringstream os;
     os << "plant state became non-finite at t = " << t_ << " s";
     throw IntegrationError(os.str());
   }
 }
 
+// Fixed-step generalised-alpha (beam/generalized_alpha.hpp): ceil(dt / step) equal steps, the
+// history restarted from the consistent accelerations whenever the residual jumped (held inputs).
+void Plant::advance_ga(double dt) {
+  const int q = nr_ + 1;
+  if (need_reinit_) {
+    consistent_yp();
+    acc_ = xps().segment(q, q);
+    if (stats_.steps > 0) ++stats_.restarts;
+    need_reinit_ = false;
+  }
+  const long k = std::max(1L, static_cast<long>(std::ceil(dt / settings_.step - 1e-9)));
+  const double h = dt / static_cast<double>(k);
+  if (h != ga_.h) {
+    ga_.configure(settings_.rho_inf, h);
+    ga_jac_valid_ = false;
+  }
+  const double t0 = t_;
+  for (long i = 0; i < k; ++i) {
+    ga_step(h);
+    t_ = t0 + static_cast<double>(i + 1) * h;
+  }
+  t_ = t0 + dt;
+  if (xs().allFinite()) consistent_yp();  // outputs: the model's accelerations at the new state
+  if (!xs().allFinite() || !y_.allFinite()) {
+    std::ostringstream os;
+    os << "plant state became non-finite at t = " << t_ << " s";
+    need_reinit_ = true;
+    throw IntegrationError(os.str());
+  }
+}
+
+// One step from t_: Newton on the new accelerations a1, the residual taken at the alpha levels
+// (x_{n+1-af}, v_{n+1-af}, a_{n+1-am}, t_{n+1-af}), the matrix cx dF/dq + cv dF/dv + ca dF/da
+// from the analytic Jacobian (IDA's form with cj = ca / cv in the rate columns). The matrix is
+// kept across steps (modified Newton) and rebuilt when the iteration contracts slowly.
+void Plant::ga_step(double h) {
+  constexpr double kNewtonTol = 1e-10;  // |delta a| <= tol (1 + |a|), max norms
+  constexpr int kMaxIterations = 30;
+  Eigen::VectorXd& X = xs();
+  const int q = nr_ + 1;
+  ga_.displacement_predictor(X.head(q), X.segment(q, q), acc_, xpred_);
+  ga_.velocity_predictor(X.segment(q, q), acc_, vpred_);
+  a1_ = acc_;
+  const double cx = ga_.dx_da(), cv = ga_.dv_da(), ca = ga_.da_da();
+  const double taf = t_ + (1.0 - ga_.af) * h;
+  double prev = std::numeric_limits<double>::infinity();
+  bool fresh = false;
+  for (int it = 0;; ++it) {
+    yal_.head(q) = xpred_ + cx * a1_;
+    yal_.segment(q, q) = vpred_ + cv * a1_;
+    ypal_.head(q) = yal_.segment(q, q);
+    ypal_.segment(q, q) = ga_.am * acc_ + ca * a1_;
+    const int bad = residual(taf, yal_.data(), ypal_.data(), rres_.data());
+    ++stats_.residual_evals;
+    if (bad != 0 || !rres_.allFinite()) {
+      std::ostringstream os;
+      os << "generalized-alpha step failed at t = " << t_ << " s: non-finite residual (integrator.step " << h << " s)";
+      need_reinit_ = true;
+      throw IntegrationError(os.str());
+    }
+    if (!ga_jac_valid_) {
+      jacobian(taf, ca / cv, yal_.data(), ypal_.data(), Jga_.data());
+      Gga_ = cx * Jga_.block(q, 0, q, q) + cv * Jga_.block(q, q, q, q);
+      ga_lu_.compute(Gga_);
+      ga_jac_valid_ = true;
+      fresh = true;
+      ++stats_.jacobian_evals;
+    }
+    da_ = ga_lu_.solve(rres_.segment(q, q));
+    a1_ -= da_;
+    const double nrm = da_.cwiseAbs().maxCoeff();
+    if (!std::isfinite(nrm) || it >= kMaxIterations) {
+      std::ostringstream os;
+      os << "generalized-alpha Newton iteration did not converge at t = " << t_ << " s (integrator.step " << h << " s)";
+      need_reinit_ = true;
+      throw IntegrationError(os.str());
+    }
+    if (nrm <= kNewtonTol * (1.0 + a1_.cwiseAbs().maxCoeff())) break;
+    // round-off floor: with a matrix of this step the correction stopped contracting while its
+    // effect on the rates is negligible (the stiff collocation rows leave ~1e-9 relative noise in a)
+    if (it > 0 && nrm > 0.5 * prev && cv * nrm <= 1e-10 * (1.0 + vpred_.cwiseAbs().maxCoeff())) break;
+    if (!fresh && nrm > 0.25 * prev) ga_jac_valid_ = false;  // contracting slowly: new matrix
+    prev = nrm;
+  }
+  ga_.update(X.head(q), X.segment(q, q), acc_, a1_);
+  acc_ = a1_;
+  ++stats_.steps;
+}
+
 int Plant::residual(double t, const double* yraw, const double* ypraw, double* rraw) {
+  if (!modal_) return residual_nodal(t, yraw, ypraw, rraw);
+  // modal: expand to the nodal state, evaluate the nodal residual, project the beam rows with
+  // Phi^T (Galerkin); the kinematic rows are eta' - nu, the hub and auxiliary rows unchanged
+  Eigen::Map<const Eigen::VectorXd> x(yraw, rsize_), xp(ypraw, rsize_);
+  Eigen::Map<Eigen::VectorXd> r(rraw, rsize_);
+  const int n = n_, m = nr_;
+  expand(x, yn_);
+  expand(xp, ypn_);
+  const int flag = residual_nodal(t, yn_.data(), ypn_.data(), rn_.data());
+  r.head(m + 1) = xp.head(m + 1) - x.segment(m + 1, m + 1);
+  r(m + 1) = rn_(n + 1);
+  r.segment(m + 2, m).noalias() = Phi_.transpose() * rn_.segment(n + 2, n);
+  if (naux_ > 0) r.tail(naux_) = rn_.tail(naux_);
+  return flag;
+}
+
+int Plant::jacobian(double t, double cj, const double* yraw, const double* ypraw, double* Jraw) {
+  if (!modal_) return jacobian_nodal(t, cj, yraw, ypraw, Jraw);
+  Eigen::Map<const Eigen::VectorXd> x(yraw, rsize_), xp(ypraw, rsize_);
+  Eigen::Map<Eigen::MatrixXd> J(Jraw, rsize_, rsize_);
+  const int n = n_, m = nr_;
+  expand(x, yn_);
+  expand(xp, ypn_);
+  const int flag = jacobian_nodal(t, cj, yn_.data(), ypn_.data(), Jn_.data());
+  // columns: J_nodal P with P = diag(1, Phi, 1, Phi, I)
+  Jr0_.col(0) = Jn_.col(0);
+  Jr0_.middleCols(1, m).noalias() = Jn_.middleCols(1, n) * Phi_;
+  Jr0_.col(m + 1) = Jn_.col(n + 1);
+  Jr0_.middleCols(m + 2, m).noalias() = Jn_.middleCols(n + 2, n) * Phi_;
+  if (naux_ > 0) Jr0_.rightCols(naux_) = Jn_.rightCols(naux_);
+  J.setZero();
+  for (int i = 0; i <= m; ++i) {
+    J(i, i) = cj;
+    J(i, m + 1 + i) = -1;
+  }
+  J.row(m + 1) = Jr0_.row(n + 1);
+  J.middleRows(m + 2, m).noalias() = Phi_.transpose() * Jr0_.middleRows(n + 2, n);
+  if (naux_ > 0) J.bottomRows(naux_) = Jr0_.bottomRows(naux_);
+  return flag;
+}
+
+int Plant::residual_nodal(double t, const double* yraw, const double* ypraw, double* rraw) {
   Eigen::Map<const Eigen::VectorXd> y(yraw, size_), yp(ypraw, size_);
   Eigen::Map<Eigen::VectorXd> r(rraw, size_);
   const ArmInputs<double> u = inputs_at(t, y, nullptr, nullptr);
@@ -374,7 +628,7 @@ int Plant::residual(double t, const double* yraw, const double* ypraw, double* r
   return y.allFinite() ? 0 : 1;  // recoverable error on NaN: IDA cuts the step
 }
 
-int Plant::jacobian(double t, double cj, const double* yraw, const double* ypraw, double* Jraw) {
+int Plant::jacobian_nodal(double t, double cj, const double* yraw, const double* ypraw, double* Jraw) {
   Eigen::Map<const Eigen::VectorXd> y(yraw, size_), yp(ypraw, size_);
   Eigen::Map<Eigen::MatrixXd> J(Jraw, size_, size_);
   const int n = n_;

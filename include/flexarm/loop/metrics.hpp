@@ -8,7 +8,10 @@
 /// spacing: equal to the trapezoidal time average up to the end points). Settings: metrics.*
 /// (MetricsSettings, loop/simulation_config.hpp).
 #include <cmath>
+#include <algorithm>
+#include <functional>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -73,5 +76,42 @@ class MetricsAccumulator {
   bool first_ = true;
   double e10_ = 0, sum_e1_ = 0, sum_th_ = 0, sum_wh_ = 0, sum_w_ = 0;
 };
+
+/// Largest differences of a run from a reference run of the same scenario sampled at the same
+/// times (a fast plant against IDA at a tight tolerance, docs/fast-plant.md): max over the common
+/// samples of |theta - theta_ref|, |w(l) - w_ref(l)|, |tau - tau_ref|, and the reference's peaks
+/// max |theta_ref|, max |w_ref(l)|, max |tau_ref| (to state the errors relative to them).
+struct TrajectoryError {
+  double theta = 0, w_tip = 0, tau = 0;
+  double theta_peak = 0, w_tip_peak = 0, tau_peak = 0;
+  long samples = 0;
+};
+
+/// Compares two record sequences sample by sample (sizes may differ: the common prefix is used;
+/// the times must agree to 1e-9 s, else std::invalid_argument).
+inline TrajectoryError trajectory_error(const std::vector<SampleRecord>& run, const std::vector<SampleRecord>& ref) {
+  TrajectoryError e;
+  const std::size_t n = std::min(run.size(), ref.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const SampleRecord &a = run[i], &b = ref[i];
+    if (std::abs(a.t - b.t) > 1e-9) throw std::invalid_argument("trajectory_error: the runs are sampled at different times");
+    e.theta = std::max(e.theta, std::abs(a.theta - b.theta));
+    e.w_tip = std::max(e.w_tip, std::abs(a.w_tip - b.w_tip));
+    e.tau = std::max(e.tau, std::abs(a.tau - b.tau));
+    e.theta_peak = std::max(e.theta_peak, std::abs(b.theta));
+    e.w_tip_peak = std::max(e.w_tip_peak, std::abs(b.w_tip));
+    e.tau_peak = std::max(e.tau_peak, std::abs(b.tau));
+    ++e.samples;
+  }
+  return e;
+}
+
+/// Every output record of run_closed_loop(cfg), in time order.
+inline std::vector<SampleRecord> record_run(const SimulationConfig& cfg) {
+  std::vector<SampleRecord> out;
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>(
+                           [&](const SampleRecord& r, const Plant&) { out.push_back(r); }));
+  return out;
+}
 
 }  // namespace flexarm

@@ -51,6 +51,51 @@
 
 namespace flexarm {
 
+/// All N clamped modes of the beam's discrete operator, EI S phi = omega^2 diag(mu) phi, in long
+/// double (file comment above): Phi (N x N, columns mass-normalised, phi(l) > 0, ascending
+/// omega), omega [rad/s] and max |Im lambda| / |lambda|. Shared by the modal observer and the
+/// modal plant (plant.model: modal). Allocates, O(N^3); throws std::runtime_error when the
+/// clamped spectrum is not real and positive. Not RT.
+template <typename Scalar, int N>
+void clamped_modes(const BeamDynamics<Scalar, N>& beam, typename BeamDynamics<Scalar, N>::DofMatrix& Phi_all,
+                   typename BeamDynamics<Scalar, N>::DofVector& omega_all, Scalar& imag_ratio_out) {
+    using LD = long double;
+    using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
+    using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
+    const int n = beam.dofs();
+    const MatLD K = LD(beam.model().EI()) * beam.op().stiffness.template cast<LD>();
+    const VecLD mu = beam.node_masses().template cast<LD>();
+    if (!(mu.minCoeff() > 0)) throw std::runtime_error("clamped modes: node masses must be positive");
+    const MatLD A = K.fullPivLu().solve(MatLD(mu.asDiagonal()));  // eigenvalues 1/omega^2
+    Eigen::EigenSolver<MatLD> es(A, true);
+    if (es.info() != Eigen::Success) throw std::runtime_error("clamped modes: eigenvalue computation failed");
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    const auto& ev = es.eigenvalues();
+    const Eigen::Matrix<std::complex<LD>, Eigen::Dynamic, Eigen::Dynamic> vecs = es.eigenvectors();
+    std::sort(order.begin(), order.end(), [&](int a, int c) { return ev(a).real() > ev(c).real(); });
+    Phi_all.resize(n, n);
+    omega_all.resize(n);
+    LD imag_ratio = 0;
+    for (int k = 0; k < n; ++k) {
+      const int i = order[k];
+      const LD lam = ev(i).real();
+      if (!(lam > 0)) throw std::runtime_error("clamped modes: clamped spectrum not positive");
+      imag_ratio = std::max(imag_ratio, std::abs(ev(i).imag()) / std::abs(ev(i)));
+      VecLD phi = vecs.col(i).real();
+      const LD norm2 = phi.dot(mu.cwiseProduct(phi));
+      if (!(norm2 > 0)) throw std::runtime_error("clamped modes: degenerate mode shape");
+      phi /= std::sqrt(norm2);
+      Eigen::Index jmax = 0;
+      phi.cwiseAbs().maxCoeff(&jmax);
+      const LD sgn_ref = std::abs(phi(n - 1)) > LD(1e-6) * std::abs(phi(jmax)) ? phi(n - 1) : phi(jmax);
+      if (sgn_ref < 0) phi = -phi;
+      Phi_all.col(k) = phi.template cast<Scalar>();
+      omega_all(k) = Scalar(LD(1) / std::sqrt(lam));
+    }
+    imag_ratio_out = Scalar(imag_ratio);
+}
+
 template <typename Scalar = double, int N = Eigen::Dynamic>
 class ModalObserver {
  public:
@@ -81,8 +126,7 @@ class ModalObserver {
                                   "] (the number of unknown nodes), got " + std::to_string(modes));
     s_ = s;
     m_ = modes;
-    T_ = T / Scalar(s.substeps);
-    generalized_alpha_coefficients(Scalar(s.rho_inf), am_, af_, gamma_, beta_);
+    ga_.configure(Scalar(s.rho_inf), T / Scalar(s.substeps));
     const Model& md = beam_.model();
     const Scalar M = Scalar(md.tip_mass());
     const auto& mu = beam_.node_masses();
@@ -107,8 +151,8 @@ class ModalObserver {
     p_ = Phi_.row(n - 1).transpose();
     K_ = Ke_ + M * Scalar(s.kp) * p_ * p_.transpose();
     cd_ = M * Scalar(s.kd);
-    ModalMatrix D = (Scalar(1) - af_) * beta_ * T_ * T_ * K_ + (Scalar(1) - am_) * Mm_;
-    D += (Scalar(1) - af_) * gamma_ * T_ * cd_ * p_ * p_.transpose();
+    ModalMatrix D = ga_.dx_da() * K_ + ga_.da_da() * Mm_;  // beam/generalized_alpha.hpp
+    D += ga_.dv_da() * cd_ * p_ * p_.transpose();
     lu_.compute(D);
     y_ = lu_.solve(b_);
     mllt_.compute(Mm_);
@@ -199,44 +243,7 @@ class ModalObserver {
   const ObserverSettings& settings() const noexcept { return s_; }
 
  private:
-  // All N modes of EI S phi = omega^2 diag(mu) phi, in long double. Not RT.
-  void compute_modes() {
-    using LD = long double;
-    using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
-    using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
-    const int n = beam_.dofs();
-    const MatLD K = LD(beam_.model().EI()) * beam_.op().stiffness.template cast<LD>();
-    const VecLD mu = beam_.node_masses().template cast<LD>();
-    if (!(mu.minCoeff() > 0)) throw std::runtime_error("ModalObserver: node masses must be positive");
-    const MatLD A = K.fullPivLu().solve(MatLD(mu.asDiagonal()));  // eigenvalues 1/omega^2
-    Eigen::EigenSolver<MatLD> es(A, true);
-    if (es.info() != Eigen::Success) throw std::runtime_error("ModalObserver: eigenvalue computation failed");
-    std::vector<int> order(n);
-    for (int i = 0; i < n; ++i) order[i] = i;
-    const auto& ev = es.eigenvalues();
-    const Eigen::Matrix<std::complex<LD>, Eigen::Dynamic, Eigen::Dynamic> vecs = es.eigenvectors();
-    std::sort(order.begin(), order.end(), [&](int a, int c) { return ev(a).real() > ev(c).real(); });
-    Phi_all_.resize(n, n);
-    omega_all_.resize(n);
-    LD imag_ratio = 0;
-    for (int k = 0; k < n; ++k) {
-      const int i = order[k];
-      const LD lam = ev(i).real();
-      if (!(lam > 0)) throw std::runtime_error("ModalObserver: clamped spectrum not positive");
-      imag_ratio = std::max(imag_ratio, std::abs(ev(i).imag()) / std::abs(ev(i)));
-      VecLD phi = vecs.col(i).real();
-      const LD norm2 = phi.dot(mu.cwiseProduct(phi));
-      if (!(norm2 > 0)) throw std::runtime_error("ModalObserver: degenerate mode shape");
-      phi /= std::sqrt(norm2);
-      Eigen::Index jmax = 0;
-      phi.cwiseAbs().maxCoeff(&jmax);
-      const LD sgn_ref = std::abs(phi(n - 1)) > LD(1e-6) * std::abs(phi(jmax)) ? phi(n - 1) : phi(jmax);
-      if (sgn_ref < 0) phi = -phi;
-      Phi_all_.col(k) = phi.template cast<Scalar>();
-      omega_all_(k) = Scalar(LD(1) / std::sqrt(lam));
-    }
-    imag_ratio_ = Scalar(imag_ratio);
-  }
+  void compute_modes() { clamped_modes(beam_, Phi_all_, omega_all_, imag_ratio_); }
 
   void reconstruct() noexcept {
     w_.noalias() = Phi_ * eta_;
@@ -251,7 +258,7 @@ class ModalObserver {
     const Scalar M = Scalar(md.tip_mass()), g = Scalar(md.gravity()), l = Scalar(md.length());
     const Scalar th = Scalar(m.theta), thd = Scalar(m.theta_d);
     const Scalar kp = Scalar(s_.kp), kd = Scalar(s_.kd);
-    const Scalar T = T_, om = Scalar(1) - am_;
+    const Scalar om = ga_.da_da();
     const Scalar c = cos(th), s = sin(th);
     const Scalar w_tip = p_.dot(eta_), v_tip = p_.dot(nu_);
     u_ob_ = kp * (w_tip - Scalar(m.w_tip)) + kd * (v_tip - Scalar(m.w_tip_d));
@@ -278,19 +285,19 @@ class ModalObserver {
     r_ += (F_b - M * g * c + M * (kp * Scalar(m.w_tip) + kd * Scalar(m.w_tip_d))) * p_;
     // generalised-alpha right-hand side: r = f - am (Mm al + b thdd) - C nu_pred - K eta_pred
     q_.noalias() = Mm_ * al_;
-    r_ -= am_ * (q_ + b_ * thdd_);
-    tmp_ = (Scalar(1) - af_) * (eta_ + T * nu_ + T * T * (Scalar(0.5) - beta_) * al_) + af_ * eta_;  // predictor
+    r_ -= ga_.am * (q_ + b_ * thdd_);
+    ga_.displacement_predictor(eta_, nu_, al_, tmp_);  // predictor
     r_.noalias() -= K_ * tmp_;
-    const Scalar v_tip_pred = (Scalar(1) - af_) * (v_tip + T * (Scalar(1) - gamma_) * p_.dot(al_)) + af_ * v_tip;
+    Scalar v_tip_pred = 0;
+    ga_.velocity_predictor(v_tip, p_.dot(al_), v_tip_pred);
     r_ -= (cd_ * v_tip_pred) * p_;
-    f0 -= am_ * (mthth * thdd_ + b_.dot(al_));
+    f0 -= ga_.am * (mthth * thdd_ + b_.dot(al_));
     // [(1-am) [mthth, b^T; b, Mm] + D] [thdd; al] = [f0; r] by the Schur complement
     tmp_ = lu_.solve(r_);
     const Scalar thdd_new = s_.thdd_from_model ? (f0 / om - b_.dot(tmp_)) / (mthth - om * b_.dot(y_)) : Scalar(m.theta_dd);
     tmp_ -= om * thdd_new * y_;  // al_{n+1}
     if (!tmp_.allFinite() || !std::isfinite(double(thdd_new))) return false;
-    eta_ += T * nu_ + T * T * ((Scalar(0.5) - beta_) * al_ + beta_ * tmp_);
-    nu_ += T * ((Scalar(1) - gamma_) * al_ + gamma_ * tmp_);
+    ga_.update(eta_, nu_, al_, tmp_);
     al_ = tmp_;
     thdd_ = thdd_new;
     return true;
@@ -299,7 +306,8 @@ class ModalObserver {
   Beam beam_;
   ObserverSettings s_;
   int m_ = 0;
-  Scalar T_{0}, am_{0}, af_{0}, gamma_{0}, beta_{0}, cd_{0}, sum_mu_xi2_{0}, imag_ratio_{0};
+  GeneralizedAlpha<Scalar> ga_;  ///< step T / substeps
+  Scalar cd_{0}, sum_mu_xi2_{0}, imag_ratio_{0};
   DofMatrix Phi_all_;
   DofVector omega_all_;
   ShapeMatrix Phi_;

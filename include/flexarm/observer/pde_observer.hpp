@@ -29,6 +29,7 @@
 #include <cmath>
 #include <stdexcept>
 #include "flexarm/beam/beam_dynamics.hpp"
+#include "flexarm/beam/generalized_alpha.hpp"
 #include "flexarm/sensors/measurement.hpp"
 #include "flexarm/sensors/measurement_limits.hpp"
 
@@ -59,16 +60,6 @@ inline void validate_observer_settings(const ObserverSettings& s, double T) {
   validate_fault_limits(s.limits);
 }
 
-/// Generalised-alpha parameters (Chung and Hulbert 1993) for spectral radius rho_inf at infinity:
-/// second order, unconditionally stable, maximal high-frequency damping for the given rho_inf.
-template <typename Scalar>
-void generalized_alpha_coefficients(Scalar rho_inf, Scalar& am, Scalar& af, Scalar& gamma, Scalar& beta) noexcept {
-  am = (Scalar(2) * rho_inf - Scalar(1)) / (rho_inf + Scalar(1));
-  af = rho_inf / (rho_inf + Scalar(1));
-  gamma = Scalar(0.5) - am + af;
-  beta = Scalar(0.25) * (Scalar(1) - am + af) * (Scalar(1) - am + af);
-}
-
 /// Outcome of one observer step (CSV column observer_status): 1 = the measurement was non-finite
 /// or outside settings().limits (sample rejected, state unchanged); 2 = the step gave a
 /// non-finite result (state restored) or an estimate beyond faults.estimate_max (diverged).
@@ -89,8 +80,7 @@ class PdeObserver {
   void configure(const ObserverSettings& s, Scalar T) {
     validate_observer_settings(s, double(T));
     s_ = s;
-    T_ = T / Scalar(s.substeps);
-    generalized_alpha_coefficients(Scalar(s.rho_inf), am_, af_, gamma_, beta_);
+    ga_.configure(Scalar(s.rho_inf), T / Scalar(s.substeps));
     const int n = beam_.dofs();
     const Model& md = beam_.model();
     const Scalar M = Scalar(md.tip_mass());
@@ -100,11 +90,12 @@ class PdeObserver {
     // paper variant's state-dependent terms are explicit, held over the step.
     if (!s.paper_injection) K_(n - 1, n - 1) += M * Scalar(s.kp);
     cd_ = M * Scalar(s.kd);  // damping only on the tip rate
-    DofMatrix D = (Scalar(1) - af_) * beta_ * T_ * T_ * K_;  // T_ = T / substeps
-    for (int j = 0; j < n; ++j) D(j, j) += (Scalar(1) - am_) * beam_.node_masses()(j);
-    D(n - 1, n - 1) += (Scalar(1) - af_) * gamma_ * T_ * cd_;
+    // the generalised-alpha matrix da_da M + dv_da C + dx_da K (beam/generalized_alpha.hpp), step T / substeps
+    DofMatrix D = ga_.dx_da() * K_;
+    for (int j = 0; j < n; ++j) D(j, j) += ga_.da_da() * beam_.node_masses()(j);
+    D(n - 1, n - 1) += ga_.dv_da() * cd_;
     // beam damping of the internal model (docs/model.md): implicit like the tip damper
-    if (beam_.has_damping()) D += (Scalar(1) - af_) * gamma_ * T_ * beam_.damping_matrix();
+    if (beam_.has_damping()) D += ga_.dv_da() * beam_.damping_matrix();
     lu_.compute(D);
     mu_xi_ = beam_.node_masses().cwiseProduct(beam_.op().xi);
     y_ = lu_.solve(mu_xi_);
@@ -160,7 +151,6 @@ class PdeObserver {
     const Scalar M = Scalar(md.tip_mass()), g = Scalar(md.gravity()), l = Scalar(md.length());
     const Scalar th = Scalar(m.theta), thd = Scalar(m.theta_d);
     const auto& mu = beam_.node_masses();
-    const Scalar T = T_;
     if (s_.paper_injection && !std::isfinite(double(m.w3_tip))) return false;
     u_ob_ = injection(m);
     if (start_) {  // generalised-alpha needs the accelerations of the initial state
@@ -194,30 +184,31 @@ class PdeObserver {
       mthth += dI;
     }
     // generalised-alpha right-hand side: r = f - am M a_n - C v_pred - K w_pred
-    r_ -= am_ * (mu.cwiseProduct(a_) + mu_xi_ * thdd_);
-    tmp_ = (Scalar(1) - af_) * (w_ + T * v_ + T * T * (Scalar(0.5) - beta_) * a_) + af_ * w_;  // w predictor
+    r_ -= ga_.am * (mu.cwiseProduct(a_) + mu_xi_ * thdd_);
+    ga_.displacement_predictor(w_, v_, a_, tmp_);  // w predictor
     r_.noalias() -= K_ * tmp_;
-    r_(n - 1) -= cd_ * ((Scalar(1) - af_) * (v_(n - 1) + T * (Scalar(1) - gamma_) * a_(n - 1)) + af_ * v_(n - 1));
+    Scalar v_tip_pred = 0;
+    ga_.velocity_predictor(v_(n - 1), a_(n - 1), v_tip_pred);
+    r_(n - 1) -= cd_ * v_tip_pred;
     if (beam_.has_damping()) {
-      ext_ = (Scalar(1) - af_) * (v_ + T * (Scalar(1) - gamma_) * a_) + af_ * v_;  // v predictor
+      ga_.velocity_predictor(v_, a_, ext_);  // v predictor
       r_.noalias() -= beam_.damping_matrix() * ext_;
     }
-    f0 -= am_ * (mthth * thdd_ + mu_xi_.dot(a_));
+    f0 -= ga_.am * (mthth * thdd_ + mu_xi_.dot(a_));
     // solve [(1-am) [mthth, mu_xi^T; mu_xi, .] + D] [thdd; a] = [f0; r] by the Schur complement
     tmp_ = lu_.solve(r_);
     Scalar thdd_new;
     if (s_.thdd_from_model) {
-      const Scalar om = Scalar(1) - am_;
+      const Scalar om = ga_.da_da();
       thdd_new = (f0 / om - mu_xi_.dot(tmp_)) / (mthth - om * mu_xi_.dot(y_));
     } else {
       thdd_new = Scalar(m.theta_dd);
     }
-    tmp_ -= (Scalar(1) - am_) * thdd_new * y_;  // a_{n+1}
+    tmp_ -= ga_.da_da() * thdd_new * y_;  // a_{n+1}
     // Newmark updates
     const bool ok = tmp_.allFinite() && std::isfinite(double(thdd_new));
     if (!ok) return false;
-    w_ += T * v_ + T * T * ((Scalar(0.5) - beta_) * a_ + beta_ * tmp_);
-    v_ += T * ((Scalar(1) - gamma_) * a_ + gamma_ * tmp_);
+    ga_.update(w_, v_, a_, tmp_);
     a_ = tmp_;
     thdd_ = thdd_new;
     return true;
@@ -286,7 +277,8 @@ class PdeObserver {
  private:
   Beam beam_;
   ObserverSettings s_;
-  Scalar T_{0}, am_{0}, af_{0}, gamma_{0}, beta_{0}, cd_{0};
+  GeneralizedAlpha<Scalar> ga_;  ///< step T / substeps
+  Scalar cd_{0};
   DofMatrix K_;
   Eigen::PartialPivLU<DofMatrix> lu_;
   DofVector mu_xi_, y_, w_, v_, a_, r_, tmp_, ext_;

@@ -1,7 +1,11 @@
 #pragma once
 /// @file plant.hpp
-/// The simulated arm: the exact semi-discrete PDE model (beam/beam_dynamics.hpp) integrated by
-/// SUNDIALS IDA (variable-order BDF) with an analytic dense Jacobian.
+/// The simulated arm: the semi-discrete PDE model (beam/beam_dynamics.hpp), integrated by
+/// SUNDIALS IDA (variable-order BDF, integrator.type: ida, the reference) or by the fixed-step
+/// generalised-alpha method (integrator.type: generalized_alpha, beam/generalized_alpha.hpp:
+/// Newton on the same residual with the same analytic Jacobian), on the full nodal model
+/// (plant.model: full) or on its Galerkin projection onto the first plant.modes clamped modes
+/// (plant.model: modal; the rotation coupling, hub row and gravity kept). docs/fast-plant.md.
 ///
 /// Block (Drake style)
 ///  - inputs : hub torque tau, tip force F_b, disturbances d1, d2 (zero-order hold, set_inputs),
@@ -10,7 +14,8 @@
 ///  - outputs: theta, thd, thdd, w and w_t on the grid, w(l), w_t(l), w'''(l), w''(0),
 ///             energy E = T + V (eqs. 5-6) and the input power.
 /// advance(T) integrates one sample period; IDA is re-initialised (with consistent
-/// accelerations computed from the model, not IDACalcIC) only when the held inputs changed.
+/// accelerations computed from the model, not IDACalcIC) only when the held inputs changed;
+/// the generalised-alpha history restarts from the consistent accelerations then.
 /// Not real-time (IDA allocates internally on re-init); intended for simulation.
 #include <Eigen/Dense>
 #include <functional>
@@ -18,11 +23,22 @@
 #include <stdexcept>
 #include <string>
 #include "flexarm/beam/beam_dynamics.hpp"
+#include "flexarm/beam/generalized_alpha.hpp"
 
 namespace flexarm {
 
-/// IDA settings (config keys integrator.*).
+/// Solver settings (config keys integrator.*, and plant.model / plant.modes).
 struct IntegratorSettings {
+  /// integrator.type: "ida" (variable-step BDF, the reference) | "generalized_alpha" (fixed step)
+  std::string type = "ida";
+  /// integrator.step [s]: generalised-alpha step; advance(dt) takes ceil(dt / step) equal steps
+  /// (the loader requires a divisor of sampling.period). docs/fast-plant.md for the default.
+  double step = 1e-4;
+  /// integrator.rho_inf: generalised-alpha spectral radius at infinite frequency, in [0, 1]
+  double rho_inf = 0.5;
+  /// plant.model: "full" (N nodal unknowns) | "modal" (the first `modes` clamped modes)
+  std::string model = "full";
+  int modes = 8;  ///< plant.modes: mode count of plant.model modal, in [1, N]
   double rtol = 1e-8;
   double atol = 1e-10;
   int max_order = 2;  // BDF <= 2 is A-stable: undamped high modes stay bounded (notes section 6)
@@ -84,6 +100,8 @@ class Plant {
   /// Zero-order-hold inputs from now on (ignored for tau/F_b while a feedback law is set).
   void set_inputs(const ArmInputs<double>& u);
   /// Continuous feedback law (nullptr: use the held inputs). The plant does not own it.
+  /// With integrator.type generalized_alpha a law with auxiliary states is rejected
+  /// (std::invalid_argument): the generalised-alpha step integrates second-order unknowns only.
   void set_feedback(ContinuousFeedback* law);
   /// Prescribed hub motion theta(t) (plant.hub: prescribed; e.g. the spin-up of Kane, Ryan and
   /// Banerjee 1987): the hub equation (11) is replaced by thdd = thdd_p(t), the hub torque is an
@@ -129,20 +147,51 @@ class Plant {
   BeamDynamics<double>& beam() noexcept { return beam_; }
   const BeamDynamics<double>& beam() const noexcept { return beam_; }
   int dofs() const noexcept { return n_; }
+  /// true for plant.model: modal
+  bool modal() const noexcept { return modal_; }
+  /// beam unknowns actually integrated: N (full) or the mode count (modal)
+  int reduced_dofs() const noexcept { return nr_; }
+  /// the mode shapes in use (N x m; empty for the full model) and their clamped frequencies [rad/s]
+  const Eigen::MatrixXd& mode_shapes() const noexcept { return Phi_; }
+  const Eigen::VectorXd& mode_frequencies() const noexcept { return omega_; }
+  bool generalized_alpha() const noexcept { return ga_mode_; }
 
-  // IDA callbacks (public for the C trampolines; not part of the user API)
+  // IDA callbacks in the integration coordinates ([theta, w, thd, v, aux] for the full model,
+  // [theta, eta, thd, eta', aux] for the modal one); public for the C trampolines, not user API
   int residual(double t, const double* y, const double* yp, double* r);
   int jacobian(double t, double cj, const double* y, const double* yp, double* J_colmajor);
 
  private:
+  int residual_nodal(double t, const double* y, const double* yp, double* r);
+  int jacobian_nodal(double t, double cj, const double* y, const double* yp, double* J_colmajor);
+  void resize_state();
   void consistent_yp();
+  void consistent_yp_modal();
+  void expand(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> y) const;  // modal -> nodal
+  void project(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> x) const;  // nodal -> modal
+  Eigen::VectorXd& xs() noexcept { return modal_ ? x_ : y_; }   // integration state
+  Eigen::VectorXd& xps() noexcept { return modal_ ? xp_ : yp_; }
+  void advance_ga(double dt);
+  void ga_step(double h);
   void reinit();
   ArmInputs<double> inputs_at(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* dtau, double* dF) const;
   BeamDynamics<double> beam_;
   IntegratorSettings settings_;
   int n_ = 0, naux_ = 0, size_ = 0;
+  int nr_ = 0, rsize_ = 0;  // integrated beam unknowns and integration-state size
+  bool modal_ = false, ga_mode_ = false;
   double t_ = 0;
   Eigen::VectorXd y_, yp_;
+  // modal model: shapes, the mass-weighted projector Mm^-1 Phi^T diag(mu), the reduced state
+  Eigen::MatrixXd Phi_, Pi_, Jn_, Jr0_;
+  Eigen::VectorXd omega_, x_, xp_, yn_, ypn_, rn_;
+  // generalised-alpha workspace
+  GeneralizedAlpha<double> ga_;
+  Eigen::VectorXd acc_, a1_, da_, xpred_, vpred_, yal_, ypal_, rres_;
+  Eigen::MatrixXd Jga_, Gga_;
+  Eigen::PartialPivLU<Eigen::MatrixXd> ga_lu_;
+  bool ga_jac_valid_ = false;
+  double ga_jac_h_ = 0;
   ArmInputs<double> held_{};
   ContinuousFeedback* law_ = nullptr;
   HubMotion hub_motion_;
