@@ -2,6 +2,15 @@
 /// Wall-clock benchmark of the plant (IDA + Newton linear solver) and of the PDS closed loop.
 ///
 ///   flexarm-bench-sim [--quick] [--csv FILE] [--repeat K] [--only METHOD:N]... [--scenario S]... [--no-onref]
+///   flexarm-bench-sim --accuracy [--quick] [--csv FILE]
+///
+/// --accuracy: accuracy against cost of every plant path (integrator.type ida | generalized_alpha,
+/// plant.model full | modal) on four scenarios at Chebyshev N = 20, each against IDA at rtol 1e-10
+/// run in the same process: free fall (1 s; --quick 0.2 s), the driven arm (tau = 40 N m,
+/// F_b = 5 N, 0.5 s; 0.1 s), the paper's PDS loop (continuous PDS, 0.5 s; 0.1 s) and a sampled
+/// loop (sampled PDS on the hub, kp = 200, kd = 5, no tip gains, 0.5 s; 0.1 s). Max errors of
+/// theta, w(l), tau over the 1 ms samples (loop/metrics.hpp trajectory_error) against wall time
+/// per simulated second (docs/fast-plant.md).
 ///
 /// For each discretisation (chebyshev N = 8, 16, 20, 24, 32, 48; fd N = 16, 32, 64, 128):
 ///   free          gravity on, tau = F_b = 0, from rest at theta = 0, 1 s (Plant directly,
@@ -37,6 +46,7 @@
 #include <vector>
 
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/metrics.hpp"
 #include "flexarm/loop/simulation_config.hpp"
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -274,14 +284,157 @@ void usage(const char* argv0) {
                "  --repeat K     run every case K times, keep the fastest (default 1)\n"
                "  --only M:N     only this discretisation, e.g. chebyshev:20 (repeatable)\n"
                "  --scenario S   only scenario S: free, pds, pds-loose, pds-onref, pds-onref-loose (repeatable)\n"
-               "  --no-onref     skip the pds-onref scenarios (start on the reference)\n",
+               "  --no-onref     skip the pds-onref scenarios (start on the reference)\n"
+               "  --accuracy     error against IDA rtol 1e-10 versus cost of every plant path (docs/fast-plant.md)\n",
                argv0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// --accuracy: error against IDA rtol 1e-10 versus wall time per simulated second.
+
+struct Path {
+  std::string name;
+  std::string type = "ida";
+  double rtol = 1e-8, atol = 1e-10, step = 1e-5, rho_inf = 0.8;
+  int modes = 0;  // 0: full model
+};
+
+flexarm::SimulationConfig accuracy_scenario(const std::string& s, bool quick) {
+  flexarm::SimulationConfig c;
+  c.observer.type = "none";
+  if (s == "free") {
+    c.controller = "none";
+    c.t_end = quick ? 0.2 : 1.0;
+  } else if (s == "driven") {
+    c.controller = "none";
+    c.inputs.tau = 40;
+    c.inputs.F_b = 5;
+    c.t_end = quick ? 0.1 : 0.5;
+  } else if (s == "pds") {
+    c.t_end = quick ? 0.1 : 0.5;
+  } else {  // sampled
+    c.pds.continuous = false;
+    c.pds.kp = 200;
+    c.pds.kd = 5;
+    c.pds.kpw = c.pds.kdw = c.pds.ksw = 0;
+    c.t_end = quick ? 0.1 : 0.5;
+  }
+  return c;
+}
+
+struct Timed {
+  std::vector<flexarm::SampleRecord> rec;
+  double wall = 0, cpu = 0;
+  long steps = 0;
+  std::string error;
+};
+
+Timed timed_run(const flexarm::SimulationConfig& c) {
+  Timed t;
+  const Stamp a = Stamp::now();
+  try {
+    run_closed_loop(c, std::function<void(const flexarm::SampleRecord&, const flexarm::Plant&)>(
+                           [&](const flexarm::SampleRecord& r, const flexarm::Plant& p) {
+                             t.rec.push_back(r);
+                             t.steps = p.stats().steps;
+                           }));
+  } catch (const std::exception& e) {
+    t.error = e.what();
+  }
+  const Stamp b = Stamp::now();
+  t.wall = std::chrono::duration<double>(b.wall - a.wall).count();
+  t.cpu = b.cpu - a.cpu;
+  return t;
+}
+
+int run_accuracy(bool quick, const std::string& csv) {
+  print_machine_info(quick, 1);
+  std::vector<Path> paths;
+  auto ida = [&](const char* n, double rtol, int m = 0) {
+    Path p;
+    p.name = n;
+    p.rtol = rtol;
+    p.atol = rtol * 1e-2;
+    p.modes = m;
+    paths.push_back(p);
+  };
+  auto ga = [&](const char* n, double h, double rho, int m = 0) {
+    Path p;
+    p.name = n;
+    p.type = "generalized_alpha";
+    p.step = h;
+    p.rho_inf = rho;
+    p.modes = m;
+    paths.push_back(p);
+  };
+  ida("ida rtol 1e-8 (default)", 1e-8);
+  ida("ida rtol 1e-6", 1e-6);
+  ga("ga h 1e-3 rho 0.8", 1e-3, 0.8);
+  ga("ga h 1e-4 rho 0.8", 1e-4, 0.8);
+  ga("ga h 1e-5 rho 0.8", 1e-5, 0.8);
+  ga("ga h 5e-6 rho 0.8", 5e-6, 0.8);
+  ga("ga h 1e-4 rho 1", 1e-4, 1.0);
+  ga("ga h 1e-5 rho 1", 1e-5, 1.0);
+  ida("modal m 4, ida rtol 1e-8", 1e-8, 4);
+  ida("modal m 8, ida rtol 1e-8", 1e-8, 8);
+  ga("modal m 4, ga h 1e-4", 1e-4, 0.8, 4);
+  ga("modal m 8, ga h 1e-4", 1e-4, 0.8, 8);
+  ga("modal m 8, ga h 1e-5", 1e-5, 0.8, 8);
+  std::printf("accuracy against IDA rtol 1e-10, atol 1e-12 (Chebyshev N = 20, 1 ms samples); wall/sim = wall s per simulated s\n\n");
+  std::printf("| scenario | path | simulated s | wall/sim | CPU/sim | RTF | steps/sim s | max err theta [rad] | max err w(l) [m] | "
+              "w(l) err / peak | max err tau [N m] | tau err / peak |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::ofstream out;
+  if (!csv.empty()) {
+    out.open(csv);
+    out << "scenario,path,sim_s,wall_per_sim_s,cpu_per_sim_s,steps,err_theta,err_w_tip,w_tip_peak,err_tau,tau_peak,error\n";
+  }
+  for (const char* sc : {"free", "driven", "pds", "sampled"}) {
+    flexarm::SimulationConfig rc = accuracy_scenario(sc, quick);
+    rc.integrator.rtol = 1e-10;
+    rc.integrator.atol = 1e-12;
+    const Timed ref = timed_run(rc);
+    const double sim = rc.t_end;
+    std::printf("| %s | ida rtol 1e-10 (reference) | %.1f | %.4g | %.4g | %.3g | %ld | 0 | 0 | 0 | 0 | 0 |\n", sc, sim, ref.wall / sim,
+                ref.cpu / sim, sim / ref.wall, long(ref.steps / sim));
+    std::fflush(stdout);
+    if (!ref.error.empty()) {
+      std::printf("reference failed: %s\n", ref.error.c_str());
+      continue;
+    }
+    for (const Path& p : paths) {
+      flexarm::SimulationConfig c = accuracy_scenario(sc, quick);
+      c.integrator.type = p.type;
+      c.integrator.rtol = p.rtol;
+      c.integrator.atol = p.atol;
+      c.integrator.step = p.step;
+      c.integrator.rho_inf = p.rho_inf;
+      if (p.modes > 0) {
+        c.integrator.model = "modal";
+        c.integrator.modes = p.modes;
+      }
+      const Timed t = timed_run(c);
+      if (!t.error.empty()) {
+        std::printf("| %s | %s | %.1f | failed: %s |\n", sc, p.name.c_str(), sim, t.error.c_str());
+        if (out) out << sc << "," << p.name << "," << sim << ",,,,,,,,,\"" << t.error << "\"\n";
+        continue;
+      }
+      const flexarm::TrajectoryError e = flexarm::trajectory_error(t.rec, ref.rec);
+      std::printf("| %s | %s | %.1f | %.4g | %.4g | %.3g | %ld | %.2e | %.2e | %.3g %% | %.2e | %.3g %% |\n", sc, p.name.c_str(), sim,
+                  t.wall / sim, t.cpu / sim, sim / t.wall, long(t.steps / sim), e.theta, e.w_tip, 100 * e.w_tip / e.w_tip_peak,
+                  e.tau, e.tau_peak > 0 ? 100 * e.tau / e.tau_peak : 0.0);
+      std::fflush(stdout);
+      if (out)
+        out << sc << "," << p.name << "," << sim << "," << t.wall / sim << "," << t.cpu / sim << "," << t.steps << "," << e.theta
+            << "," << e.w_tip << "," << e.w_tip_peak << "," << e.tau << "," << e.tau_peak << ",\n";
+    }
+  }
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, onref = true;
+  bool quick = false, onref = true, accuracy = false;
   std::string csv;
   int repeat = 1;
   std::vector<std::string> only, scenarios;
@@ -289,6 +442,8 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--quick") {
       quick = true;
+    } else if (a == "--accuracy") {
+      accuracy = true;
     } else if (a == "--no-onref") {
       onref = false;
     } else if (a == "--csv" && i + 1 < argc) {
@@ -307,6 +462,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (accuracy) return run_accuracy(quick, csv);
   const double t_end = quick ? 1.0 : 5.0;
   struct Disc {
     const char* method;

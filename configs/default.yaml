@@ -15,12 +15,17 @@ plant:                      # physical parameters, paper Table 3 (SI units)
   air_damping: 0            # viscous damping c_a [N s/m^2] on w_t, per unit length, >= 0 (0 = off)
   geometric_stiffening: false # centrifugal axial force on the bending (Kane, Ryan and Banerjee 1987)
   hub: free                 # free | prescribed (theta(t) = the reference; controller.type none)
+  model: full               # full (N nodal unknowns) | modal (Galerkin projection on the first plant.modes clamped modes)
+  modes: 8                  # plant.model modal: number of clamped modes, 1..N
 
 discretization:
   method: chebyshev         # chebyshev (spectral collocation) | fd (finite differences)
   nodes: 20                 # unknown grid nodes N (grid has N+1 points incl. the clamped root); chebyshev 4..64, fd 4..4096
 
-integrator:                 # SUNDIALS IDA (variable-order BDF)
+integrator:                 # the plant's time integrator (docs/fast-plant.md)
+  type: ida                 # ida (SUNDIALS IDA, variable-order BDF: the reference) | generalized_alpha (fixed step)
+  step: 1.0e-5              # generalized_alpha: step [s], must divide sampling.period
+  rho_inf: 0.8              # generalized_alpha: spectral radius at infinite frequency, 0..1 (1 = no numerical damping)
   rtol: 1.0e-8              # relative tolerance, 0 < rtol < 1
   atol: 1.0e-10             # absolute tolerance, > 0
   max_order: 2              # maximum BDF order, 1..5 (<= 2: A-stable, undamped high modes stay bounded)

@@ -509,7 +509,7 @@ void Plant::advance_ga(double dt) {
 // from the analytic Jacobian (IDA's form with cj = ca / cv in the rate columns). The matrix is
 // kept across steps (modified Newton) and rebuilt when the iteration contracts slowly.
 void Plant::ga_step(double h) {
-  constexpr double kNewtonTol = 1e-10;  // |delta a| <= tol (1 + |a|), max norms
+  constexpr double kNewtonTol = 1e-8;  // |delta a| <= tol (1 + |a|), max norms
   constexpr int kMaxIterations = 30;
   Eigen::VectorXd& X = xs();
   const int q = nr_ + 1;
@@ -550,10 +550,14 @@ void Plant::ga_step(double h) {
       need_reinit_ = true;
       throw IntegrationError(os.str());
     }
-    if (nrm <= kNewtonTol * (1.0 + a1_.cwiseAbs().maxCoeff())) break;
-    // round-off floor: with a matrix of this step the correction stopped contracting while its
-    // effect on the rates is negligible (the stiff collocation rows leave ~1e-9 relative noise in a)
-    if (it > 0 && nrm > 0.5 * prev && cv * nrm <= 1e-10 * (1.0 + vpred_.cwiseAbs().maxCoeff())) break;
+    const double ascale = 1.0 + a1_.cwiseAbs().maxCoeff();
+    if (nrm <= kNewtonTol * ascale) break;
+    // round-off floor: with a matrix of this step the correction stopped contracting (the stiff
+    // collocation rows EI S w cancel to ~1e-9 relative accuracy); accept when it is below
+    // 10 kNewtonTol or its effect on the rates, dv_da |delta a|, below 1e-9 (1 + |v|)
+    if (fresh && it > 0 && nrm > 0.5 * prev &&
+        (nrm <= 10 * kNewtonTol * ascale || cv * nrm <= 1e-9 * (1.0 + vpred_.cwiseAbs().maxCoeff())))
+      break;
     if (!fresh && nrm > 0.25 * prev) ga_jac_valid_ = false;  // contracting slowly: new matrix
     prev = nrm;
   }

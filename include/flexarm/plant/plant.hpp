@@ -33,9 +33,9 @@ struct IntegratorSettings {
   std::string type = "ida";
   /// integrator.step [s]: generalised-alpha step; advance(dt) takes ceil(dt / step) equal steps
   /// (the loader requires a divisor of sampling.period). docs/fast-plant.md for the default.
-  double step = 1e-4;
+  double step = 1e-5;
   /// integrator.rho_inf: generalised-alpha spectral radius at infinite frequency, in [0, 1]
-  double rho_inf = 0.5;
+  double rho_inf = 0.8;
   /// plant.model: "full" (N nodal unknowns) | "modal" (the first `modes` clamped modes)
   std::string model = "full";
   int modes = 8;  ///< plant.modes: mode count of plant.model modal, in [1, N]
