@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "flexarm/io/config_loader.hpp"
+#include "flexarm/io/csv_writer.hpp"
 #include "flexarm/loop/simulation_config.hpp"
 
 namespace flexarm {
@@ -161,8 +162,5 @@ std::string merge_sweep_summaries(const std::vector<std::string>& inputs);
 std::string sweep_statistics(const std::string& summary_csv, const std::string& source = "summary");
 /// Type-7 quantile of sorted values (see sweep_statistics); NaN when empty.
 double quantile_type7(const std::vector<double>& sorted, double p);
-
-/// Writes text to path via path.tmp + rename (no partial file on failure). Throws SweepError.
-void write_text_atomically(const std::string& path, const std::string& text);
 
 }  // namespace flexarm
