@@ -8,6 +8,7 @@
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/excitation.hpp"
+#include "flexarm/control/lqg.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/observer/modal_observer.hpp"
@@ -147,9 +148,9 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
   const Reference ref = make_reference(cfg.reference);
   if (!(cfg.sampling_period > 0)) throw std::invalid_argument("sampling.period must be > 0");
   if (!(cfg.t_end > 0)) throw std::invalid_argument("simulation.t_end must be > 0");
-  if (cfg.controller != "pds" && cfg.controller != "none" && cfg.controller != "mpoc")
-    throw std::invalid_argument("controller.type must be 'none', 'pds' or 'mpoc' (got '" + cfg.controller + "')");
-  const bool use_pds = cfg.controller == "pds", use_mpoc = cfg.controller == "mpoc";
+  if (cfg.controller != "pds" && cfg.controller != "none" && cfg.controller != "mpoc" && cfg.controller != "lqg")
+    throw std::invalid_argument("controller.type must be 'none', 'pds', 'mpoc' or 'lqg' (got '" + cfg.controller + "')");
+  const bool use_pds = cfg.controller == "pds", use_mpoc = cfg.controller == "mpoc", use_lqg = cfg.controller == "lqg";
   const bool continuous_mpoc = use_mpoc && cfg.loop_mode == "continuous";
   if (cfg.loop_mode != "sampled" && cfg.loop_mode != "continuous")
     throw std::invalid_argument("loop.mode must be 'sampled' or 'continuous' (got '" + cfg.loop_mode + "')");
@@ -218,6 +219,15 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     mpoc = std::make_unique<MpocController<double>>(nominal_ctl, op);
     mpoc->configure(mpoc_settings(cfg), cfg.sampling_period);
   }
+  // LQG (controller.type lqg): designed on the controller's nominal model; its own Kalman
+  // filter starts from the scenario's initial estimate (docs/lqg.md)
+  std::unique_ptr<LqgController<double>> lqg;
+  ControllerFault lqg_fault = ControllerFault::Ok;
+  if (use_lqg) {
+    lqg = std::make_unique<LqgController<double>>(nominal_ctl, op);
+    lqg->configure(lqg_settings(cfg), cfg.sampling_period);
+    lqg->set_initial_estimate(cfg.theta0, cfg.theta_d0, w_hat0, v_hat0);
+  }
   std::unique_ptr<ContinuousMpoc> cmpoc;
   if (continuous_mpoc) {
     cmpoc = std::make_unique<ContinuousMpoc>(*mpoc, pde.get(), ref, plant, actuators);
@@ -253,6 +263,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
     } else {
       clear_mpoc_record(r);
       r.saturated = saturated;
+      if (use_lqg) r.controller_fault = static_cast<int>(lqg_fault);
     }
     if (has_observer) {
       const int n = op.dofs();
@@ -300,11 +311,18 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
       else mout = mpoc->step(meas, ref.evaluate(t), plant.w(), plant.w_t(), 0.0);
       cmd_tau = mout.tau;
       cmd_F = mout.F_b;
+    } else if (use_lqg) {
+      const ReferenceSample rs = ref.evaluate(t);
+      const ControllerInput<double> in{t, meas, rs, plant.w(), plant.w_t(), 0.0};  // the estimate is not read
+      const LqgCommand c = lqg->step(in);
+      cmd_tau = c.tau;
+      cmd_F = c.F_b;
+      lqg_fault = c.fault;
     } else if (use_pds && !cfg.pds.continuous) {
       const PdsCommand c = sampled.step(meas, ref.evaluate(t));
       cmd_tau = c.tau;
       cmd_F = c.F_b;
-    } else if (!use_pds) {
+    } else if (!use_pds && !use_lqg) {
       if (excitation) {
         excitation->at(t, cmd_tau, cmd_F);
       } else if (!table.empty()) {

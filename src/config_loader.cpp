@@ -107,6 +107,26 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.pds.kdw", Real, pds.kdw),
       FLEXARM_FIELD("controller.pds.ksw", Real, pds.ksw),
       FLEXARM_FIELD("controller.pds.continuous", Bool, pds.continuous),
+      FLEXARM_FIELD("controller.lqg.modes", Int, lqg.modes),
+      FLEXARM_FIELD("controller.lqg.delay", Int, lqg.delay),
+      FLEXARM_FIELD("controller.lqg.q_theta", Real, lqg.q_theta),
+      FLEXARM_FIELD("controller.lqg.q_theta_d", Real, lqg.q_theta_d),
+      FLEXARM_FIELD("controller.lqg.q_w_tip", Real, lqg.q_w_tip),
+      FLEXARM_FIELD("controller.lqg.q_w_tip_d", Real, lqg.q_w_tip_d),
+      FLEXARM_FIELD("controller.lqg.q_energy", Real, lqg.q_energy),
+      FLEXARM_FIELD("controller.lqg.q_int_theta", Real, lqg.q_int_theta),
+      FLEXARM_FIELD("controller.lqg.q_int_w_tip", Real, lqg.q_int_w_tip),
+      FLEXARM_FIELD("controller.lqg.r_tau", Real, lqg.r_tau),
+      FLEXARM_FIELD("controller.lqg.r_F", Real, lqg.r_F),
+      FLEXARM_FIELD("controller.lqg.sigma_theta", Real, lqg.sigma_theta),
+      FLEXARM_FIELD("controller.lqg.sigma_theta_d", Real, lqg.sigma_theta_d),
+      FLEXARM_FIELD("controller.lqg.sigma_w_tip", Real, lqg.sigma_w_tip),
+      FLEXARM_FIELD("controller.lqg.sigma_w_tip_d", Real, lqg.sigma_w_tip_d),
+      FLEXARM_FIELD("controller.lqg.sigma_w3_tip", Real, lqg.sigma_w3_tip),
+      FLEXARM_FIELD("controller.lqg.process_tau", Real, lqg.process_tau),
+      FLEXARM_FIELD("controller.lqg.process_F", Real, lqg.process_F),
+      FLEXARM_FIELD("controller.lqg.feedforward", Bool, lqg.feedforward),
+      FLEXARM_FIELD("controller.lqg.outputs", String, lqg_outputs),
       FLEXARM_FIELD("controller.mpoc.lambda_theta", Real, mpoc.settings.lambda_theta),
       FLEXARM_FIELD("controller.mpoc.lambda_omega", Real, mpoc.settings.lambda_omega),
       FLEXARM_FIELD("controller.mpoc.c_f", Real, mpoc.settings.c_f),
@@ -613,8 +633,9 @@ class Validator {
             "must be > 0 (and < plant.length / 3 for the backward difference) (got " + format_number(se.difference_spacing) + ")");
     check_inputs_and_identify();
 
-    require(c_.controller == "none" || c_.controller == "pds" || c_.controller == "mpoc", "controller.type",
-            "must be 'none', 'pds' or 'mpoc' (got '" + c_.controller + "')");
+    require(c_.controller == "none" || c_.controller == "pds" || c_.controller == "mpoc" || c_.controller == "lqg",
+            "controller.type", "must be 'none', 'pds', 'mpoc' or 'lqg' (got '" + c_.controller + "')");
+    check_lqg();
     const auto& mp = c_.mpoc;
     const auto& ms = mp.settings;
     require(std::isfinite(ms.lambda_theta) && ms.lambda_theta > 0, "controller.mpoc.lambda_theta",
@@ -802,6 +823,35 @@ class Validator {
     return l;
   }
   [[noreturn]] void bad(const std::string& key, const std::string& msg) const { fail(location(key), key, msg); }
+  // controller.lqg.* (control/lqg.hpp): ranges here, the Riccati solvability in design_lqg
+  void check_lqg() const {
+    const auto& q = c_.lqg;
+    require(q.modes >= 0 && q.modes <= c_.discretization.nodes, "controller.lqg.modes",
+            "must be in [0, discretization.nodes] (got " + std::to_string(q.modes) + ")");
+    require(q.delay == 0 || q.delay == 1, "controller.lqg.delay", "must be 0 or 1 (got " + std::to_string(q.delay) + ")");
+    const std::pair<const char*, double> nonneg[] = {
+        {"controller.lqg.q_theta", q.q_theta},         {"controller.lqg.q_theta_d", q.q_theta_d},
+        {"controller.lqg.q_w_tip", q.q_w_tip},         {"controller.lqg.q_w_tip_d", q.q_w_tip_d},
+        {"controller.lqg.q_energy", q.q_energy},       {"controller.lqg.q_int_theta", q.q_int_theta},
+        {"controller.lqg.q_int_w_tip", q.q_int_w_tip}};
+    for (const auto& [k, v] : nonneg) require(std::isfinite(v) && v >= 0, k, "must be finite and >= 0 (got " + format_number(v) + ")");
+    const std::pair<const char*, double> pos[] = {
+        {"controller.lqg.r_tau", q.r_tau},                 {"controller.lqg.r_F", q.r_F},
+        {"controller.lqg.sigma_theta", q.sigma_theta},     {"controller.lqg.sigma_theta_d", q.sigma_theta_d},
+        {"controller.lqg.sigma_w_tip", q.sigma_w_tip},     {"controller.lqg.sigma_w_tip_d", q.sigma_w_tip_d},
+        {"controller.lqg.sigma_w3_tip", q.sigma_w3_tip},   {"controller.lqg.process_tau", q.process_tau},
+        {"controller.lqg.process_F", q.process_F}};
+    for (const auto& [k, v] : pos) require(std::isfinite(v) && v > 0, k, "must be finite and > 0 (got " + format_number(v) + ")");
+    try {
+      (void)parse_lqg_outputs(c_.lqg_outputs);
+    } catch (const std::invalid_argument& e) {
+      const std::string msg = e.what();
+      const std::string key = "controller.lqg.outputs";
+      require(false, key, msg.rfind(key, 0) == 0 ? msg.substr(key.size() + (msg.size() > key.size() + 1 ? 1 : 0)) : msg);
+    }
+    require(c_.controller != "lqg" || c_.loop_mode == "sampled", "loop.mode", "controller.type 'lqg' is a sampled controller: use 'sampled'");
+  }
+
   void require(bool ok, const std::string& key, const std::string& msg) const {
     if (!ok) bad(key, msg);
   }

@@ -5,40 +5,6 @@
 
 namespace flexarm {
 
-LinearArm linearize_at_rest(const Model& model, const SpatialOperator<double>& op) {
-  const int n = op.dofs();
-  Eigen::VectorXd mu = op.mass_weights * model.rho_A();
-  mu(n - 1) += model.tip_mass();
-  const Eigen::VectorXd muxi = mu.cwiseProduct(op.xi);
-  // mass matrix over [theta, w]
-  Eigen::MatrixXd Mm = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  Mm(0, 0) = model.hub_inertia() + muxi.dot(op.xi);
-  Mm.block(0, 1, 1, n) = muxi.transpose();
-  Mm.block(1, 0, n, 1) = muxi;
-  Mm.block(1, 1, n, n) = mu.asDiagonal();
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  K.block(1, 1, n, n) = model.EI() * op.stiffness;
-  Eigen::MatrixXd Bq = Eigen::MatrixXd::Zero(n + 1, 2);
-  Bq(0, 0) = 1;
-  Bq(0, 1) = model.length();
-  Bq(n, 1) = 1;
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(Mm);
-  LinearArm lin;
-  const int s = 2 * n + 2;
-  lin.A = Eigen::MatrixXd::Zero(s, s);
-  lin.A.block(0, n + 1, n + 1, n + 1).setIdentity();
-  lin.A.block(n + 1, 0, n + 1, n + 1) = -lu.solve(K);
-  lin.B = Eigen::MatrixXd::Zero(s, 2);
-  lin.B.block(n + 1, 0, n + 1, 2) = lu.solve(Bq);
-  lin.C = Eigen::MatrixXd::Zero(5, s);
-  lin.C(0, 0) = 1;
-  lin.C(1, n + 1) = 1;
-  lin.C(2, n) = 1;
-  lin.C(3, 2 * n + 1) = 1;
-  lin.C.block(4, 1, 1, n) = -op.stiffness.row(n - 1);
-  return lin;
-}
-
 Eigen::MatrixXd pds_output_gain(const PdsConfig& g) {
   Eigen::MatrixXd Kc = Eigen::MatrixXd::Zero(2, 5);
   Kc(0, 0) = g.kp;
@@ -66,6 +32,244 @@ double pds_sampled_spectral_radius(const LinearArm& lin, const PdsConfig& g, dou
   const Eigen::MatrixXd Acl = Phi - Gamma * pds_output_gain(g) * lin.C;
   const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl, false).eigenvalues();
   return ev.cwiseAbs().maxCoeff();
+}
+
+}  // namespace flexarm
+
+// ---- sampled-loop analysis (flexarm-sim analyze; docs/lqg.md) --------------------------------
+#include <algorithm>
+#include <complex>
+#include <functional>
+
+#include "flexarm/control/riccati.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+
+namespace flexarm {
+
+LinearController lqg_linear_controller(const LqgDesign& d) {
+  const int nz = d.nz, ni = d.ni, nc = nz + 2 + ni;
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(d.ny, 5);
+  for (int k = 0; k < d.ny; ++k) S(k, d.out_index(k)) = 1;
+  Eigen::MatrixXd Sint = Eigen::MatrixXd::Zero(ni, 5);
+  for (int k = 0; k < ni; ++k) Sint(k, d.int_output[k]) = 1;
+  const Eigen::MatrixXd M = Eigen::MatrixXd::Identity(nz, nz) - d.L * d.Cm;
+  const Eigen::MatrixXd Kz = d.K.leftCols(nz), Ku = d.K.middleCols(nz, 2), Ki = d.K.rightCols(ni);
+  // u_new = Nz zp + Nu ua + Ni i + Ny y (LqgController::step without feed-forward)
+  const Eigen::MatrixXd Nz = -Kz * M, Nu = Eigen::MatrixXd::Identity(2, 2) - Ku, Ni = -Ki, Ny = -Kz * d.L * S;
+  LinearController c;
+  c.Cc = Eigen::MatrixXd::Zero(2, nc);
+  c.Dc = Eigen::MatrixXd::Zero(2, 5);
+  if (d.delay == 1) {
+    c.Cc.middleCols(nz, 2).setIdentity();
+  } else {
+    c.Cc << Nz, Nu, Ni;
+    c.Dc = Ny;
+  }
+  c.Ac = Eigen::MatrixXd::Zero(nc, nc);
+  c.Bc = Eigen::MatrixXd::Zero(nc, 5);
+  // zp+ = Ad (M zp + L S y) + Bd u_out
+  c.Ac.topRows(nz) = d.Bd * c.Cc;
+  c.Ac.topLeftCorner(nz, nz) += d.Ad * M;
+  c.Bc.topRows(nz) = d.Ad * d.L * S + d.Bd * c.Dc;
+  c.Ac.middleRows(nz, 2) << Nz, Nu, Ni;
+  c.Bc.middleRows(nz, 2) = Ny;
+  if (ni) {
+    c.Ac.bottomRightCorner(ni, ni).setIdentity();
+    c.Bc.bottomRows(ni) = d.T * Sint;
+  }
+  return c;
+}
+
+LinearController pds_linear_controller(const PdsConfig& g, double T) {
+  LinearController c;
+  c.Ac = Eigen::MatrixXd::Identity(1, 1);
+  c.Bc = Eigen::MatrixXd::Zero(1, 5);
+  c.Bc(0, 0) = T;
+  c.Cc = Eigen::MatrixXd::Zero(2, 1);
+  c.Cc(0, 0) = -g.ki;
+  c.Dc = -pds_output_gain(g);
+  return c;
+}
+
+Eigen::MatrixXd sampled_closed_loop(const LinearArm& plant, const LinearController& c, double T, double delay,
+                                    int sensor_delay) {
+  if (!(delay >= 0) || sensor_delay < 0) throw std::invalid_argument("sampled_closed_loop: negative delay");
+  const int np = static_cast<int>(plant.A.rows()), nc = static_cast<int>(c.Ac.rows());
+  const int m = static_cast<int>(std::floor(delay / T + 1e-12));
+  const double f = std::max(0.0, delay - m * T);
+  const int nu = m + 1, ds = sensor_delay;
+  const int dim = np + nc + 2 * nu + 5 * ds;
+  const int oU = np + nc, oY = oU + 2 * nu;
+  Eigen::MatrixXd Phi, Gam, PhiA, GamA, PhiB, GamB;
+  zoh_discretize(plant.A, plant.B, T, Phi, Gam);
+  zoh_discretize(plant.A, plant.B, T - f, PhiA, GamA);  // u_{k-m} over [kT + f, (k+1)T)
+  Eigen::MatrixXd Gam1 = Eigen::MatrixXd::Zero(np, 2);
+  if (f > 0) {
+    zoh_discretize(plant.A, plant.B, f, PhiB, GamB);
+    Gam1 = PhiA * GamB;                                 // u_{k-m-1} over [kT, kT + f)
+  }
+  // selection rows: raw y_k, the seen y, the command u_k, the delay-line entries
+  Eigen::MatrixXd Ey = Eigen::MatrixXd::Zero(5, dim);
+  Ey.leftCols(np) = plant.C;
+  Eigen::MatrixXd Eys = ds == 0 ? Ey : Eigen::MatrixXd(Eigen::MatrixXd::Zero(5, dim));
+  if (ds > 0) Eys.block(0, oY + 5 * (ds - 1), 5, 5).setIdentity();
+  Eigen::MatrixXd Eu = c.Dc * Eys;
+  Eu.block(0, np, 2, nc) += c.Cc;
+  auto U = [&](int j) -> Eigen::MatrixXd {  // u_{k-j}
+    if (j == 0) return Eu;
+    Eigen::MatrixXd E = Eigen::MatrixXd::Zero(2, dim);
+    E.block(0, oU + 2 * (j - 1), 2, 2).setIdentity();
+    return E;
+  };
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(dim, dim);
+  A.topLeftCorner(np, np) = Phi;
+  A.topRows(np) += GamA * U(m);
+  if (f > 0) A.topRows(np) += Gam1 * U(m + 1);
+  A.block(np, np, nc, nc) = c.Ac;
+  A.middleRows(np, nc) += c.Bc * Eys;
+  A.middleRows(oU, 2) = Eu;
+  for (int j = 2; j <= nu; ++j) A.middleRows(oU + 2 * (j - 1), 2) = U(j - 1);
+  if (ds > 0) {
+    A.middleRows(oY, 5) = Ey;
+    for (int j = 2; j <= ds; ++j) A.block(oY + 5 * (j - 1), oY + 5 * (j - 2), 5, 5).setIdentity();
+  }
+  return A;
+}
+
+namespace {
+using cd = std::complex<double>;
+
+// input disk margin: alpha = 2 / max_w sigma_max((I - L)(I + L)^{-1}), L = -K(z) P(z) broken at
+// the plant input, on a logarithmic grid of 4000 frequencies up to Nyquist
+double input_disk_margin(const LinearArm& plant, const LinearController& c, double T, int ds) {
+  Eigen::MatrixXd Phi, Gam;
+  zoh_discretize(plant.A, plant.B, T, Phi, Gam);
+  const int np = static_cast<int>(Phi.rows()), nc = static_cast<int>(c.Ac.rows());
+  const Eigen::MatrixXcd Phic = Phi.cast<cd>(), Gamc = Gam.cast<cd>(), Cp = plant.C.cast<cd>();
+  const Eigen::MatrixXcd Ac = c.Ac.cast<cd>(), Bc = c.Bc.cast<cd>(), Cc = c.Cc.cast<cd>(), Dc = c.Dc.cast<cd>();
+  const int nw = 4000;
+  const double wmin = 0.05, wmax = 3.14159265358979 / T;
+  double worst = 0;
+  for (int k = 0; k < nw; ++k) {
+    const double w = wmin * std::pow(wmax / wmin, k / double(nw - 1));
+    const cd z = std::exp(cd(0, w * T));
+    const Eigen::MatrixXcd P =
+        Cp * (z * Eigen::MatrixXcd::Identity(np, np) - Phic).partialPivLu().solve(Gamc) * std::pow(z, -double(ds));
+    Eigen::MatrixXcd K = Dc;
+    if (nc) K += Cc * (z * Eigen::MatrixXcd::Identity(nc, nc) - Ac).partialPivLu().solve(Bc);
+    const Eigen::MatrixXcd L = -K * P, I = Eigen::MatrixXcd::Identity(2, 2);
+    const Eigen::MatrixXcd Mm = (I - L) * (I + L).inverse();
+    const double s = Eigen::JacobiSVD<Eigen::MatrixXcd>(Mm).singularValues()(0);
+    if (std::isfinite(s)) worst = std::max(worst, s);
+  }
+  return worst > 0 ? 2.0 / worst : 0.0;
+}
+
+LinearController controller_of(const SimulationConfig& cfg, const Model& nominal, const SpatialOperator<double>& op,
+                               int* design_modes) {
+  if (cfg.controller == "lqg") {
+    const LqgDesign d = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period);
+    if (design_modes) *design_modes = d.nz / 2;
+    return lqg_linear_controller(d);
+  }
+  if (cfg.controller == "pds") {
+    if (cfg.pds.continuous)
+      throw std::invalid_argument("controller.pds.continuous: analyze needs the sampled PDS (set it to false)");
+    if (design_modes) *design_modes = 0;
+    return pds_linear_controller(cfg.pds, cfg.sampling_period);
+  }
+  throw std::invalid_argument("controller.type: analyze supports 'lqg' and the sampled 'pds' (got '" + cfg.controller + "')");
+}
+}  // namespace
+
+LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg) {
+  if (cfg.loop_mode != "sampled") throw std::invalid_argument("loop.mode: analyze needs a sampled loop");
+  const double T = cfg.sampling_period;
+  const SpatialOperator<double> op = make_operator(cfg);
+  // the controller's design model: the nominal (uncertainty.percent) with its internal-model switches
+  const Model nominal(apply_internal_model(nominal_parameters(cfg), cfg, cfg.controller_internal_model));
+  LoopAnalysis a;
+  const LinearController c = controller_of(cfg, nominal, op, &a.design_modes);
+  const int ds = cfg.sensors.delay;
+  auto plant_of = [&](const Parameters& p) { return linearize_at_rest(Model(p), op); };
+  const LinearArm lin = plant_of(cfg.plant);
+  a.plant_modes = op.dofs() + 1;
+  auto rho = [&](const LinearArm& pl, double delay) { return spectral_radius(sampled_closed_loop(pl, c, T, delay, ds)); };
+  const Eigen::MatrixXd Acl = sampled_closed_loop(lin, c, T, 0.0, ds);
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl, false).eigenvalues();
+  a.spectral_radius = ev.cwiseAbs().maxCoeff();
+  for (int k = 0; k < ev.size(); ++k) {
+    if (ev(k).imag() < 0 || std::abs(ev(k)) < 1e-9) continue;
+    const cd s = std::log(ev(k)) / T;
+    ClosedLoopMode md;
+    md.freq_hz = std::abs(s) / (2 * 3.14159265358979);
+    md.damping = -s.real() / std::abs(s);
+    md.abs_z = std::abs(ev(k));
+    if (md.freq_hz > 0) a.modes.push_back(md);
+  }
+  std::sort(a.modes.begin(), a.modes.end(), [](const ClosedLoopMode& x, const ClosedLoopMode& y) { return x.freq_hz < y.freq_hz; });
+  const bool stable = a.spectral_radius < 1;
+  a.disk_margin = stable ? input_disk_margin(lin, c, T, ds) : 0.0;
+  const double h = a.disk_margin / 2;
+  a.disk_gain_low = h < 1 ? (1 - h) / (1 + h) : 0.0;
+  a.disk_gain_high = h < 1 ? (1 + h) / (1 - h) : INFINITY;
+  a.disk_phase_deg = 2 * std::atan(h) * 180 / 3.14159265358979;
+  // extra input delay: scan in T/4 steps up to 20 T, then bisect the first crossing
+  a.delay_cap = 20 * T;
+  if (stable) {
+    double lo = 0, hi = -1;
+    for (double dl = T / 4; dl <= a.delay_cap + 1e-15; dl += T / 4) {
+      if (rho(lin, dl) >= 1) {
+        hi = dl;
+        break;
+      }
+      lo = dl;
+    }
+    if (hi > 0)
+      for (int it = 0; it < 12; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (rho(lin, mid) < 1 ? lo : hi) = mid;
+      }
+    a.delay_margin = lo;
+  }
+  // parameter ranges: multiplicative steps of 5 % out to x0.1 and x10, then bisection
+  const std::pair<const char*, double Parameters::*> params[] = {{"plant.tip_mass", &Parameters::tip_mass},
+                                                                 {"plant.EI", &Parameters::EI},
+                                                                 {"plant.rho_A", &Parameters::rho_A},
+                                                                 {"plant.hub_inertia", &Parameters::hub_inertia}};
+  for (const auto& [name, member] : params) {
+    LoopAnalysis::Range r;
+    r.parameter = name;
+    r.scan_low = 0.1;
+    r.scan_high = 10;
+    auto stable_at = [&](double f) {
+      Parameters p = cfg.plant;
+      p.*member *= f;
+      return rho(plant_of(p), 0.0) < 1;
+    };
+    if (!stable) {
+      a.ranges.push_back(r);
+      continue;
+    }
+    for (int dir = -1; dir <= 1; dir += 2) {
+      double good = 1, bad = -1;
+      for (double f = std::pow(1.05, dir); dir > 0 ? f <= r.scan_high * 1.0001 : f >= r.scan_low * 0.9999; f *= std::pow(1.05, dir)) {
+        if (!stable_at(f)) {
+          bad = f;
+          break;
+        }
+        good = f;
+      }
+      if (bad > 0)
+        for (int it = 0; it < 8; ++it) {
+          const double mid = std::sqrt(good * bad);
+          (stable_at(mid) ? good : bad) = mid;
+        }
+      (dir < 0 ? r.low : r.high) = good;
+    }
+    a.ranges.push_back(r);
+  }
+  return a;
 }
 
 }  // namespace flexarm

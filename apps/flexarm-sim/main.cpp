@@ -6,6 +6,7 @@
 //               [--loss none|huber|cauchy] [--loss-scale X] [--set key=value]...
 //   flexarm-sim sweep SPEC.yaml -d OUTDIR [--jobs N] [--shard K/N] [--resume]   (docs/sweeps.md)
 //   flexarm-sim merge OUTDIR_OR_SUMMARY... -o summary.csv
+//   flexarm-sim analyze CONFIG.yaml [-o FILE.csv] [--set key=value]...   (linear analysis of a sampled loop)
 //   flexarm-sim validate CONFIG.yaml [--set key=value]...   (prints the resolved config)
 //   flexarm-sim --version | --help
 //
@@ -36,6 +37,7 @@
 #include "flexarm/io/sweep.hpp"
 #include "flexarm/identify/identification.hpp"
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/linear_analysis.hpp"
 #include "flexarm/loop/metrics.hpp"
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -107,6 +109,59 @@ int cmd_modes(const ModesOptions& o) {
   if (csv) {
     csv->commit();
     std::printf("flexarm-sim: wrote %zu modes to %s\n", modes.size(), o.output.c_str());
+  }
+  return 0;
+}
+
+// ---- analyze (docs/lqg.md, "Linear analysis") ------------------------------------------------
+struct AnalyzeOptions {
+  std::string config, output;
+  std::vector<std::string> overrides;
+};
+
+int cmd_analyze(const AnalyzeOptions& o) {
+  const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
+  const flexarm::LoopAnalysis a = flexarm::analyze_sampled_loop(cfg);
+  // one CSV row: the headline numbers, the parameter ranges and the first six closed-loop modes
+  std::vector<std::string> head = {"T", "spectral_radius", "disk_margin", "disk_gain_low", "disk_gain_high", "disk_phase_deg",
+                                   "delay_margin_s"};
+  std::vector<double> vals = {cfg.sampling_period, a.spectral_radius, a.disk_margin, a.disk_gain_low, a.disk_gain_high,
+                              a.disk_phase_deg, a.delay_margin};
+  const char* short_names[4] = {"tip_mass", "EI", "rho_A", "hub_inertia"};
+  for (std::size_t k = 0; k < a.ranges.size() && k < 4; ++k) {
+    head.push_back(std::string(short_names[k]) + "_low");
+    head.push_back(std::string(short_names[k]) + "_high");
+    vals.push_back(a.ranges[k].low);
+    vals.push_back(a.ranges[k].high);
+  }
+  for (std::size_t k = 0; k < 6; ++k) {
+    head.push_back("mode" + std::to_string(k + 1) + "_hz");
+    head.push_back("mode" + std::to_string(k + 1) + "_damping");
+    vals.push_back(k < a.modes.size() ? a.modes[k].freq_hz : std::nan(""));
+    vals.push_back(k < a.modes.size() ? a.modes[k].damping : std::nan(""));
+  }
+  std::unique_ptr<flexarm::CsvWriter> csv;
+  if (!o.output.empty()) csv = std::make_unique<flexarm::CsvWriter>(o.output, head);
+  std::printf("Sampled loop: controller %s, T = %g s, design modes %d (rigid + flexible), plant modes %d (%s, N = %d)
+",
+              cfg.controller.c_str(), cfg.sampling_period, a.design_modes, a.plant_modes, cfg.discretization.method.c_str(),
+              cfg.discretization.nodes);
+  std::printf("closed-loop spectral radius  %.9f  (%s)\n", a.spectral_radius, a.spectral_radius < 1 ? "stable" : "UNSTABLE");
+  std::printf("first closed-loop modes (s = log(z) / T):\n%4s %14s %12s %12s\n", "k", "f_n [Hz]", "damping", "|z|");
+  const std::size_t nm = std::min<std::size_t>(a.modes.size(), 12);
+  for (std::size_t k = 0; k < nm; ++k)
+    std::printf("%4zu %14.6g %12.5g %12.9f\n", k + 1, a.modes[k].freq_hz, a.modes[k].damping, a.modes[k].abs_z);
+  std::printf("input disk margin alpha      %.4g  (gain x[%.3g, %.3g], phase +-%.3g deg, both inputs at once)\n", a.disk_margin,
+              a.disk_gain_low, a.disk_gain_high, a.disk_phase_deg);
+  std::printf("extra input delay tolerated  %.4g s%s\n", a.delay_margin,
+              a.delay_margin >= a.delay_cap ? " (at least; the scan stops at 20 T)" : "");
+  std::printf("stable ranges (plant parameter x factor, the design unchanged; scan x%.2g..x%.2g):\n",
+              a.ranges.empty() ? 0.0 : a.ranges[0].scan_low, a.ranges.empty() ? 0.0 : a.ranges[0].scan_high);
+  for (const auto& r : a.ranges) std::printf("  %-18s x%.4g .. x%.4g\n", r.parameter.c_str(), r.low, r.high);
+  if (csv) {
+    csv->row(vals);
+    csv->commit();
+    std::printf("flexarm-sim: wrote the analysis to %s\n", o.output.c_str());
   }
   return 0;
 }
@@ -337,6 +392,17 @@ int main(int argc, char** argv) {
   merge->add_option("inputs", mgo.inputs, "shard output directories or summary CSV files")->required();
   merge->add_option("-o,--output", mgo.output, "merged summary CSV")->required();
 
+  AnalyzeOptions ao;
+  CLI::App* analyze = app.add_subcommand(
+      "analyze", "Linear analysis of a sampled loop (lqg, sampled pds) against the full linearised arm: spectral radius, "
+                 "damping, disk margin, delay margin, parameter ranges");
+  analyze->add_option("config", ao.config, "YAML configuration file")->required();
+  analyze->add_option("-o,--output", ao.output, "write CSV quantity,index,value,value2,value3");
+  analyze->add_option("--set", ao.overrides, "override a configuration key: --set key=value (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->take_all();
+
   ValidateOptions vo;
   CLI::App* validate = app.add_subcommand(
       "validate", "Check a configuration (and --set overrides) and print it fully resolved, every default filled in");
@@ -360,7 +426,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << "\n\n";
     const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : sweep->parsed() ? sweep : merge->parsed() ? merge
-                            : validate->parsed() ? validate : identify->parsed() ? identify : &app;
+                            : validate->parsed() ? validate : analyze->parsed() ? analyze : identify->parsed() ? identify : &app;
     std::cerr << which->help();
     return kExitUsage;
   }
@@ -372,6 +438,7 @@ int main(int argc, char** argv) {
     if (sweep->parsed()) return cmd_sweep(so);
     if (merge->parsed()) return cmd_merge(mgo);
     if (validate->parsed()) return cmd_validate(vo);
+    if (analyze->parsed()) return cmd_analyze(ao);
     return report("no subcommand (use run or modes; see --help)", kExitUsage);
   } catch (const flexarm::ConfigError& e) {
     return report(e.what(), kExitConfig);

@@ -7,17 +7,15 @@
 /// Not real-time.
 #include <Eigen/Dense>
 #include "flexarm/loop/simulation_config.hpp"
+#include "flexarm/beam/linear_arm.hpp"
+#include "flexarm/control/lqg.hpp"
+#include <string>
+#include <vector>
 #include "flexarm/operators/spatial_operator.hpp"
 
 namespace flexarm {
 
-/// x' = A x + B u, y = C x with x = [theta, w(N), thd, v(N)], u = [tau, F_b],
-/// y = [theta, thd, w(l), w_t(l), w'''(l)].
-struct LinearArm {
-  Eigen::MatrixXd A, B, C;
-};
-
-LinearArm linearize_at_rest(const Model& model, const SpatialOperator<double>& op);
+// LinearArm, linearize_at_rest: beam/linear_arm.hpp
 
 /// PDS output-feedback gain: u = -K y (integral term not included: ki = 0).
 Eigen::MatrixXd pds_output_gain(const PdsConfig& g);
@@ -27,5 +25,54 @@ double pds_continuous_abscissa(const LinearArm& lin, const PdsConfig& g);
 
 /// Spectral radius of the sampled closed loop Phi - Gamma K C with a zero-order hold of period T.
 double pds_sampled_spectral_radius(const LinearArm& lin, const PdsConfig& g, double T);
+
+}  // namespace flexarm
+
+namespace flexarm {
+
+/// A linear discrete controller from the five outputs y = [theta, thd, w(l), w_t(l), w'''(l)] at
+/// sample k to the command u_k = [tau, F_b] held over [kT, (k+1)T):
+///   xc_{k+1} = Ac xc_k + Bc y_k,  u_k = Cc xc_k + Dc y_k.
+/// (Regulation about rest: reference zero, gravity off, as in linearize_at_rest.)
+struct LinearController {
+  Eigen::MatrixXd Ac, Bc, Cc, Dc;
+};
+
+/// The LQG of design_lqg as a LinearController (exactly its step() without feed-forward).
+LinearController lqg_linear_controller(const LqgDesign& d);
+/// The sampled PDS u = -K y plus the rectangle-rule integral of theta (ki).
+LinearController pds_linear_controller(const PdsConfig& g, double T);
+
+/// The closed loop of `plant` (ZOH at T; extra input delay `delay` >= 0 [s], fractional allowed;
+/// sensor delay `sensor_delay` samples) and the controller: the transition matrix of
+/// [x_plant; x_controller; delay lines].
+Eigen::MatrixXd sampled_closed_loop(const LinearArm& plant, const LinearController& c, double T, double delay = 0.0,
+                                    int sensor_delay = 0);
+
+/// A closed-loop mode: natural frequency [Hz] and damping ratio of s = log(z) / T.
+struct ClosedLoopMode {
+  double freq_hz = 0, damping = 0, abs_z = 0;
+};
+
+/// The results of `flexarm-sim analyze` (docs/lqg.md, "Linear analysis").
+struct LoopAnalysis {
+  double spectral_radius = 0;
+  std::vector<ClosedLoopMode> modes;  ///< the slowest-decaying modes (lowest damping first among the lowest frequencies)
+  double disk_margin = 0;             ///< multi-loop input disk margin alpha (symmetric; 0 if unstable)
+  double disk_gain_low = 0, disk_gain_high = 0, disk_phase_deg = 0;  ///< the gain / phase variations alpha covers
+  double delay_margin = 0;            ///< extra input delay tolerated [s] (capped at delay_cap)
+  double delay_cap = 0;
+  struct Range {
+    std::string parameter;
+    double low = 0, high = 0;  ///< stable for factor in [low, high] around the nominal 1 (bounded by the scan)
+    double scan_low = 0, scan_high = 0;
+  };
+  std::vector<Range> ranges;  ///< plant.tip_mass, plant.EI, plant.rho_A, plant.hub_inertia
+  int plant_modes = 0, design_modes = 0;
+};
+
+/// Analyses the sampled loop of cfg's controller (lqg, or pds with controller.pds.continuous
+/// false) against the full linearisation of cfg's plant (all N + 1 modes). Not RT.
+LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg);
 
 }  // namespace flexarm

@@ -5,6 +5,7 @@
 /// comments are the YAML keys (docs/config.md).
 #include <string>
 #include <vector>
+#include "flexarm/control/lqg.hpp"
 #include "flexarm/control/mpoc.hpp"
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/control/excitation.hpp"
@@ -121,11 +122,13 @@ struct SimulationConfig {
   ObserverConfig observer;
   SensorSettings sensors;          ///< sensors.*: what the observer and a sampled controller measure
   ReferenceConfig reference;
-  std::string controller = "pds";  ///< controller.type: none | pds | mpoc
+  std::string controller = "pds";  ///< controller.type: none | pds | mpoc | lqg
   std::string controller_internal_model = "plant";  ///< controller.internal_model: plant | paper | own (MPOC)
   InternalModelConfig internal_model;  ///< internal_model.*: the switches of the `own` internal model
   PdsConfig pds;
   MpocConfig mpoc;
+  LqgSettings lqg;                 ///< controller.lqg.* (control/lqg.hpp, docs/lqg.md)
+  std::string lqg_outputs = "theta,theta_d,w_tip,w_tip_d";  ///< controller.lqg.outputs (parsed into LqgSettings::outputs by lqg_settings())
   /// loop.mode: sampled (Table 2: observer and controller once per period T, zero-order hold) |
   /// continuous (plant, observer and controller integrated together by IDA; MPOC only)
   std::string loop_mode = "sampled";
@@ -137,6 +140,13 @@ struct SimulationConfig {
   IdentifyConfig identify;         ///< identify.*: flexarm-sim identify (docs/identification.md)
   FaultLimits faults;              ///< faults.*: plausible measurement / estimate ranges (docs/hardening.md)
 };
+
+/// The LQG settings of a config: cfg.lqg with controller.lqg.outputs parsed (throws naming the key).
+inline LqgSettings lqg_settings(const SimulationConfig& cfg) {
+  LqgSettings s = cfg.lqg;
+  s.outputs = parse_lqg_outputs(cfg.lqg_outputs);
+  return s;
+}
 
 /// An internal model's extension switches (observer.internal_model, controller.internal_model):
 /// "plant" keeps those of p (the plant's), "paper" switches every extension off, "own" takes

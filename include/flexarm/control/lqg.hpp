@@ -1,0 +1,209 @@
+#pragma once
+/// @file lqg.hpp
+/// Discrete-time LQG with integral action (controller.type: lqg; docs/lqg.md).
+///
+/// Design (configure(), not RT): the arm's own linearisation at rest (beam/linear_arm.hpp),
+/// reduced to the rigid mode and the first `modes` free-hub flexible modes (aliased ones
+/// included), exact zero-order hold at T, `delay` samples (0 or 1) of computation delay, the
+/// command increment du as the LQR input (penalty r_tau, r_F), integrators of the measured
+/// theta - theta_r and w(l) (weights q_int_theta, q_int_w_tip; 0 drops the state), a steady-state
+/// Kalman filter on the chosen outputs, and a static feed-forward from the reference's rdd and
+/// gravity (the quasi-static command that holds w(l) = 0 while the hub follows theta_r).
+///
+/// Real time (step()): fixed cost O(n_z^2) with n_z = 2 (1 + modes), noexcept, allocation-free
+/// once configured; a non-finite input or command returns the last finite command and a
+/// ControllerFault. The controller uses its own Kalman filter: the observer's estimate in the
+/// ControllerInput is not read.
+#include <Eigen/Dense>
+#include <cmath>
+#include <string>
+
+#include "flexarm/control/controller.hpp"
+#include "flexarm/model/parameters.hpp"
+#include "flexarm/operators/spatial_operator.hpp"
+
+namespace flexarm {
+
+/// Output channels of the Kalman filter (controller.lqg.outputs), bit k for y_k of LinearArm::C.
+enum LqgOutput : unsigned { LqgTheta = 1u, LqgThetaD = 2u, LqgWTip = 4u, LqgWTipD = 8u, LqgW3Tip = 16u };
+
+/// controller.lqg.* (docs/config.md). Weights of the quadratic cost per sample:
+///   q_theta e_th^2 + q_theta_d e_thd^2 + q_w_tip w(l)^2 + q_w_tip_d w_t(l)^2 + q_energy E_flex
+///   + q_int_theta i_th^2 + q_int_w_tip i_w^2 + r_tau dtau^2 + r_F dF^2
+/// (E_flex = sum over the kept flexible modes of (omega_i^2 eta_i^2 + eta_i'^2) / 2, the modal
+/// elastic + kinetic energy of the beam's interior).
+struct LqgSettings {
+  int modes = 9;                 ///< controller.lqg.modes: flexible modes in the design (plus the rigid mode)
+  int delay = 1;                 ///< controller.lqg.delay: computation delay in samples (0 | 1)
+  double q_theta = 1e6, q_theta_d = 1e2, q_w_tip = 1e8, q_w_tip_d = 1e3, q_energy = 1e2;
+  double q_int_theta = 1e7, q_int_w_tip = 1e9;
+  double r_tau = 1.0, r_F = 1e-2;          ///< command-increment penalty [1/(N m)^2], [1/N^2]
+  unsigned outputs = LqgTheta | LqgThetaD | LqgWTip | LqgWTipD;  ///< controller.lqg.outputs
+  /// Kalman filter: measurement noise std per output, input-disturbance std held over a sample
+  double sigma_theta = 1e-5, sigma_theta_d = 1e-3, sigma_w_tip = 1e-5, sigma_w_tip_d = 1e-3, sigma_w3_tip = 1e-1;
+  double process_tau = 0.5, process_F = 2.0;  ///< controller.lqg.process_tau [N m], process_F [N]
+  bool feedforward = true;       ///< controller.lqg.feedforward: reference rdd + gravity feed-forward
+};
+
+/// The designed LQG (plain matrices; built by design_lqg, not RT). Estimator state z = [eta, eta']
+/// over the rigid + flexible modes; LQR state X = [z - z_ref; u_a - u_ff; integrators].
+struct LqgDesign {
+  int nz = 0, ni = 0, ny = 0, delay = 1;
+  double T = 0, g = 0;
+  Eigen::MatrixXd Ad, Bd;     ///< nz x nz, nz x 2 (exact ZOH)
+  Eigen::VectorXd Bg;         ///< nz: the ZOH image of the gravity load per unit g cos(theta)
+  Eigen::MatrixXd Cy;         ///< 5 x nz: all five outputs of LinearArm::C on the reduced state
+  Eigen::MatrixXi out_index;  ///< ny x 1: the rows of Cy the filter uses
+  Eigen::MatrixXd Cm;         ///< ny x nz
+  Eigen::MatrixXd L;          ///< nz x ny: Kalman measurement-update gain
+  Eigen::MatrixXd K;          ///< 2 x (nz + 2 + ni): LQR gain on X (du = -K X)
+  Eigen::MatrixXd Qx, Rx, Ax, Bx;  ///< the augmented LQR problem (for tests and analysis)
+  /// feed-forward per unit rdd and per unit g cos(theta_r): reduced reference state and command
+  Eigen::VectorXd zff_acc, zff_grav;  ///< nz (the eta part; eta' of the reference = [rd, 0...])
+  Eigen::Vector2d uff_acc, uff_grav;
+  Eigen::VectorXd z_rate;     ///< nz: reduced state of the rigid rate thd = 1 (eta' part)
+  Eigen::VectorXd z_angle;    ///< nz: reduced state of theta = 1, w = 0
+  Eigen::VectorXd omega;      ///< the design's modal frequencies [rad/s] (rigid first)
+  Eigen::MatrixXd Tq;         ///< (N + 1) x r: q = Tq eta (the kept mode shapes)
+  Eigen::MatrixXd Tq_inv;     ///< r x (N + 1): eta = Tq_inv q (rows of the modal inverse)
+  int int_output[2] = {-1, -1};  ///< the output (0 theta - theta_r, 2 w(l)) of each integrator state
+  double dare_residual = 0, kalman_residual = 0;
+};
+
+/// Designs the LQG on `model` (the controller's nominal arm) and the operator. Throws
+/// std::invalid_argument naming the controller.lqg key for bad settings, std::runtime_error
+/// when a Riccati equation has no stabilising solution. Not RT.
+LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, const LqgSettings& s, double T);
+
+/// Parses controller.lqg.outputs ("theta,theta_d,w_tip,w_tip_d,w3_tip", any non-empty subset);
+/// throws std::invalid_argument naming the key.
+unsigned parse_lqg_outputs(const std::string& list);
+
+/// What LqgController::step returns.
+struct LqgCommand : ControlCommand {};
+
+/// The LQG block (controller.hpp shape). Scalar/N: the operator type of the loop (the design
+/// itself is done in double on a dynamic-size copy of the operator).
+template <typename Scalar = double, int N = Eigen::Dynamic>
+class LqgController {
+ public:
+  using Op = SpatialOperator<Scalar, N>;
+  EIGEN_MAKE_ALIGNED_OPERATOR_NEW
+
+  /// Keeps the nominal model and a copy of the operator. Not RT.
+  LqgController(const Model& nominal, const Op& op)
+      : model_(nominal), op_(op.template cast<double, Eigen::Dynamic>()) {}
+
+  /// Designs the gains for period T (see design_lqg) and allocates the workspace. Not RT; throws.
+  void configure(const LqgSettings& s, double T) {
+    if (!(T > 0) || !std::isfinite(T)) throw std::invalid_argument("sampling.period must be > 0");
+    d_ = design_lqg(model_, op_, s, T);
+    zp_.setZero(d_.nz);
+    zf_.setZero(d_.nz);
+    X_.setZero(d_.nz + 2 + d_.ni);
+    innov_.setZero(d_.ny);
+    yall_.setZero(5);
+    du_.setZero();
+    ff_ = s.feedforward;
+    configured_ = true;
+    reset();
+  }
+
+  /// Back to rest: zero estimate, command and integrators. RT-safe.
+  void reset() noexcept {
+    zp_.setZero();
+    iz_[0] = iz_[1] = 0;
+    ua_.setZero();
+    last_ = LqgCommand{};
+    rdd_prev_ = 0;
+    started_ = false;
+  }
+
+  /// Initial estimate (e.g. the scenario's faulty w_hat(l)) on the physical state: projected on
+  /// the kept modes. Call after reset(). Not RT (small products, allocates temporaries).
+  template <typename V1, typename V2>
+  void set_initial_estimate(double theta, double thd, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v) {
+    const int n = op_.dofs();
+    Eigen::VectorXd q(n + 1), qd(n + 1);
+    q(0) = theta;
+    qd(0) = thd;
+    for (int j = 0; j < n; ++j) {
+      q(j + 1) = double(w(j));
+      qd(j + 1) = double(v(j));
+    }
+    const int r = d_.nz / 2;
+    zp_.head(r) = d_.Tq_inv * q;
+    zp_.tail(r) = d_.Tq_inv * qd;
+  }
+
+  /// One sample: measurement update, LQR on the deviation from the reference, prediction.
+  /// Returns the command held over [t, t + T) (with delay 1: the one computed at the previous
+  /// sample). RT-safe: noexcept, allocation-free, fixed cost; never non-finite.
+  template <int N2>
+  LqgCommand step(const ControllerInput<Scalar, N2>& in) noexcept {
+    const Measurement& m = in.m;
+    const ReferenceSample& ref = in.ref;
+    const bool finite = configured_ && std::isfinite(m.theta) && std::isfinite(m.theta_d) && std::isfinite(m.w_tip) &&
+                        std::isfinite(m.w_tip_d) && std::isfinite(m.w3_tip) && std::isfinite(ref.r) &&
+                        std::isfinite(ref.rd) && std::isfinite(ref.rdd);
+    if (!finite) return safe(ControllerFault::NonFiniteInput);
+    const int nz = d_.nz, r = nz / 2;
+    yall_ << m.theta, m.theta_d, m.w_tip, m.w_tip_d, m.w3_tip;
+    for (int k = 0; k < d_.ny; ++k) innov_(k) = yall_(d_.out_index(k)) - d_.Cm.row(k).dot(zp_);
+    zf_ = zp_;
+    zf_.noalias() += d_.L * innov_;
+    // reference state and feed-forward at t (and extrapolated to t + T for the delayed command)
+    const double gc = ff_ ? d_.g * std::cos(ref.r) : 0.0, acc = ff_ ? ref.rdd : 0.0;
+    Eigen::Vector2d uff_now = acc * d_.uff_acc + gc * d_.uff_grav;
+    X_.head(nz) = zf_ - ref.r * d_.z_angle - ref.rd * d_.z_rate;
+    if (ff_) X_.head(r) -= acc * d_.zff_acc.head(r) + gc * d_.zff_grav.head(r);
+    X_.segment(nz, 2) = ua_ - uff_now;
+    for (int k = 0; k < d_.ni; ++k) X_(nz + 2 + k) = d_.int_output[k] == 0 ? iz_[0] : iz_[1];
+    du_.noalias() = -d_.K * X_;
+    // the feed-forward of the sample the new command is applied at
+    const double rdd_next = started_ ? 2 * ref.rdd - rdd_prev_ : ref.rdd;
+    const double r_next = ref.r + d_.T * ref.rd + 0.5 * d_.T * d_.T * ref.rdd;
+    const Eigen::Vector2d uff_next =
+        d_.delay == 1 ? Eigen::Vector2d((ff_ ? rdd_next : 0.0) * d_.uff_acc + (ff_ ? d_.g * std::cos(r_next) : 0.0) * d_.uff_grav)
+                      : uff_now;
+    const Eigen::Vector2d u_new = uff_next + (ua_ - uff_now) + du_;
+    if (!u_new.allFinite() || !zf_.allFinite()) return safe(ControllerFault::NonFiniteCommand);
+    const Eigen::Vector2d u_out = d_.delay == 1 ? ua_ : u_new;
+    // integrators of the measured errors (after the gain: i_{k+1} = i_k + T e_k)
+    iz_[0] += d_.T * (m.theta - ref.r);
+    iz_[1] += d_.T * m.w_tip;
+    // prediction with the command applied over [t, t + T) and gravity at the measured angle
+    zp_.noalias() = d_.Ad * zf_;
+    zp_.noalias() += d_.Bd * u_out;
+    if (d_.g != 0.0) zp_ += (d_.g * std::cos(m.theta)) * d_.Bg;
+    ua_ = u_new;
+    rdd_prev_ = ref.rdd;
+    started_ = true;
+    last_.tau = u_out(0);
+    last_.F_b = u_out(1);
+    last_.fault = ControllerFault::Ok;
+    return last_;
+  }
+
+  const LqgDesign& design() const noexcept { return d_; }
+  /// the filtered reduced state z_{k|k} of the last step
+  const Eigen::VectorXd& estimate() const noexcept { return zf_; }
+
+ private:
+  LqgCommand safe(ControllerFault f) noexcept {
+    LqgCommand c = last_;
+    c.fault = f;
+    return c;
+  }
+  Model model_;
+  SpatialOperator<double> op_;
+  LqgDesign d_;
+  Eigen::VectorXd zp_, zf_, X_, innov_, yall_;
+  Eigen::Vector2d ua_ = Eigen::Vector2d::Zero(), du_ = Eigen::Vector2d::Zero();
+  double iz_[2] = {0, 0};
+  double rdd_prev_ = 0;
+  bool ff_ = true, configured_ = false, started_ = false;
+  LqgCommand last_;
+};
+
+}  // namespace flexarm
