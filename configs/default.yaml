@@ -71,7 +71,8 @@ sensors:                    # what the observer and a sampled controller measure
 
 reference:                  # joint-angle reference theta_r(t)
   type: cosine              # cosine | constant | quintic | spin_up
-  amplitude: 0.62           # cosine: a_r [rad] in theta_r = a_r cos(omega t)
+  amplitude: 0.62           # cosine: a_r [rad] in theta_r = offset + a_r cos(omega t)
+  offset: 0.0               # cosine: offset [rad] (smooth start: offset 0.62, amplitude -0.62)
   omega: 2.827433388230814  # cosine: omega_r [rad/s] (0.9 pi)
   value: 0.0                # constant: theta_r [rad]
   start: 0.0                # quintic: start angle theta_0 [rad]
@@ -82,7 +83,7 @@ reference:                  # joint-angle reference theta_r(t)
   spin_time: 15.0           # spin_up: spin-up time T_s [s], > 0
 
 controller:
-  type: pds                 # none (open loop, see inputs) | pds (the paper's PDS baseline) | mpoc (configs/paper/nominal.yaml)
+  type: pds                 # none (open loop, see inputs) | pds (the paper's PDS baseline) | mpoc (configs/paper/nominal.yaml) | lqg (docs/lqg.md)
   internal_model: plant     # extensions in MPOC's reduced form: plant | paper | own (internal_model.*)
   pds:                      # PDS gains (paper Section 5)
     kp: 50000               # hub proportional gain k_p [N m/rad]
@@ -112,6 +113,27 @@ controller:
       gain_m: 0.002
       lower: 0.5            # s_l = lower * nominal, in (0, 1]
       upper: 1.5            # s_h = upper * nominal, >= 1
+  lqg:                      # discrete LQG with integral action (docs/lqg.md; loop.mode sampled)
+    modes: 15               # flexible free-hub modes in the design (plus the rigid mode)
+    delay: 1                # computation delay [samples]: 0 | 1
+    q_theta: 1.0e6          # weights of the continuous-time cost (docs/config.md)
+    q_theta_d: 100
+    q_w_tip: 1.0e8
+    q_w_tip_d: 1000
+    q_energy: 1.0e6         # energy of the kept flexible modes (the beam's interior)
+    q_int_theta: 1.0e7      # integral of theta - theta_r (0: no integrator)
+    q_int_w_tip: 1.0e9      # integral of w(l) (0: no integrator)
+    r_tau: 1.0e-4           # penalty on the hub torque rate
+    r_F: 1.0e-4             # penalty on the tip force rate
+    outputs: theta,theta_d,w_tip,w_tip_d  # Kalman filter outputs (subset of theta,theta_d,w_tip,w_tip_d,w3_tip)
+    sigma_theta: 1.0e-5     # Kalman filter measurement noise std [rad]
+    sigma_theta_d: 1.0e-3   # [rad/s]
+    sigma_w_tip: 1.0e-5     # [m]
+    sigma_w_tip_d: 1.0e-3   # [m/s]
+    sigma_w3_tip: 0.1       # [1/m^2]
+    process_tau: 0.5        # Kalman filter input disturbance std [N m]
+    process_F: 2.0          # [N]
+    feedforward: true       # reference rdd + gravity feed-forward
 
 faults:                     # plausibility limits of the real-time path, 0 = unchecked (docs/hardening.md)
   theta_max: 100            # |theta| [rad] beyond: measurement out of range (MPOC fault 4, observer rejects)

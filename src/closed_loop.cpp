@@ -28,7 +28,7 @@ SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool /*allow_
 }
 
 Reference make_reference(const ReferenceConfig& r) {
-  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega);
+  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega, r.offset);
   if (r.type == "constant") return Reference::constant(r.value);
   if (r.type == "quintic") return Reference::quintic(r.start, r.target, r.t0, r.duration);
   if (r.type == "spin_up") return Reference::spin_up(r.spin_rate, r.spin_time);

@@ -91,6 +91,7 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("reference.type", String, reference.type),
       FLEXARM_FIELD("reference.amplitude", Real, reference.amplitude),
       FLEXARM_FIELD("reference.omega", Real, reference.omega),
+      FLEXARM_FIELD("reference.offset", Real, reference.offset),
       FLEXARM_FIELD("reference.value", Real, reference.value),
       FLEXARM_FIELD("reference.start", Real, reference.start),
       FLEXARM_FIELD("reference.target", Real, reference.target),

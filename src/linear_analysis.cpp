@@ -182,7 +182,7 @@ LinearController controller_of(const SimulationConfig& cfg, const Model& nominal
 }
 }  // namespace
 
-LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg) {
+LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tolerance_s) {
   if (cfg.loop_mode != "sampled") throw std::invalid_argument("loop.mode: analyze needs a sampled loop");
   const double T = cfg.sampling_period;
   const SpatialOperator<double> op = make_operator(cfg);
@@ -194,7 +194,11 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg) {
   auto plant_of = [&](const Parameters& p) { return linearize_at_rest(Model(p), op); };
   const LinearArm lin = plant_of(cfg.plant);
   a.plant_modes = op.dofs() + 1;
-  auto rho = [&](const LinearArm& pl, double delay) { return spectral_radius(sampled_closed_loop(pl, c, T, delay, ds)); };
+  a.growth_tolerance_s = growth_tolerance_s;
+  const double rho_max = growth_tolerance_s > 0 ? std::exp(T / growth_tolerance_s) : 1.0;
+  auto rho = [&](const LinearArm& pl, double delay) {
+    return spectral_radius(sampled_closed_loop(pl, c, T, delay, ds)) / rho_max;  // < 1: stable by the criterion
+  };
   const Eigen::MatrixXd Acl = sampled_closed_loop(lin, c, T, 0.0, ds);
   const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl, false).eigenvalues();
   a.spectral_radius = ev.cwiseAbs().maxCoeff();
@@ -208,6 +212,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg) {
     if (md.freq_hz > 0) a.modes.push_back(md);
   }
   std::sort(a.modes.begin(), a.modes.end(), [](const ClosedLoopMode& x, const ClosedLoopMode& y) { return x.freq_hz < y.freq_hz; });
+  a.e_fold_s = a.spectral_radius > 1 ? T / std::log(a.spectral_radius) : INFINITY;
   const bool stable = a.spectral_radius < 1;
   a.disk_margin = stable ? input_disk_margin(lin, c, T, ds) : 0.0;
   const double h = a.disk_margin / 2;
@@ -216,7 +221,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg) {
   a.disk_phase_deg = 2 * std::atan(h) * 180 / 3.14159265358979;
   // extra input delay: scan in T/4 steps up to 20 T, then bisect the first crossing
   a.delay_cap = 20 * T;
-  if (stable) {
+  if (a.spectral_radius < rho_max) {
     double lo = 0, hi = -1;
     for (double dl = T / 4; dl <= a.delay_cap + 1e-15; dl += T / 4) {
       if (rho(lin, dl) >= 1) {
@@ -247,7 +252,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg) {
       p.*member *= f;
       return rho(plant_of(p), 0.0) < 1;
     };
-    if (!stable) {
+    if (!(a.spectral_radius < rho_max)) {
       a.ranges.push_back(r);
       continue;
     }

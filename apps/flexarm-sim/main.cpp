@@ -116,12 +116,13 @@ int cmd_modes(const ModesOptions& o) {
 // ---- analyze (docs/lqg.md, "Linear analysis") ------------------------------------------------
 struct AnalyzeOptions {
   std::string config, output;
+  double growth_tolerance = 0;
   std::vector<std::string> overrides;
 };
 
 int cmd_analyze(const AnalyzeOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
-  const flexarm::LoopAnalysis a = flexarm::analyze_sampled_loop(cfg);
+  const flexarm::LoopAnalysis a = flexarm::analyze_sampled_loop(cfg, o.growth_tolerance);
   // one CSV row: the headline numbers, the parameter ranges and the first six closed-loop modes
   std::vector<std::string> head = {"T", "spectral_radius", "disk_margin", "disk_gain_low", "disk_gain_high", "disk_phase_deg",
                                    "delay_margin_s"};
@@ -142,11 +143,14 @@ int cmd_analyze(const AnalyzeOptions& o) {
   }
   std::unique_ptr<flexarm::CsvWriter> csv;
   if (!o.output.empty()) csv = std::make_unique<flexarm::CsvWriter>(o.output, head);
-  std::printf("Sampled loop: controller %s, T = %g s, design modes %d (rigid + flexible), plant modes %d (%s, N = %d)
-",
+  std::printf("Sampled loop: controller %s, T = %g s, design modes %d (rigid + flexible), plant modes %d (%s, N = %d)\n",
               cfg.controller.c_str(), cfg.sampling_period, a.design_modes, a.plant_modes, cfg.discretization.method.c_str(),
               cfg.discretization.nodes);
   std::printf("closed-loop spectral radius  %.9f  (%s)\n", a.spectral_radius, a.spectral_radius < 1 ? "stable" : "UNSTABLE");
+  if (a.spectral_radius >= 1) std::printf("  worst mode grows by e in %.4g s\n", a.e_fold_s);
+  if (o.growth_tolerance > 0)
+    std::printf("delay and parameter scans: stable = no mode growing by e in less than %g s (--growth-tolerance)\n",
+                o.growth_tolerance);
   std::printf("first closed-loop modes (s = log(z) / T):\n%4s %14s %12s %12s\n", "k", "f_n [Hz]", "damping", "|z|");
   const std::size_t nm = std::min<std::size_t>(a.modes.size(), 12);
   for (std::size_t k = 0; k < nm; ++k)
@@ -397,7 +401,11 @@ int main(int argc, char** argv) {
       "analyze", "Linear analysis of a sampled loop (lqg, sampled pds) against the full linearised arm: spectral radius, "
                  "damping, disk margin, delay margin, parameter ranges");
   analyze->add_option("config", ao.config, "YAML configuration file")->required();
-  analyze->add_option("-o,--output", ao.output, "write CSV quantity,index,value,value2,value3");
+  analyze->add_option("-o,--output", ao.output, "write the results as one CSV row (docs/config.md)");
+  analyze->add_option("--growth-tolerance", ao.growth_tolerance,
+                      "delay and parameter scans: call a loop stable if no mode grows by e in less than this many seconds "
+                      "(default 0: spectral radius < 1)")
+      ->check(CLI::NonNegativeNumber);
   analyze->add_option("--set", ao.overrides, "override a configuration key: --set key=value (repeatable)")
       ->expected(1)
       ->allow_extra_args(false)

@@ -6,6 +6,8 @@
 //                         MPOC step + observer step, i.e. everything a control period runs
 //   ..._FD/N              the same with the finite-difference operator
 //   ..._Fixed/N           compile-time size (N = 20, the default, and 24)
+//   BM_LqgStep/N          LqgController::step (default controller.lqg: rigid + 15 modes, delay 1,
+//                         4 outputs) on the same measurements, T = 1 ms; _Fixed/20 compile-time N
 //   BM_PlantAdvance/N     the simulation plant (IDA, rtol 1e-8): Plant::advance(1 ms) under a
 //                         smooth open-loop torque; counters sim_s_per_wall_s = simulated seconds
 //                         per wall second, sim_s_per_cpu_s per CPU second of the thread (not
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "flexarm/beam/shapes.hpp"
+#include "flexarm/control/lqg.hpp"
 #include "flexarm/control/reference.hpp"
 #include "flexarm/loop/realtime_path.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
@@ -136,6 +139,32 @@ void BM_ObserverStep_FD(benchmark::State& st) { dynamic_bench<observer_bench<Eig
 void BM_ControllerStep_FD(benchmark::State& st) { dynamic_bench<controller_bench<Eigen::Dynamic>>(st, Method::FD); }
 void BM_LoopStep_FD(benchmark::State& st) { dynamic_bench<loop_bench<Eigen::Dynamic>>(st, Method::FD); }
 
+/// The LQG step on the fixture's measurements (its Kalman filter, not the observer).
+template <int N>
+void lqg_bench(benchmark::State& st, Fixture<N>& f, const SpatialOperator<double, N>& op) {
+  LqgController<double, N> c(Model{}, op);
+  c.configure(LqgSettings{}, kT);
+  const typename SpatialOperator<double, N>::DofVector z = SpatialOperator<double, N>::DofVector::Zero(op.dofs());
+  int k = 0;
+  for (auto _ : st) {
+    const int i = k++ % kSamples;
+    benchmark::DoNotOptimize(c.step(ControllerInput<double, N>{i * kT, f.meas[i], f.samples.ref[i], z, z, 0.0}));
+  }
+}
+void BM_LqgStep(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const SpatialOperator<double> op = make_op(Method::Chebyshev, n);
+  Fixture<Eigen::Dynamic> f(op, op);
+  lqg_bench<Eigen::Dynamic>(st, f, op);
+  st.counters["N"] = n;
+}
+void BM_LqgStep_Fixed20(benchmark::State& st) {
+  const ChebyshevOperator<double, 20> op(1.0);
+  Fixture<20> f(op, ChebyshevOperator<double>(1.0, 20));
+  lqg_bench<20>(st, f, op);
+  st.counters["N"] = 20;
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
   for (int n : {8, 16, 20, 24, 32, 48, 64}) b->Arg(n);
 }
@@ -182,6 +211,8 @@ BENCHMARK(fixed_bench<20, loop_bench<20>>)->Name("BM_LoopStep_Fixed/20");
 BENCHMARK(fixed_bench<24, observer_bench<24>>)->Name("BM_ObserverStep_Fixed/24");
 BENCHMARK(fixed_bench<24, controller_bench<24>>)->Name("BM_ControllerStep_Fixed/24");
 BENCHMARK(fixed_bench<24, loop_bench<24>>)->Name("BM_LoopStep_Fixed/24");
+BENCHMARK(BM_LqgStep)->Arg(16)->Arg(20)->Arg(32);
+BENCHMARK(BM_LqgStep_Fixed20)->Name("BM_LqgStep_Fixed/20");
 BENCHMARK(BM_PlantAdvance_Chebyshev)->Name("BM_PlantAdvance")->Arg(8)->Arg(20)->Arg(32)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PlantAdvance_FD)->Name("BM_PlantAdvance_FD")->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "flexarm/control/lqg.hpp"
 #include "flexarm/control/mpoc.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/observer/pde_observer.hpp"
@@ -159,4 +160,47 @@ TEST(RealTime, ModelExtensionsAndSensorDelayDoNotAllocate) {
   }
   EXPECT_EQ(allocs, 0);
   EXPECT_TRUE(std::isfinite(sum));
+}
+
+// The LQG block (control/lqg.hpp): step() allocation-free and noexcept, fixed and dynamic size
+// giving the same command; a non-finite measurement returns the held command without allocating.
+TEST(RealTime, LqgStepDoesNotAllocate) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+  const Model model;
+  const ChebyshevOperator<double, 20> op_fixed(1.0);
+  const SpatialOperator<double> op_dyn = ChebyshevOperator<double>(1.0, 20);
+  LqgController<double, 20> fixed(model, op_fixed);
+  LqgController<double> dyn(model, op_dyn);
+  fixed.configure(LqgSettings{}, 1e-3);
+  dyn.configure(LqgSettings{}, 1e-3);
+  const Eigen::Matrix<double, 20, 1> wf = Eigen::Matrix<double, 20, 1>::Zero();
+  const Eigen::VectorXd wd = Eigen::VectorXd::Zero(20);
+  const Reference ref = Reference::cosine(-0.62, 0.9 * M_PI, 0.62);
+  Measurement m;
+  double max_diff = 0;
+  long allocs = 0;
+  {
+    flexarm_test::MallocArmed a;
+    for (int k = 0; k < 1000; ++k) {
+      const double t = 1e-3 * k;
+      const ReferenceSample r = ref.evaluate(t);
+      m.theta = r.r + 1e-4 * std::sin(30 * t);
+      m.theta_d = r.rd;
+      m.w_tip = 1e-4 * std::sin(450 * t);
+      m.w_tip_d = 0.045 * std::cos(450 * t);
+      const LqgCommand cf = fixed.step(ControllerInput<double, 20>{t, m, r, wf, wf, 0.0});
+      const LqgCommand cd = dyn.step(ControllerInput<double>{t, m, r, wd, wd, 0.0});
+      max_diff = std::max({max_diff, std::abs(cf.tau - cd.tau), std::abs(cf.F_b - cd.F_b)});
+    }
+    Measurement bad = m;
+    bad.theta_d = std::nan("");
+    const LqgCommand cb = dyn.step(ControllerInput<double>{1.0, bad, ref.evaluate(1.0), wd, wd, 0.0});
+    EXPECT_EQ(cb.fault, ControllerFault::NonFiniteInput);
+    allocs = a.count();
+  }
+  EXPECT_EQ(allocs, 0);
+  EXPECT_EQ(max_diff, 0.0);  // the same design and arithmetic (the design runs on a dynamic copy)
+  static_assert(noexcept(dyn.step(std::declval<const ControllerInput<double>&>())), "step() must be noexcept");
 }

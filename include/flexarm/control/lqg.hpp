@@ -33,11 +33,11 @@ enum LqgOutput : unsigned { LqgTheta = 1u, LqgThetaD = 2u, LqgWTip = 4u, LqgWTip
 /// (E_flex = sum over the kept flexible modes of (omega_i^2 eta_i^2 + eta_i'^2) / 2, the modal
 /// elastic + kinetic energy of the beam's interior).
 struct LqgSettings {
-  int modes = 9;                 ///< controller.lqg.modes: flexible modes in the design (plus the rigid mode)
+  int modes = 15;                ///< controller.lqg.modes: flexible modes in the design (plus the rigid mode)
   int delay = 1;                 ///< controller.lqg.delay: computation delay in samples (0 | 1)
-  double q_theta = 1e6, q_theta_d = 1e2, q_w_tip = 1e8, q_w_tip_d = 1e3, q_energy = 1e2;
+  double q_theta = 1e6, q_theta_d = 1e2, q_w_tip = 1e8, q_w_tip_d = 1e3, q_energy = 1e6;
   double q_int_theta = 1e7, q_int_w_tip = 1e9;
-  double r_tau = 1.0, r_F = 1e-2;          ///< command-increment penalty [1/(N m)^2], [1/N^2]
+  double r_tau = 1e-4, r_F = 1e-4;  ///< command-rate penalty: r (du / T)^2 per unit time [1/(N m / s)^2], [1/(N / s)^2]
   unsigned outputs = LqgTheta | LqgThetaD | LqgWTip | LqgWTipD;  ///< controller.lqg.outputs
   /// Kalman filter: measurement noise std per output, input-disturbance std held over a sample
   double sigma_theta = 1e-5, sigma_theta_d = 1e-3, sigma_w_tip = 1e-5, sigma_w_tip_d = 1e-3, sigma_w3_tip = 1e-1;

@@ -1,7 +1,8 @@
 #pragma once
 /// @file reference.hpp
 /// Joint-angle references theta_r(t) with their first two derivatives.
-/// cosine: theta_r = a_r cos(omega_r t) (paper Section 5); constant; quintic point-to-point move
+/// cosine: theta_r = offset + a_r cos(omega_r t) (paper Section 5: offset 0; the smooth start
+/// 0.62 (1 - cos 0.9 pi t) is offset 0.62, a_r = -0.62); constant; quintic point-to-point move
 /// (zero velocity and acceleration at both ends); spin_up: the spin-up manoeuvre of Kane, Ryan and
 /// Banerjee (1987), theta = (W/Ts) (t^2/2 + (Ts/(2 pi))^2 (cos(2 pi t/Ts) - 1)) for t < Ts and
 /// W (t - Ts/2) after (rate W reached at Ts with zero jerk at both ends). evaluate() is RT-safe.
@@ -18,7 +19,9 @@ struct ReferenceSample {
 class Reference {
  public:
   enum class Type { Cosine, Constant, Quintic, SpinUp };
-  static Reference cosine(double amplitude, double omega) { return Reference(Type::Cosine, amplitude, omega, 0, 0, 0, 1); }
+  static Reference cosine(double amplitude, double omega, double offset = 0.0) {
+    return Reference(Type::Cosine, amplitude, omega, offset, 0, 0, 1);
+  }
   static Reference constant(double value) { return Reference(Type::Constant, 0, 0, value, 0, 0, 1); }
   /// move from `start` to `target` during [t0, t0 + duration]
   static Reference quintic(double start, double target, double t0, double duration) {
@@ -36,7 +39,7 @@ class Reference {
     ReferenceSample s;
     switch (type_) {
       case Type::Cosine:
-        s.r = a_ * std::cos(w_ * t);
+        s.r = v0_ + a_ * std::cos(w_ * t);
         s.rd = -a_ * w_ * std::sin(w_ * t);
         s.rdd = -a_ * w_ * w_ * std::cos(w_ * t);
         break;

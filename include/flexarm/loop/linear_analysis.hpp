@@ -69,10 +69,16 @@ struct LoopAnalysis {
   };
   std::vector<Range> ranges;  ///< plant.tip_mass, plant.EI, plant.rho_A, plant.hub_inertia
   int plant_modes = 0, design_modes = 0;
+  double growth_tolerance_s = 0;  ///< the scans' stability threshold (0 = strict)
+  double e_fold_s = 0;            ///< e-folding time of the worst mode, T / ln(rho) (inf if rho < 1)
 };
 
 /// Analyses the sampled loop of cfg's controller (lqg, or pds with controller.pds.continuous
-/// false) against the full linearisation of cfg's plant (all N + 1 modes). Not RT.
-LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg);
+/// false) against the full linearisation of cfg's plant (all N + 1 modes). The delay and
+/// parameter scans call a loop stable when its spectral radius is below 1, or, with
+/// growth_tolerance_s > 0, below exp(T / growth_tolerance_s) (a mode growing by at most e in
+/// growth_tolerance_s seconds: the undamped unmodelled modes of the paper's beam sit on the unit
+/// circle to ~1e-7, docs/lqg.md). Not RT.
+LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tolerance_s = 0.0);
 
 }  // namespace flexarm

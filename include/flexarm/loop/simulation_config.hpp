@@ -25,6 +25,7 @@ struct ReferenceConfig {
   std::string type = "cosine";  ///< reference.type: cosine | constant | quintic
   double amplitude = 0.62;      ///< reference.amplitude a_r [rad] (cosine)
   double omega = 2.827433388230814;  ///< reference.omega omega_r [rad/s] (cosine; 0.9 pi)
+  double offset = 0.0;          ///< reference.offset [rad] (cosine: theta_r = offset + a_r cos(omega_r t))
   double value = 0.0;           ///< reference.value [rad] (constant)
   double start = 0.0;           ///< reference.start theta_0 [rad] (quintic)
   double target = 0.5;          ///< reference.target theta_1 [rad] (quintic)
