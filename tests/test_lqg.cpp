@@ -8,6 +8,7 @@
 #include "flexarm/control/lqg.hpp"
 #include "flexarm/control/riccati.hpp"
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/linear_analysis.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 
 using namespace flexarm;
@@ -137,9 +138,10 @@ TEST(LqgDesign, GainsStabiliseTheDesignModelAndSolveTheirRiccatiEquations) {
     EXPECT_LT(spectral_radius(d.Ax - d.Bx * d.K), 1.0) << T;
     const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(d.nz, d.nz);
     EXPECT_LT(spectral_radius(d.Ad * (I - d.L * d.Cm)), 1.0) << T;
-    // the modal reduction is exact on the kept modes: Ad's eigenvalues are e^{+-i omega T}
+    // the modal reduction is exact on the kept modes: Ad's eigenvalues are e^{+-i omega T} (the
+    // rigid mode is a 2x2 Jordan block at 1: its computed eigenvalues are only sqrt(eps) accurate)
     const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(d.Ad, false).eigenvalues();
-    for (int k = 0; k < ev.size(); ++k) EXPECT_NEAR(std::abs(ev(k)), 1.0, 1e-8);
+    for (int k = 0; k < ev.size(); ++k) EXPECT_NEAR(std::abs(ev(k)), 1.0, 1e-6);
   }
 }
 
@@ -193,4 +195,107 @@ TEST(LqgController, NonFiniteInputHoldsTheLastCommand) {
   EXPECT_EQ(bad.fault, ControllerFault::NonFiniteInput);
   EXPECT_EQ(bad.tau, last.tau);
   EXPECT_EQ(bad.F_b, last.F_b);
+}
+
+// ---- the LQG in the closed loop (nonlinear plant, gravity on) and analyze vs simulation -----
+
+namespace {
+// the smooth start theta_r = 0.62 (1 - cos 0.9 pi t) on the reference at rest, Table 3 arm
+SimulationConfig smooth_start_lqg(double T, double t_end) {
+  SimulationConfig c;
+  c.controller = "lqg";
+  c.loop_mode = "sampled";
+  c.sampling_period = T;
+  c.t_end = t_end;
+  c.reference.offset = 0.62;
+  c.reference.amplitude = -0.62;
+  c.w_tip_hat0 = 0.0;
+  return c;
+}
+struct LoopStats {
+  double max_e_late = 0, max_w_late = 0, max_tau = 0, max_F = 0, max_beam_late = 0;
+  int faults = 0;
+};
+LoopStats run_stats(const SimulationConfig& cfg, double t_late) {
+  LoopStats s;
+  run_closed_loop(cfg, [&](const SampleRecord& r, const Plant& p) {
+    s.max_tau = std::max(s.max_tau, std::abs(r.tau));
+    s.max_F = std::max(s.max_F, std::abs(r.F_b));
+    s.faults += r.controller_fault != 0;
+    if (r.t >= t_late) {
+      s.max_e_late = std::max(s.max_e_late, std::abs(r.theta - r.theta_r));
+      s.max_w_late = std::max(s.max_w_late, std::abs(r.w_tip));
+      s.max_beam_late = std::max(s.max_beam_late, p.w().cwiseAbs().maxCoeff());
+    }
+  });
+  return s;
+}
+}  // namespace
+
+TEST(LqgClosedLoop, LinearControllerIsTheStepWithoutFeedForward) {
+  // lqg_linear_controller (used by analyze) reproduces LqgController::step with feedforward off
+  // and gravity off, sample by sample, on an arbitrary measurement sequence.
+  Parameters p = paper_arm();
+  p.gravity = 0;
+  const Model model(p);
+  const ChebyshevOperator<double> op(1.0, 20);
+  LqgSettings s;
+  s.feedforward = false;
+  for (int delay : {0, 1}) {
+    s.delay = delay;
+    LqgController<double> c(model, op);
+    c.configure(s, 1e-3);
+    const LinearController lc = lqg_linear_controller(c.design());
+    Eigen::VectorXd xc = Eigen::VectorXd::Zero(lc.Ac.rows());
+    const Eigen::VectorXd w = Eigen::VectorXd::Zero(20);
+    double max_rel = 0;
+    for (int k = 0; k < 200; ++k) {
+      Measurement m;
+      m.theta = 1e-2 * std::sin(0.1 * k);
+      m.theta_d = 0.3 * std::cos(0.37 * k);
+      m.w_tip = 1e-4 * std::sin(1.3 * k);
+      m.w_tip_d = 1e-2 * std::cos(0.9 * k);
+      m.w3_tip = 0.1 * std::sin(2.1 * k);
+      Eigen::VectorXd y(5);
+      y << m.theta, m.theta_d, m.w_tip, m.w_tip_d, m.w3_tip;
+      const Eigen::VectorXd u = lc.Cc * xc + lc.Dc * y;
+      xc = lc.Ac * xc + lc.Bc * y;
+      const LqgCommand cmd = c.step(ControllerInput<double>{k * 1e-3, m, ReferenceSample{}, w, w, 0.0});
+      max_rel = std::max({max_rel, std::abs(cmd.tau - u(0)) / (1 + std::abs(u(0))), std::abs(cmd.F_b - u(1)) / (1 + std::abs(u(1)))});
+    }
+    EXPECT_LT(max_rel, 1e-9) << "delay " << delay;
+  }
+}
+
+TEST(LqgClosedLoop, AnalyzeAgreesWithTheNonlinearSimulation) {
+  // analyze: the paper's sampled PDS at 1 ms on I_h = 0.01 is unstable, the LQG stable; the
+  // nonlinear simulation (gravity on) diverges for the first and stays bounded for the second.
+  SimulationConfig pds;
+  pds.pds.continuous = false;
+  pds.sampling_period = 1e-3;
+  pds.t_end = 0.01;
+  const LoopAnalysis ap = analyze_sampled_loop(pds);
+  EXPECT_GT(ap.spectral_radius, 10.0);
+  bool failed = false;
+  double max_w = 0;
+  try {
+    run_closed_loop(pds, [&](const SampleRecord& r, const Plant&) { max_w = std::max(max_w, std::abs(r.w_tip)); });
+  } catch (const std::exception&) {
+    failed = true;
+  }
+  EXPECT_TRUE(failed || max_w > 0.1);
+
+  const SimulationConfig lqg = smooth_start_lqg(1e-3, 1.0);
+  const LoopAnalysis al = analyze_sampled_loop(lqg);
+  EXPECT_LT(al.spectral_radius, 1.0);
+  const LoopStats s = run_stats(lqg, 0.5);
+  std::printf("LQG 1 ms smooth start, 1 s: max|e| %.3g rad, max|w(l)| %.3g m, max beam %.3g m after 0.5 s; max|tau| %.3g, max|F_b| %.3g\n",
+              s.max_e_late, s.max_w_late, s.max_beam_late, s.max_tau, s.max_F);
+  EXPECT_EQ(s.faults, 0);
+  // measured (docs/lqg.md): 1.9e-4 rad, 6.5e-6 m, 1.2e-5 m, 13.6 N m, 43 N; bounds with margin
+  EXPECT_LT(s.max_e_late, 4e-4);
+  EXPECT_LT(s.max_w_late, 2e-5);
+  EXPECT_LT(s.max_beam_late, 4e-5);
+  EXPECT_LT(s.max_tau, 20);
+  EXPECT_LT(s.max_F, 60);
 }
