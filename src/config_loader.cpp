@@ -128,6 +128,8 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.lqg.process_F", Real, lqg.process_F),
       FLEXARM_FIELD("controller.lqg.feedforward", Bool, lqg.feedforward),
       FLEXARM_FIELD("controller.lqg.outputs", String, lqg_outputs),
+      FLEXARM_FIELD("controller.lqg.tau_max", Real, lqg.tau_max),
+      FLEXARM_FIELD("controller.lqg.F_max", Real, lqg.F_max),
       FLEXARM_FIELD("controller.mpoc.lambda_theta", Real, mpoc.settings.lambda_theta),
       FLEXARM_FIELD("controller.mpoc.lambda_omega", Real, mpoc.settings.lambda_omega),
       FLEXARM_FIELD("controller.mpoc.c_f", Real, mpoc.settings.c_f),
@@ -834,7 +836,8 @@ class Validator {
         {"controller.lqg.q_theta", q.q_theta},         {"controller.lqg.q_theta_d", q.q_theta_d},
         {"controller.lqg.q_w_tip", q.q_w_tip},         {"controller.lqg.q_w_tip_d", q.q_w_tip_d},
         {"controller.lqg.q_energy", q.q_energy},       {"controller.lqg.q_int_theta", q.q_int_theta},
-        {"controller.lqg.q_int_w_tip", q.q_int_w_tip}};
+        {"controller.lqg.q_int_w_tip", q.q_int_w_tip},
+        {"controller.lqg.tau_max", q.tau_max},         {"controller.lqg.F_max", q.F_max}};
     for (const auto& [k, v] : nonneg) require(std::isfinite(v) && v >= 0, k, "must be finite and >= 0 (got " + format_number(v) + ")");
     const std::pair<const char*, double> pos[] = {
         {"controller.lqg.r_tau", q.r_tau},                 {"controller.lqg.r_F", q.r_F},

@@ -52,6 +52,8 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
   for (int i = 0; i < 5; ++i) require(std::isfinite(sg[i]) && sg[i] > 0, sk[i], "must be finite and > 0");
   require(std::isfinite(s.process_tau) && s.process_tau > 0, "controller.lqg.process_tau", "must be finite and > 0");
   require(std::isfinite(s.process_F) && s.process_F > 0, "controller.lqg.process_F", "must be finite and > 0");
+  require(std::isfinite(s.tau_max) && s.tau_max >= 0, "controller.lqg.tau_max", "must be finite and >= 0");
+  require(std::isfinite(s.F_max) && s.F_max >= 0, "controller.lqg.F_max", "must be finite and >= 0");
   require((s.outputs & LqgTheta) && s.outputs < 32u, "controller.lqg.outputs", "must include theta");
 
   const LinearArm lin = linearize_at_rest(model, op);

@@ -43,6 +43,9 @@ struct LqgSettings {
   double sigma_theta = 1e-5, sigma_theta_d = 1e-3, sigma_w_tip = 1e-5, sigma_w_tip_d = 1e-3, sigma_w3_tip = 1e-1;
   double process_tau = 0.5, process_F = 2.0;  ///< controller.lqg.process_tau [N m], process_F [N]
   bool feedforward = true;       ///< controller.lqg.feedforward: reference rdd + gravity feed-forward
+  /// controller.lqg.tau_max, F_max: the LQG clamps its own command (0 = no limit); the filter
+  /// and the increment state see the clamped command (no wind-up of u_a)
+  double tau_max = 0, F_max = 0;
 };
 
 /// The designed LQG (plain matrices; built by design_lqg, not RT). Estimator state z = [eta, eta']
@@ -105,6 +108,8 @@ class LqgController {
     yall_.setZero(5);
     du_.setZero();
     ff_ = s.feedforward;
+    tau_max_ = s.tau_max;
+    F_max_ = s.F_max;
     configured_ = true;
     reset();
   }
@@ -166,7 +171,9 @@ class LqgController {
     const Eigen::Vector2d uff_next =
         d_.delay == 1 ? Eigen::Vector2d((ff_ ? rdd_next : 0.0) * d_.uff_acc + (ff_ ? d_.g * std::cos(r_next) : 0.0) * d_.uff_grav)
                       : uff_now;
-    const Eigen::Vector2d u_new = uff_next + (ua_ - uff_now) + du_;
+    Eigen::Vector2d u_new = uff_next + (ua_ - uff_now) + du_;
+    if (tau_max_ > 0) u_new(0) = std::min(std::max(u_new(0), -tau_max_), tau_max_);
+    if (F_max_ > 0) u_new(1) = std::min(std::max(u_new(1), -F_max_), F_max_);
     if (!u_new.allFinite() || !zf_.allFinite()) return safe(ControllerFault::NonFiniteCommand);
     const Eigen::Vector2d u_out = d_.delay == 1 ? ua_ : u_new;
     // integrators of the measured errors (after the gain: i_{k+1} = i_k + T e_k)
@@ -201,7 +208,7 @@ class LqgController {
   Eigen::VectorXd zp_, zf_, X_, innov_, yall_;
   Eigen::Vector2d ua_ = Eigen::Vector2d::Zero(), du_ = Eigen::Vector2d::Zero();
   double iz_[2] = {0, 0};
-  double rdd_prev_ = 0;
+  double rdd_prev_ = 0, tau_max_ = 0, F_max_ = 0;
   bool ff_ = true, configured_ = false, started_ = false;
   LqgCommand last_;
 };
