@@ -299,3 +299,23 @@ TEST(LqgClosedLoop, AnalyzeAgreesWithTheNonlinearSimulation) {
   EXPECT_LT(s.max_tau, 20);
   EXPECT_LT(s.max_F, 60);
 }
+
+TEST(LqgClosedLoop, PaperNominalScenarioWithCommandLimitsStaysBounded) {
+  // theta(0) = 0 against theta_r(0) = 0.62 and the faulty initial estimate w_hat(l) = 0.10 m;
+  // without limits the 1 ms loop leaves the small-deflection range within 0.1 s (docs/lqg.md),
+  // with controller.lqg.tau_max = 100 N m, F_max = 400 N (the bounds) it settles.
+  SimulationConfig cfg = smooth_start_lqg(1e-3, 1.0);
+  cfg.reference.offset = 0;
+  cfg.reference.amplitude = 0.62;
+  cfg.w_tip_hat0 = 0.10;
+  cfg.lqg.tau_max = 100;
+  cfg.lqg.F_max = 400;
+  const LoopStats s = run_stats(cfg, 0.8);
+  std::printf("LQG 1 ms nominal, 1 s: max|e| %.3g rad, max|w(l)| %.3g m, max beam %.3g m after 0.8 s; max|tau| %.3g, max|F_b| %.3g\n",
+              s.max_e_late, s.max_w_late, s.max_beam_late, s.max_tau, s.max_F);
+  EXPECT_LE(s.max_tau, 100 + 1e-9);
+  EXPECT_LE(s.max_F, 400 + 1e-9);
+  // measured over 5 s (docs/lqg.md): max|e| on [3, 5] s 1.0e-4 rad, beam 1.4e-5 m
+  EXPECT_LT(s.max_e_late, 5e-3);
+  EXPECT_LT(s.max_beam_late, 2e-3);
+}
