@@ -829,8 +829,8 @@ class Validator {
   // controller.lqg.* (control/lqg.hpp): ranges here, the Riccati solvability in design_lqg
   void check_lqg() const {
     const auto& q = c_.lqg;
-    require(q.modes >= 0 && q.modes <= c_.discretization.nodes, "controller.lqg.modes",
-            "must be in [0, discretization.nodes] (got " + std::to_string(q.modes) + ")");
+    require(q.modes >= 0 && (q.modes <= c_.discretization.nodes || c_.controller != "lqg"), "controller.lqg.modes",
+            "must be in [0, discretization.nodes] with controller.type lqg (got " + std::to_string(q.modes) + ")");
     require(q.delay == 0 || q.delay == 1, "controller.lqg.delay", "must be 0 or 1 (got " + std::to_string(q.delay) + ")");
     const std::pair<const char*, double> nonneg[] = {
         {"controller.lqg.q_theta", q.q_theta},         {"controller.lqg.q_theta_d", q.q_theta_d},

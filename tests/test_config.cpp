@@ -184,7 +184,7 @@ INSTANTIATE_TEST_SUITE_P(
         MalformedCase{"ProfileEvery", "simulation:\n  profile_every: 0\n", {}, {"simulation.profile_every", ">= 1"}, 2},
         MalformedCase{"ReferenceType", "reference:\n  type: sine\n", {}, {"reference.type", "cosine", "quintic"}, 2},
         MalformedCase{"ReferenceDuration", "reference:\n  duration: 0\n", {}, {"reference.duration", "> 0"}, 2},
-        MalformedCase{"ControllerType", "controller:\n  type: lqr\n", {}, {"controller.type", "'none', 'pds' or 'mpoc'"}, 2},
+        MalformedCase{"ControllerType", "controller:\n  type: lqr\n", {}, {"controller.type", "'none', 'pds', 'mpoc' or 'lqg'"}, 2},
         MalformedCase{"MpocRegularization", "controller:\n  type: mpoc\n  mpoc:\n    regularization: sign\n", {},
                       {"controller.mpoc.regularization", "'saturation', 'tanh' or 'none'"}, 4},
         MalformedCase{"MpocNegativeZeta", "controller:\n  mpoc:\n    zeta2: -1\n", {}, {"controller.mpoc.zeta2", ">= 0"}, 3},
@@ -285,7 +285,7 @@ TEST(ConfigDump, RoundTripsExactlyAndWritesEveryKey) {
   c.profile_every = 7;
   c.theta0 = -1e-300;
   c.theta_d0 = 6.02214076e23;
-  c.reference = {"quintic", 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7};
+  c.reference = {"quintic", 0.1, 0.2, 0.05 /* offset */, 0.3, 0.4, 0.5, 0.6, 0.7};
   c.controller = "none";
   c.pds.continuous = false;
   c.pds.ksw = std::nextafter(5.0, 6.0);
