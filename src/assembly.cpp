@@ -81,8 +81,9 @@ ObserverKind observer_kind(const std::string& t) {
 ControllerKind controller_kind(const SimulationConfig& cfg) {
   if (cfg.controller == "mpoc") return ControllerKind::Mpoc;
   if (cfg.controller == "pds") return cfg.pds.continuous ? ControllerKind::External : ControllerKind::Pds;
+  if (cfg.controller == "lqg") return ControllerKind::Lqg;
   if (cfg.controller == "none") return ControllerKind::None;
-  throw std::invalid_argument("controller.type must be 'none', 'pds' or 'mpoc' (got '" + cfg.controller + "')");
+  throw std::invalid_argument("controller.type must be 'none', 'pds', 'mpoc' or 'lqg' (got '" + cfg.controller + "')");
 }
 
 OpenLoopSettings open_loop_settings(const InputsConfig& in) {
@@ -103,6 +104,7 @@ RealTimePathSettings realtime_settings(const SimulationConfig& cfg) {
   s.controller = controller_kind(cfg);
   if (s.controller == ControllerKind::Mpoc) s.mpoc = mpoc_settings(cfg);
   s.pds = cfg.pds;
+  if (s.controller == ControllerKind::Lqg) s.lqg = lqg_settings(cfg);
   if (s.controller == ControllerKind::None) s.open_loop = open_loop_settings(cfg.inputs);
   s.sensors = cfg.sensors;
   s.actuators = cfg.actuators;

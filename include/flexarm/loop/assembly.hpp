@@ -48,6 +48,9 @@ RealTimePath<N> make_realtime_path(const SimulationConfig& cfg, const SpatialOpe
   const Eigen::VectorXd w0 = initial_estimate(cfg, op.template cast<double, Eigen::Dynamic>());
   const typename RealTimePath<N>::DofVector w_hat0 = w0, v_hat0 = RealTimePath<N>::DofVector::Zero(op.dofs());
   path.reset(w_hat0, v_hat0);
+  // the LQG's own Kalman filter starts from the scenario's initial estimate (docs/lqg.md)
+  if (auto* lqg = path.template controller_if<LqgController<double, N>>())
+    lqg->set_initial_estimate(cfg.theta0, cfg.theta_d0, w_hat0, v_hat0);
   return path;
 }
 

@@ -11,7 +11,7 @@
 ///   every period:  const auto o = rt.step(t, theta, thd, w, v, ref.evaluate(t));
 ///                  actuate(o.u.tau, o.u.F_b);   // always finite, within the actuator limits
 ///
-/// The blocks (observer: PDE | modal | none; controller: MPOC | PDS | open loop | LQG ...) are
+/// The blocks (observer: PDE | modal | none; controller: MPOC | PDS | LQG | open loop) are
 /// chosen once in configure() and held in std::variant members: step() dispatches with
 /// std::visit (a jump table, no virtual call, no allocation).
 ///
@@ -41,6 +41,7 @@
 
 #include "flexarm/control/actuator_limits.hpp"
 #include "flexarm/control/controller.hpp"
+#include "flexarm/control/lqg.hpp"
 #include "flexarm/control/mpoc.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/control/reference.hpp"
@@ -58,7 +59,7 @@ namespace flexarm {
 enum class ObserverKind { Pde, Modal, None };
 /// controller.type; External: the law runs inside the plant residual (continuous PDS), the path
 /// only measures and steps the observer.
-enum class ControllerKind { None, Pds, Mpoc, External };
+enum class ControllerKind { None, Pds, Mpoc, Lqg, External };
 
 /// Everything the path's blocks are configured with (loop/assembly.hpp fills it from a config).
 struct RealTimePathSettings {
@@ -67,6 +68,7 @@ struct RealTimePathSettings {
   ControllerKind controller = ControllerKind::Mpoc;
   MpocSettings mpoc;
   PdsSettings pds;
+  LqgSettings lqg;
   OpenLoopSettings open_loop;
   SensorSettings sensors;
   ActuatorLimitSettings actuators;
@@ -79,7 +81,8 @@ class RealTimePath {
   using DofVector = typename Op::DofVector;
   using Observer = std::variant<PdeObserver<double, N>, ModalObserver<double, N>, NoObserver<double, N>>;
   /// std::monostate: ControllerKind::External (no sampled law).
-  using Controller = std::variant<MpocController<double, N>, PdsController, OpenLoopController, std::monostate>;
+  using Controller =
+      std::variant<MpocController<double, N>, PdsController, LqgController<double, N>, OpenLoopController, std::monostate>;
   /// What the controller returned, its own output type (diagnostics for the record);
   /// ControlCommand also for "no sampled law" (External) before any command.
   using Diagnostics = std::variant<ControlCommand, MpocOutput>;
@@ -133,6 +136,10 @@ class RealTimePath {
         break;
       case ControllerKind::Pds:
         controller_.template emplace<PdsController>().configure(s.pds, T);
+        break;
+      case ControllerKind::Lqg:
+        controller_.template emplace<LqgController<double, N>>(controller_model_, op_);
+        std::get<LqgController<double, N>>(controller_).configure(s.lqg, T);
         break;
       case ControllerKind::None:
         controller_.template emplace<OpenLoopController>().configure(s.open_loop, T);
@@ -212,7 +219,7 @@ class RealTimePath {
             out.tau = r.tau;
             out.F_b = r.F_b;
             out.fault = r.fault;
-            out.diagnostics = r;
+            out.diagnostics = r;  // MpocOutput, or a ControlCommand (LqgCommand is one)
           }
         },
         controller_);
