@@ -87,7 +87,6 @@ reference:                  # joint-angle reference theta_r(t)
   amplitude: 0.62           # cosine: a_r [rad] in theta_r = offset + a_r cos(omega t)
   offset: 0.0               # cosine: offset [rad] (smooth start: offset 0.62, amplitude -0.62)
   omega: 2.827433388230814  # cosine: omega_r [rad/s] (0.9 pi)
-  offset: 0.0               # cosine: c in theta_r = c + a_r cos(omega t) [rad]
   value: 0.0                # constant: theta_r [rad]
   start: 0.0                # quintic: start angle theta_0 [rad]
   target: 0.5               # quintic: final angle theta_1 [rad]

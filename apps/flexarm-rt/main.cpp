@@ -55,21 +55,19 @@ constexpr int kExitUsage = 1;
 constexpr int kExitConfig = 2;
 constexpr int kExitRuntime = 3;
 
-/// The demo's default scenario (replaced by --config, refined by --set): the paper's arm with
-/// the PDE observer and the sampled MPOC law at the demo's rate. The sampled law needs a heavier
-/// hub than Table 3's 0.01 kg m^2 at T = 1 ms (docs/mpoc.md: the light hub needs T ~ 10 us), and
-/// the run starts on the reference with an exact initial estimate, so that the plant
-/// integration (not real-time code) stays cheap enough to run in lock-step.
+/// The demo's default scenario (replaced by --config, refined by --set): the paper's arm
+/// (Table 3, I_h = 0.01 kg m^2) at the demo's rate with the discrete LQG (docs/lqg.md), the PDE
+/// observer running beside it. The run starts on the reference with an exact initial estimate, so
+/// that the plant integration (not real-time code) stays cheap enough to run in lock-step. The
+/// paper's MPOC at 1 kHz: --set controller.type=mpoc (implicit discretisation, docs/mpoc-implicit.md).
 const char* const kDemoYaml = R"(
-plant: {hub_inertia: 1.0}
 discretization: {method: chebyshev, nodes: 20}
 initial: {theta: 0.62, theta_d: 0.0, w_tip_hat: 0.0}
 observer: {type: pde}
 reference: {type: cosine, amplitude: 0.62, omega: 2.827433388230814}
 loop: {mode: sampled}
-controller: {type: mpoc, mpoc: {discretization: explicit}}
+controller: {type: lqg}
 )";
-
 struct Stats {
   std::string name;
   long count = 0;

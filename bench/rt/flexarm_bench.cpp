@@ -150,10 +150,9 @@ void implicit_controller_bench(benchmark::State& st, Fixture<N>& f, const Spatia
   MpocController<double, N> ctl(Model{}, op);
   ctl.configure(s, kT);
   int k = 0;
-  auto& obs = f.path.observer();
   for (auto _ : st) {
     const int i = k++ % kSamples;
-    benchmark::DoNotOptimize(ctl.step(f.meas[i], f.samples.ref[i], obs.w_hat(), obs.v_hat(), obs.injection(f.meas[i])));
+    benchmark::DoNotOptimize(ctl.step(f.meas[i], f.samples.ref[i], f.path.w_hat(), f.path.v_hat(), f.path.injection(f.meas[i])));
   }
   st.counters["N"] = op.dofs();
 }

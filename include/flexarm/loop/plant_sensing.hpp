@@ -44,7 +44,7 @@ inline Measurement measure(SensorModel& s, const Plant& p) {
 }
 
 /// The same with given noise factors (sample-and-hold noise of the continuous laws; no draw, no delay).
-inline Measurement measure(const SensorModel& s, const Plant& p, const NoiseFactors& f) {
+inline Measurement measure(SensorModel& s, const Plant& p, const NoiseFactors& f) {
   detail::check_sensor_fits(s, p);
   return s.measure_with_noise(p.theta(), p.theta_d(), p.w(), p.w_t(), p.theta_dd(), f);
 }
