@@ -48,7 +48,8 @@ set(FLEXARM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 # ---------------------------------------------------------------------------------------------
 # Library
 # ---------------------------------------------------------------------------------------------
-file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/config/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/numerics/*.cpp)
 file(GLOB_RECURSE FLEXARM_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/flexarm/*.hpp)
 add_library(flexarm ${FLEXARM_SOURCES} ${FLEXARM_HEADERS})
 add_library(flexarm::flexarm ALIAS flexarm)
@@ -73,6 +74,8 @@ target_link_libraries(flexarm
     yaml-cpp
     Threads::Threads)
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
+# private headers of src/ (src/config/schema.hpp)
+target_include_directories(flexarm PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
 # ---------------------------------------------------------------------------------------------
 # Parameter identification (Ceres): a separate static library for flexarm-sim and the tests.
@@ -217,7 +220,7 @@ if(FLEXARM_BUILD_TESTS)
     target_include_directories(flexarm_realtime_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     target_compile_options(flexarm_realtime_tests PRIVATE ${FLEXARM_WARNINGS})
     # Eigen's malloc guard, in this executable only; eigen_guard.hpp keeps it on under NDEBUG.
-    target_compile_definitions(flexarm_realtime_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+    target_compile_definitions(flexarm_realtime_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC FLEXARM_COMPILE_BLOCKS_LOCALLY)
     target_compile_options(flexarm_realtime_tests PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime/eigen_guard.hpp)
     gtest_discover_tests(flexarm_realtime_tests TEST_FILTER "-${FLEXARM_LONG_FILTER}" DISCOVERY_TIMEOUT 120 PROPERTIES LABELS unit)
     gtest_discover_tests(flexarm_realtime_tests TEST_FILTER "${FLEXARM_LONG_FILTER}" DISCOVERY_TIMEOUT 120

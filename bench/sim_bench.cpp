@@ -45,6 +45,7 @@
 #include <thread>
 #include <vector>
 
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/metrics.hpp"
 #include "flexarm/loop/simulation_config.hpp"
@@ -103,10 +104,8 @@ Row make_row(const std::string& m, int n, const std::string& sc, double sim, con
 }
 
 flexarm::SimulationConfig base_config(const std::string& method, int n) {
-  flexarm::SimulationConfig cfg;
-  cfg.discretization.method = method;
-  cfg.discretization.nodes = n;
-  return cfg;
+  // the loader turns the method's word into its enum, as for a config file
+  return flexarm::load_config_string("", {"discretization.method=" + method, "discretization.nodes=" + std::to_string(n)});
 }
 
 // (a) free motion under gravity, held zero inputs, 1 s in 1 ms samples
@@ -294,19 +293,19 @@ void usage(const char* argv0) {
 
 struct Path {
   std::string name;
-  std::string type = "ida";
+  flexarm::IntegratorType type = flexarm::IntegratorType::Ida;
   double rtol = 1e-8, atol = 1e-10, step = 1e-5, rho_inf = 0.8;
   int modes = 0;  // 0: full model
 };
 
 flexarm::SimulationConfig accuracy_scenario(const std::string& s, bool quick) {
   flexarm::SimulationConfig c;
-  c.observer.type = "none";
+  c.observer.type = flexarm::ObserverKind::None;
   if (s == "free") {
-    c.controller = "none";
+    c.controller = flexarm::ControllerKind::None;
     c.t_end = quick ? 0.2 : 1.0;
   } else if (s == "driven") {
-    c.controller = "none";
+    c.controller = flexarm::ControllerKind::None;
     c.inputs.tau = 40;
     c.inputs.F_b = 5;
     c.t_end = quick ? 0.1 : 0.5;
@@ -361,7 +360,7 @@ int run_accuracy(bool quick, const std::string& csv) {
   auto ga = [&](const char* n, double h, double rho, int m = 0) {
     Path p;
     p.name = n;
-    p.type = "generalized_alpha";
+    p.type = flexarm::IntegratorType::GeneralizedAlpha;
     p.step = h;
     p.rho_inf = rho;
     p.modes = m;
@@ -409,7 +408,7 @@ int run_accuracy(bool quick, const std::string& csv) {
       c.integrator.step = p.step;
       c.integrator.rho_inf = p.rho_inf;
       if (p.modes > 0) {
-        c.integrator.model = "modal";
+        c.integrator.model = flexarm::PlantModel::Modal;
         c.integrator.modes = p.modes;
       }
       const Timed t = timed_run(c);

@@ -28,8 +28,8 @@ struct Rig {
     flexarm::SimulationConfig c;
     c.plant.hub_inertia = 1.0;  // flexarm-rt's heavy hub: the sampled law is stable at T = 1 ms
     c.discretization.nodes = 8;
-    c.controller = "mpoc";
-    c.observer.type = "pde";
+    c.controller = flexarm::ControllerKind::Mpoc;
+    c.observer.type = flexarm::ObserverKind::Pde;
     c.mpoc.settings.adaptation.enabled = true;
     c.sampling_period = 1e-3;
     const flexarm::SpatialOperator<double> op = flexarm::make_operator(c);

@@ -11,17 +11,22 @@ namespace flexarm {
 
 SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool /*allow_zero_tip_mass*/) {
   const auto& d = cfg.discretization;
-  if (d.method == "chebyshev") return ChebyshevOperator<double>(cfg.plant.length, d.nodes);
-  if (d.method == "fd") return FiniteDifferenceOperator<double>(cfg.plant.length, d.nodes);
-  throw std::invalid_argument("discretization.method must be 'chebyshev' or 'fd' (got '" + d.method + "')");
+  if (d.method == SpatialMethod::Chebyshev) return ChebyshevOperator<double>(cfg.plant.length, d.nodes);
+  return FiniteDifferenceOperator<double>(cfg.plant.length, d.nodes);
 }
 
 Reference make_reference(const ReferenceConfig& r) {
-  if (r.type == "cosine") return Reference::cosine(r.amplitude, r.omega, r.offset);
-  if (r.type == "constant") return Reference::constant(r.value);
-  if (r.type == "quintic") return Reference::quintic(r.start, r.target, r.t0, r.duration);
-  if (r.type == "spin_up") return Reference::spin_up(r.spin_rate, r.spin_time);
-  throw std::invalid_argument("reference.type must be 'cosine', 'constant', 'quintic' or 'spin_up' (got '" + r.type + "')");
+  switch (r.type) {
+    case Reference::Type::Constant:
+      return Reference::constant(r.value);
+    case Reference::Type::Quintic:
+      return Reference::quintic(r.start, r.target, r.t0, r.duration);
+    case Reference::Type::SpinUp:
+      return Reference::spin_up(r.spin_rate, r.spin_time);
+    case Reference::Type::Cosine:
+      break;
+  }
+  return Reference::cosine(r.amplitude, r.omega, r.offset);
 }
 
 Parameters nominal_parameters(const SimulationConfig& cfg) {
@@ -44,54 +49,34 @@ Model controller_model(const SimulationConfig& cfg) {
 
 MpocSettings mpoc_settings(const SimulationConfig& cfg) {
   MpocSettings s = cfg.mpoc.settings;
-  const std::string& r = cfg.mpoc.regularization;
-  if (r == "saturation") s.regularization = Regularization::Saturation;
-  else if (r == "tanh") s.regularization = Regularization::Tanh;
-  else if (r == "none") s.regularization = Regularization::None;
-  else throw std::invalid_argument("controller.mpoc.regularization must be 'saturation', 'tanh' or 'none' (got '" + r + "')");
-  if (cfg.mpoc.fault_action != "hold" && cfg.mpoc.fault_action != "zero")
-    throw std::invalid_argument("controller.mpoc.fault_action must be 'hold' or 'zero' (got '" + cfg.mpoc.fault_action + "')");
-  s.fault_hold = cfg.mpoc.fault_action == "hold";
-  const std::string& d = cfg.mpoc.discretization;
-  if (d == "implicit" || (d == "auto" && cfg.loop_mode == "sampled")) s.discretization = MpocDiscretization::Implicit;
-  else if (d == "explicit" || d == "auto") s.discretization = MpocDiscretization::Explicit;
-  else throw std::invalid_argument("controller.mpoc.discretization must be 'auto', 'explicit' or 'implicit' (got '" + d + "')");
-  if (s.discretization == MpocDiscretization::Implicit && cfg.loop_mode != "sampled")
-    throw std::invalid_argument("controller.mpoc.discretization: 'implicit' is a sampled law: needs loop.mode 'sampled'");
+  // auto: the implicit form where the law is sampled (the validator rejects implicit + continuous)
+  const MpocDiscretizationChoice d = cfg.mpoc.discretization;
+  const bool implicit = d == MpocDiscretizationChoice::Implicit ||
+                        (d == MpocDiscretizationChoice::Auto && cfg.loop_mode == LoopMode::Sampled);
+  s.discretization = implicit ? MpocDiscretization::Implicit : MpocDiscretization::Explicit;
   s.limits = cfg.faults;
   return s;
 }
 
 ObserverSettings observer_settings(const SimulationConfig& cfg) {
   ObserverSettings os = cfg.observer.settings;
-  os.thdd_from_model = cfg.observer.joint_acceleration == "model";
-  os.paper_injection = cfg.observer.injection == "paper";
   os.limits = cfg.faults;
   return os;
 }
 
 namespace {
-ObserverKind observer_kind(const std::string& t) {
-  if (t == "pde") return ObserverKind::Pde;
-  if (t == "modal") return ObserverKind::Modal;
-  if (t == "none") return ObserverKind::None;
-  throw std::invalid_argument("observer.type must be 'pde', 'modal' or 'none' (got '" + t + "')");
-}
-
+// the continuous PDS runs inside the plant residual: the path runs no sampled law for it
 ControllerKind controller_kind(const SimulationConfig& cfg) {
-  if (cfg.controller == "mpoc") return ControllerKind::Mpoc;
-  if (cfg.controller == "pds") return cfg.pds.continuous ? ControllerKind::External : ControllerKind::Pds;
-  if (cfg.controller == "lqg") return ControllerKind::Lqg;
-  if (cfg.controller == "none") return ControllerKind::None;
-  throw std::invalid_argument("controller.type must be 'none', 'pds', 'mpoc' or 'lqg' (got '" + cfg.controller + "')");
+  if (cfg.controller == ControllerKind::Pds && cfg.pds.continuous) return ControllerKind::External;
+  return cfg.controller;
 }
 
 OpenLoopSettings open_loop_settings(const InputsConfig& in) {
   OpenLoopSettings s;
   s.tau = in.tau;
   s.F_b = in.F_b;
-  if (in.type == "chirp") s.excitation = Excitation::chirp(in.chirp, in.tau, in.F_b);
-  if (in.type == "multisine") s.excitation = Excitation::multisine(in.multisine, in.tau, in.F_b);
+  if (in.type == InputsType::Chirp) s.excitation = Excitation::chirp(in.chirp, in.tau, in.F_b);
+  if (in.type == InputsType::Multisine) s.excitation = Excitation::multisine(in.multisine, in.tau, in.F_b);
   if (!in.file.empty()) s.table = InputTable::read(in.file);  // used when there is no excitation
   return s;
 }
@@ -99,7 +84,7 @@ OpenLoopSettings open_loop_settings(const InputsConfig& in) {
 
 RealTimePathSettings realtime_settings(const SimulationConfig& cfg) {
   RealTimePathSettings s;
-  s.observer = observer_kind(cfg.observer.type);
+  s.observer = cfg.observer.type;
   s.observer_settings = observer_settings(cfg);
   s.controller = controller_kind(cfg);
   if (s.controller == ControllerKind::Mpoc) s.mpoc = mpoc_settings(cfg);

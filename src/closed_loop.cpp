@@ -1,6 +1,5 @@
 #include "flexarm/loop/closed_loop.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -11,6 +10,7 @@
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/loop/continuous_pds.hpp"
+#include "flexarm/numerics/eigen_decomposition.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
@@ -98,8 +98,8 @@ class ClosedLoopRun {
         w_cont_(initial_estimate(cfg, op_)),
         v_cont_(Eigen::VectorXd::Zero(op_.dofs())),
         beam_rows_(beam_interpolation_rows(op_, xi_fine_)) {
-    continuous_pds_ = cfg.controller == "pds" && cfg.pds.continuous;
-    if (cfg.hub == "prescribed") {
+    continuous_pds_ = cfg.controller == ControllerKind::Pds && cfg.pds.continuous;
+    if (cfg.hub == HubMode::Prescribed) {
       const Reference ref = ref_;
       plant_.set_prescribed_hub([ref](double t, double& th, double& thd, double& thdd) {
         const ReferenceSample r = ref.evaluate(t);
@@ -113,11 +113,11 @@ class ClosedLoopRun {
       plant_.set_feedback(pds_law_.get());
     }
     plant_.set_state(0.0, cfg.theta0, cfg.theta_d0);
-    if (cfg.loop_mode == "continuous") start_continuous_mpoc();  // the validator allows it for MPOC only
+    if (cfg.loop_mode == LoopMode::Continuous) start_continuous_mpoc();  // the validator allows it for MPOC only
     inputs_.d1 = cfg.disturbance.d1;
     inputs_.d2 = cfg.disturbance.d2;
     // the continuous laws see the sensor's noise factors, held over each sample
-    held_noise_ = cfg.sensors.type == "noisy" && (mpoc_law_ || continuous_pds_);
+    held_noise_ = cfg.sensors.type == SensorType::Noisy && (mpoc_law_ || continuous_pds_);
   }
 
   void run(const std::function<void(const SampleRecord&, const LoopView&)>& on_sample) {
@@ -282,10 +282,10 @@ std::vector<ModeFrequency> compute_modes(const SimulationConfig& cfg, int count)
   auto freqs = [&](const Eigen::MatrixXd& Mm) {
     // eigenvalues of K^-1 M are 1/omega^2: the small (physical) omegas are computed to full accuracy
     Eigen::MatrixXd A = K.fullPivLu().solve(Mm);
-    Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+    const Eigen::VectorXcd evs = eigenvalues(A);
     std::vector<double> om;
     for (int i = 0; i < n; ++i) {
-      const auto ev = es.eigenvalues()(i);
+      const auto ev = evs(i);
       if (ev.real() > 0) om.push_back(1.0 / std::sqrt(ev.real()));
     }
     std::sort(om.begin(), om.end());

@@ -1,7 +1,14 @@
 #include "flexarm/loop/linear_analysis.hpp"
 
-#include <Eigen/Eigenvalues>
-#include <unsupported/Eigen/MatrixFunctions>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <complex>
+#include <functional>
+
+#include "flexarm/control/riccati.hpp"
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/numerics/eigen_decomposition.hpp"
 
 namespace flexarm {
 
@@ -17,34 +24,19 @@ Eigen::MatrixXd pds_output_gain(const PdsSettings& g) {
 
 double pds_continuous_abscissa(const LinearArm& lin, const PdsSettings& g) {
   const Eigen::MatrixXd Acl = lin.A - lin.B * pds_output_gain(g) * lin.C;
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl, false).eigenvalues();
+  const Eigen::VectorXcd ev = eigenvalues(Acl);
   return ev.real().maxCoeff();
 }
 
 double pds_sampled_spectral_radius(const LinearArm& lin, const PdsSettings& g, double T) {
-  const int s = static_cast<int>(lin.A.rows());
-  // exp([[A, B], [0, 0]] T) = [[Phi, Gamma], [0, I]]
-  Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(s + 2, s + 2);
-  Z.topLeftCorner(s, s) = lin.A * T;
-  Z.topRightCorner(s, 2) = lin.B * T;
-  const Eigen::MatrixXd E = Z.exp();
-  const Eigen::MatrixXd Phi = E.topLeftCorner(s, s), Gamma = E.topRightCorner(s, 2);
+  Eigen::MatrixXd Phi, Gamma;
+  zoh_discretize(lin.A, lin.B, T, Phi, Gamma);
   const Eigen::MatrixXd Acl = Phi - Gamma * pds_output_gain(g) * lin.C;
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl, false).eigenvalues();
+  const Eigen::VectorXcd ev = eigenvalues(Acl);
   return ev.cwiseAbs().maxCoeff();
 }
 
-}  // namespace flexarm
-
 // ---- sampled-loop analysis (flexarm-sim analyze; docs/lqg.md) --------------------------------
-#include <algorithm>
-#include <complex>
-#include <functional>
-
-#include "flexarm/control/riccati.hpp"
-#include "flexarm/loop/closed_loop.hpp"
-
-namespace flexarm {
 
 LinearController lqg_linear_controller(const LqgDesign& d) {
   const int nz = d.nz, ni = d.ni, nc = nz + 2 + ni;
@@ -167,23 +159,23 @@ double input_disk_margin(const LinearArm& plant, const LinearController& c, doub
 
 LinearController controller_of(const SimulationConfig& cfg, const Model& nominal, const SpatialOperator<double>& op,
                                int* design_modes) {
-  if (cfg.controller == "lqg") {
+  if (cfg.controller == ControllerKind::Lqg) {
     const LqgDesign d = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period);
     if (design_modes) *design_modes = d.nz / 2;
     return lqg_linear_controller(d);
   }
-  if (cfg.controller == "pds") {
+  if (cfg.controller == ControllerKind::Pds) {
     if (cfg.pds.continuous)
       throw std::invalid_argument("controller.pds.continuous: analyze needs the sampled PDS (set it to false)");
     if (design_modes) *design_modes = 0;
     return pds_linear_controller(cfg.pds, cfg.sampling_period);
   }
-  throw std::invalid_argument("controller.type: analyze supports 'lqg' and the sampled 'pds' (got '" + cfg.controller + "')");
+  throw std::invalid_argument("controller.type: analyze supports 'lqg' and the sampled 'pds' (got '" + config_value(cfg, "controller.type") + "')");
 }
 }  // namespace
 
 LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tolerance_s) {
-  if (cfg.loop_mode != "sampled") throw std::invalid_argument("loop.mode: analyze needs a sampled loop");
+  if (cfg.loop_mode != LoopMode::Sampled) throw std::invalid_argument("loop.mode: analyze needs a sampled loop");
   const double T = cfg.sampling_period;
   const SpatialOperator<double> op = make_operator(cfg);
   // the controller's design model: the nominal (uncertainty.percent) with its internal-model switches
@@ -200,7 +192,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
     return spectral_radius(sampled_closed_loop(pl, c, T, delay, ds)) / rho_max;  // < 1: stable by the criterion
   };
   const Eigen::MatrixXd Acl = sampled_closed_loop(lin, c, T, 0.0, ds);
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl, false).eigenvalues();
+  const Eigen::VectorXcd ev = eigenvalues(Acl);
   a.spectral_radius = ev.cwiseAbs().maxCoeff();
   for (int k = 0; k < ev.size(); ++k) {
     if (ev(k).imag() < 0 || std::abs(ev(k)) < 1e-9) continue;

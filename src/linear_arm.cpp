@@ -1,6 +1,6 @@
 #include "flexarm/beam/linear_arm.hpp"
 
-#include <Eigen/Eigenvalues>
+#include "flexarm/numerics/eigen_decomposition.hpp"
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -60,10 +60,10 @@ ArmModes free_hub_modes(const LinearArm& lin) {
   // Mm^{-1} K: the Chebyshev stiffness is not exactly symmetric, so the general eigensolver is
   // used and the (real) eigenvalues kept.
   const Eigen::MatrixXd MK = Eigen::FullPivLU<Eigen::MatrixXd>(lin.Mm).solve(lin.K);
-  const Eigen::EigenSolver<Eigen::MatrixXd> es(MK, true);
+  const EigenDecomposition<double> es = eigen_decompose(MK, true);
   std::vector<int> idx(static_cast<std::size_t>(r));
   std::iota(idx.begin(), idx.end(), 0);
-  const Eigen::VectorXd lam = es.eigenvalues().real();
+  const Eigen::VectorXd lam = es.values.real();
   std::sort(idx.begin(), idx.end(), [&](int a, int b) { return lam(a) < lam(b); });
   ArmModes md;
   md.omega.resize(r);
@@ -71,7 +71,7 @@ ArmModes free_hub_modes(const LinearArm& lin) {
   for (Eigen::Index j = 0; j < r; ++j) {
     const int i = idx[static_cast<std::size_t>(j)];
     md.omega(j) = std::sqrt(std::max(0.0, lam(i)));
-    Eigen::VectorXd phi = es.eigenvectors().col(i).real();
+    Eigen::VectorXd phi = es.vectors.col(i).real();
     if (j == 0) {  // the rigid mode: exactly [1, 0, ..., 0] (K has no theta column)
       phi.setZero();
       phi(0) = 1;

@@ -128,17 +128,13 @@ Plant::Plant(const Model& model, const Op& op, const IntegratorSettings& setting
   if (!(settings.rtol > 0) || !(settings.atol > 0)) throw std::invalid_argument("integrator.rtol and integrator.atol must be > 0");
   if (settings.max_order < 1 || settings.max_order > 5) throw std::invalid_argument("integrator.max_order must be in [1, 5]");
   if (model.tip_mass() <= 0) throw ParameterError("plant.tip_mass must be > 0 for time simulation");
-  if (settings.type != "ida" && settings.type != "generalized_alpha")
-    throw std::invalid_argument("integrator.type must be 'ida' or 'generalized_alpha' (got '" + settings.type + "')");
-  ga_mode_ = settings.type == "generalized_alpha";
+  ga_mode_ = settings.type == IntegratorType::GeneralizedAlpha;
   if (ga_mode_ && (!(settings.step > 0) || !std::isfinite(settings.step)))
     throw std::invalid_argument("integrator.step must be > 0 and finite");
   if (ga_mode_ && !(settings.rho_inf >= 0 && settings.rho_inf <= 1))
     throw std::invalid_argument("integrator.rho_inf must be in [0, 1]");
-  if (settings.model != "full" && settings.model != "modal")
-    throw std::invalid_argument("plant.model must be 'full' or 'modal' (got '" + settings.model + "')");
   n_ = op.dofs();
-  modal_ = settings.model == "modal";
+  modal_ = settings.model == PlantModel::Modal;
   nr_ = n_;
   if (modal_) {
     if (settings.modes < 1 || settings.modes > n_)

@@ -1,10 +1,10 @@
 #include "flexarm/control/riccati.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <unsupported/Eigen/MatrixFunctions>
+
+#include "flexarm/numerics/eigen_decomposition.hpp"
 
 namespace flexarm {
 
@@ -91,7 +91,7 @@ KalmanGain kalman_gain(const Eigen::MatrixXd& A, const Eigen::MatrixXd& C, const
 
 double spectral_radius(const Eigen::MatrixXd& M) {
   if (M.size() == 0) return 0.0;
-  return Eigen::EigenSolver<Eigen::MatrixXd>(M, false).eigenvalues().cwiseAbs().maxCoeff();
+  return eigenvalues(M).cwiseAbs().maxCoeff();
 }
 
 void zoh_discretize(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double T, Eigen::MatrixXd& Phi,
@@ -100,7 +100,7 @@ void zoh_discretize(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double T
   Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(n + m, n + m);
   Z.topLeftCorner(n, n) = A * T;
   Z.topRightCorner(n, m) = B * T;
-  const Eigen::MatrixXd E = Z.exp();
+  const Eigen::MatrixXd E = matrix_exponential(Z);
   Phi = E.topLeftCorner(n, n);
   Gamma = E.topRightCorner(n, m);
 }

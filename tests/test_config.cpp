@@ -43,10 +43,10 @@ TEST(ConfigDefaults, EqualThePapersTable3AndSection5) {
   EXPECT_EQ(c.plant.hub_inertia, 0.01);
   EXPECT_EQ(c.plant.gravity, 9.81);
   // Section 5: reference and PDS gains
-  EXPECT_EQ(c.reference.type, "cosine");
+  EXPECT_EQ(c.reference.type, Reference::Type::Cosine);
   EXPECT_EQ(c.reference.amplitude, 0.62);
   EXPECT_NEAR(c.reference.omega, 0.9 * M_PI, 1e-15);
-  EXPECT_EQ(c.controller, "pds");
+  EXPECT_EQ(c.controller, ControllerKind::Pds);
   EXPECT_EQ(c.pds.kp, 50000);
   EXPECT_EQ(c.pds.kpw, 50000);
   EXPECT_EQ(c.pds.kd, 2000);
@@ -55,7 +55,7 @@ TEST(ConfigDefaults, EqualThePapersTable3AndSection5) {
   EXPECT_EQ(c.pds.ki, 0);
   EXPECT_TRUE(c.pds.continuous);
   // numerics
-  EXPECT_EQ(c.discretization.method, "chebyshev");
+  EXPECT_EQ(c.discretization.method, SpatialMethod::Chebyshev);
   EXPECT_EQ(c.discretization.nodes, 20);
   EXPECT_EQ(c.integrator.rtol, 1e-8);
   EXPECT_EQ(c.integrator.atol, 1e-10);
@@ -82,7 +82,7 @@ TEST(ConfigFiles, DefaultYamlSpellsOutEveryKeyWithTheStructDefaults) {
 
 TEST(ConfigFiles, PaperPdsYamlHasThePaperGains) {
   const SimulationConfig c = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/pds.yaml", {});
-  EXPECT_EQ(c.controller, "pds");
+  EXPECT_EQ(c.controller, ControllerKind::Pds);
   EXPECT_EQ(c.pds.kp, 50000);
   EXPECT_EQ(c.pds.kpw, 50000);
   EXPECT_EQ(c.pds.kd, 2000);
@@ -97,7 +97,7 @@ TEST(ConfigFiles, PaperPdsYamlHasThePaperGains) {
 
 TEST(ConfigFiles, PaperNominalYamlIsSection5) {
   const SimulationConfig c = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/nominal.yaml", {});
-  EXPECT_EQ(c.controller, "mpoc");
+  EXPECT_EQ(c.controller, ControllerKind::Mpoc);
   EXPECT_EQ(c.mpoc.settings.lambda_theta, 5);
   EXPECT_EQ(c.mpoc.settings.lambda_omega, 5);
   EXPECT_EQ(c.mpoc.settings.c_f, 0.05);
@@ -105,7 +105,7 @@ TEST(ConfigFiles, PaperNominalYamlIsSection5) {
   EXPECT_EQ(c.mpoc.settings.c_delta2, 0.9);
   EXPECT_EQ(c.w_tip_hat0, 0.10);
   EXPECT_EQ(c.reference.amplitude, 0.62);
-  EXPECT_EQ(c.observer.type, "pde");
+  EXPECT_EQ(c.observer.type, ObserverKind::Pde);
   EXPECT_FALSE(c.mpoc.settings.adaptation.enabled);  // off in the nominal scenario
   EXPECT_EQ(c.uncertainty.percent, 0);
   const SimulationConfig u = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/uncertainty.yaml", {});
@@ -115,7 +115,7 @@ TEST(ConfigFiles, PaperNominalYamlIsSection5) {
   const SimulationConfig o = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/paper/nominal.yaml",
                                          {"controller.mpoc.zeta1=0.2", "controller.mpoc.regularization=tanh"});
   EXPECT_EQ(o.mpoc.settings.zeta1, 0.2);
-  EXPECT_EQ(o.mpoc.regularization, "tanh");
+  EXPECT_EQ(o.mpoc.settings.regularization, Regularization::Tanh);
 }
 #endif
 
@@ -242,11 +242,11 @@ TEST(ConfigValues, AcceptedSpellings) {
       "reference: {type: quintic, target: -1.5}\n");
   EXPECT_EQ(c.plant.EI, 5000);
   EXPECT_EQ(c.plant.rho_A, 3);
-  EXPECT_EQ(c.discretization.method, "fd");
+  EXPECT_EQ(c.discretization.method, SpatialMethod::FiniteDifference);
   EXPECT_EQ(c.discretization.nodes, 100);
-  EXPECT_EQ(c.controller, "none");
+  EXPECT_EQ(c.controller, ControllerKind::None);
   EXPECT_FALSE(c.pds.continuous);
-  EXPECT_EQ(c.reference.type, "quintic");
+  EXPECT_EQ(c.reference.type, Reference::Type::Quintic);
   EXPECT_EQ(c.reference.target, -1.5);
   EXPECT_EQ(c.plant.length, 1.0);  // untouched keys keep their defaults
 }
@@ -258,7 +258,7 @@ TEST(ConfigOverrides, AppliedOnTopOfTheFileInOrder) {
              "discretization.nodes = 16", "inputs.file=table.csv"});
   EXPECT_EQ(c.plant.EI, 7000);  // the last --set wins
   EXPECT_EQ(c.plant.rho_A, 3);  // the file's value where no --set
-  EXPECT_EQ(c.discretization.method, "fd");
+  EXPECT_EQ(c.discretization.method, SpatialMethod::FiniteDifference);
   EXPECT_EQ(c.discretization.nodes, 16);
   EXPECT_FALSE(c.pds.continuous);
   EXPECT_EQ(c.inputs.file, "table.csv");  // --set paths stay relative to the working directory
@@ -273,7 +273,7 @@ TEST(ConfigDump, RoundTripsExactlyAndWritesEveryKey) {
   c.plant.EI = 0.1 + 0.2;
   c.plant.rho_A = 1.0 / 3.0;
   c.plant.gravity = 0;
-  c.discretization = {"fd", 123};
+  c.discretization = {SpatialMethod::FiniteDifference, 123};
   c.integrator.rtol = 3.3e-9;
   c.integrator.max_steps = 1234567;
   c.integrator.max_order = 4;
@@ -285,8 +285,8 @@ TEST(ConfigDump, RoundTripsExactlyAndWritesEveryKey) {
   c.profile_every = 7;
   c.theta0 = -1e-300;
   c.theta_d0 = 6.02214076e23;
-  c.reference = {"quintic", 0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7};  // ..., omega, offset, value, ...
-  c.controller = "none";
+  c.reference = {Reference::Type::Quintic, 0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7};  // ..., omega, offset, value, ...
+  c.controller = ControllerKind::None;
   c.pds.continuous = false;
   c.pds.ksw = std::nextafter(5.0, 6.0);
   c.inputs.tau = -2;
@@ -308,7 +308,7 @@ TEST(ConfigDump, RoundTripsExactlyAndWritesEveryKey) {
   EXPECT_EQ(back.integrator.max_order, 4);
   EXPECT_EQ(back.integrator.velocity_atol_scale, 0.01);
   EXPECT_FALSE(back.integrator.error_test_positions_only);
-  EXPECT_EQ(back.discretization.method, "fd");
+  EXPECT_EQ(back.discretization.method, SpatialMethod::FiniteDifference);
   EXPECT_EQ(back.reference.duration, 0.7);
   EXPECT_FALSE(back.pds.continuous);
   // strings with YAML-special characters survive (a file under controller pds is not read)
@@ -346,4 +346,54 @@ TEST(ConfigInputsFile, RelativePathResolvesAgainstTheConfigDirectory) {
     EXPECT_NE(std::string(e.what()).find("--set"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
+}
+
+// Every enumerated option: each documented word (docs/config.md) becomes its own enum value
+// and reads back as the same word; an unknown word fails in the loader naming the key, the
+// source line and every accepted word.
+TEST(ConfigOptions, EveryWordRoundTripsAndUnknownWordsNameTheChoices) {
+  const std::vector<std::pair<std::string, std::vector<std::string>>> options = {
+      {"plant.hub", {"free", "prescribed"}},
+      {"plant.model", {"full", "modal"}},
+      {"discretization.method", {"chebyshev", "fd"}},
+      {"integrator.type", {"ida", "generalized_alpha"}},
+      {"observer.type", {"pde", "modal", "none"}},
+      {"observer.joint_acceleration", {"model", "measured"}},
+      {"observer.injection", {"pd", "paper"}},
+      {"observer.internal_model", {"plant", "paper", "own"}},
+      {"sensors.type", {"exact", "noisy"}},
+      {"sensors.w3", {"exact", "strain_gauge", "backward_difference"}},
+      {"reference.type", {"cosine", "constant", "quintic", "spin_up"}},
+      {"controller.type", {"none", "pds", "mpoc", "lqg"}},
+      {"controller.internal_model", {"plant", "paper", "own"}},
+      {"controller.mpoc.regularization", {"saturation", "tanh", "none"}},
+      {"controller.mpoc.fault_action", {"hold", "zero"}},
+      {"controller.mpoc.discretization", {"auto", "explicit", "implicit"}},
+      {"loop.mode", {"sampled", "continuous"}},
+      {"inputs.type", {"auto", "constant", "file", "chirp", "multisine"}},
+      {"identify.loss", {"none", "huber", "cauchy"}},
+  };
+  for (const auto& [key, words] : options) {
+    std::vector<std::string> dumps;
+    for (const std::string& w : words) {
+      SimulationConfig c;
+      set_config_value(c, key, w);
+      EXPECT_EQ(config_value(c, key), w) << key;
+      const std::string d = dump_config(c);
+      for (const std::string& other : dumps) EXPECT_NE(d, other) << key << ": two words give the same configuration";
+      dumps.push_back(d);
+    }
+    const std::size_t dot = key.rfind('.');
+    std::string yaml;  // the key as a nested map, its value on the last line
+    std::size_t start = 0, depth = 0;
+    for (std::size_t i; (i = key.find('.', start)) != std::string::npos; start = i + 1, ++depth)
+      yaml += std::string(2 * depth, ' ') + key.substr(start, i - start) + ":\n";
+    yaml += std::string(2 * depth, ' ') + key.substr(dot + 1) + ": bogus\n";
+    const ConfigError e = expect_error(yaml);
+    EXPECT_EQ(e.key(), key);
+    EXPECT_EQ(e.line(), static_cast<int>(depth) + 1) << e.what();
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("(got 'bogus')"), std::string::npos) << msg;
+    for (const std::string& w : words) EXPECT_NE(msg.find("'" + w + "'"), std::string::npos) << msg << " lacks " << w;
+  }
 }

@@ -20,8 +20,8 @@ namespace {
 // open loop, gravity on, from rest at theta = 0; tau, F_b held (controller none, no observer)
 SimulationConfig open_loop(double tau, double F_b, double t_end) {
   SimulationConfig c;
-  c.controller = "none";
-  c.observer.type = "none";
+  c.controller = ControllerKind::None;
+  c.observer.type = ObserverKind::None;
   c.inputs.tau = tau;
   c.inputs.F_b = F_b;
   c.t_end = t_end;
@@ -29,14 +29,14 @@ SimulationConfig open_loop(double tau, double F_b, double t_end) {
 }
 
 SimulationConfig reference_of(SimulationConfig c) {
-  c.integrator.type = "ida";
+  c.integrator.type = IntegratorType::Ida;
   c.integrator.rtol = 1e-10;
   c.integrator.atol = 1e-12;
   return c;
 }
 
 SimulationConfig ga(SimulationConfig c, double step, double rho_inf) {
-  c.integrator.type = "generalized_alpha";
+  c.integrator.type = IntegratorType::GeneralizedAlpha;
   c.integrator.step = step;
   c.integrator.rho_inf = rho_inf;
   return c;
@@ -92,7 +92,7 @@ TEST(FastPlant, GeneralizedAlphaDrivenArmAgainstIda) {
 // gradient in the Newton matrix), from theta = 0 with the 31 kN m start-up kick, 50 ms.
 TEST(FastPlant, GeneralizedAlphaContinuousPdsAgainstIda) {
   SimulationConfig base;
-  base.observer.type = "none";
+  base.observer.type = ObserverKind::None;
   base.t_end = 0.05;
   const auto ref = record_run(reference_of(base));
   const TrajectoryError e1 = trajectory_error(record_run(ga(base, 1e-5, 0.8)), ref);
@@ -117,7 +117,7 @@ TEST(FastPlant, GeneralizedAlphaContinuousPdsAgainstIda) {
 // docs/pds-sampling.md): the held inputs restart the generalised-alpha history at every sample.
 TEST(FastPlant, GeneralizedAlphaSampledLoopAgainstIda) {
   SimulationConfig base;
-  base.observer.type = "none";
+  base.observer.type = ObserverKind::None;
   base.pds.continuous = false;
   base.pds.kp = 200;
   base.pds.kd = 5;
@@ -175,8 +175,8 @@ TEST(FastPlant, GeneralizedAlphaWithExtensionsAndPrescribedHub) {
   EXPECT_LT(e.w_tip, 1e-3 * e.w_tip_peak);
 
   SimulationConfig spin = open_loop(0, 0, 0.05);
-  spin.hub = "prescribed";
-  spin.reference.type = "spin_up";
+  spin.hub = HubMode::Prescribed;
+  spin.reference.type = Reference::Type::SpinUp;
   spin.reference.spin_rate = 20.0;
   spin.reference.spin_time = 0.2;
   const TrajectoryError s = trajectory_error(record_run(ga(spin, 5e-6, 1.0)), record_run(reference_of(spin)));
@@ -194,7 +194,7 @@ TEST(FastPlant, ModalPlantTruncationAgainstTheFullModel) {
   double last = 1e9;
   for (int m : {2, 4, 8}) {
     SimulationConfig c = reference_of(base);
-    c.integrator.model = "modal";
+    c.integrator.model = PlantModel::Modal;
     c.integrator.modes = m;
     const TrajectoryError e = trajectory_error(record_run(c), full);
     char what[64];
@@ -206,7 +206,7 @@ TEST(FastPlant, ModalPlantTruncationAgainstTheFullModel) {
   // m = N with generalised-alpha against the full model with the same steps: the same scheme in
   // other coordinates, equal up to the Newton tolerance and round-off
   SimulationConfig g = ga(base, 1e-5, 0.8), gm = g;
-  gm.integrator.model = "modal";
+  gm.integrator.model = PlantModel::Modal;
   gm.integrator.modes = base.discretization.nodes;
   const TrajectoryError e = trajectory_error(record_run(gm), record_run(g));
   print("modal m = N vs full (GA, 10 us)", e);
@@ -241,7 +241,7 @@ TEST(FastPlantConfig, RejectsBadSettingsNamingTheKey) {
   EXPECT_NO_THROW(load_config_string("plant: {model: modal, modes: 20}\n"));
   // the plant itself refuses a law with its own states under generalised-alpha
   SimulationConfig c;
-  c.integrator.type = "generalized_alpha";
+  c.integrator.type = IntegratorType::GeneralizedAlpha;
   c.pds.ki = 10;
   const Model model(c.plant);
   const auto op = make_operator(c);

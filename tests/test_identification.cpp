@@ -227,7 +227,7 @@ TEST(Identify, FittedConfigReadsBackWithTheEstimates) {
   const SimulationConfig back = load_config_string(fitted_config_yaml(cfg, r, "run.csv"));
   EXPECT_EQ(back.plant.EI, 4321.125);
   EXPECT_EQ(back.plant.tip_mass, 1.0 / 3.0);
-  EXPECT_EQ(back.inputs.type, "multisine");
+  EXPECT_EQ(back.inputs.type, InputsType::Multisine);
   EXPECT_EQ(back.discretization.nodes, 6);
 }
 
@@ -451,5 +451,5 @@ TEST(Excitation, ConfigErrorsNameTheKey) {
   EXPECT_EQ(key_of({"identify.bounds.EI=[1, 2]"}), "<no error>");
   // the old keys keep working: type auto with a constant
   const SimulationConfig c = load_config_string("controller: {type: none}\ninputs: {tau: 2}\n");
-  EXPECT_EQ(c.inputs.type, "auto");
+  EXPECT_EQ(c.inputs.type, InputsType::Auto);
 }

@@ -86,7 +86,7 @@ TEST(ActuatorLimits, RateLimitsRejectedForLawsInsideTheResidual) {
 TEST(SensorDelay, ShiftsTheMeasurementByExactlyKSamples) {
   const ChebyshevOperator<double> op(1.0, 12);
   SensorSettings s;
-  s.type = "noisy";
+  s.type = SensorType::Noisy;
   SensorModel direct(op, s);
   s.delay = 3;
   SensorModel delayed(op, s);

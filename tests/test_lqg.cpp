@@ -1,7 +1,6 @@
 // DARE / Kalman solvers and the discrete LQG (control/riccati.hpp, control/lqg.hpp, docs/lqg.md).
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 
 #include "flexarm/beam/linear_arm.hpp"
@@ -9,6 +8,7 @@
 #include "flexarm/control/riccati.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/linear_analysis.hpp"
+#include "flexarm/numerics/eigen_decomposition.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 
 using namespace flexarm;
@@ -140,7 +140,7 @@ TEST(LqgDesign, GainsStabiliseTheDesignModelAndSolveTheirRiccatiEquations) {
     EXPECT_LT(spectral_radius(d.Ad * (I - d.L * d.Cm)), 1.0) << T;
     // the modal reduction is exact on the kept modes: Ad's eigenvalues are e^{+-i omega T} (the
     // rigid mode is a 2x2 Jordan block at 1: its computed eigenvalues are only sqrt(eps) accurate)
-    const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(d.Ad, false).eigenvalues();
+    const Eigen::VectorXcd ev = eigenvalues(d.Ad);
     for (int k = 0; k < ev.size(); ++k) EXPECT_NEAR(std::abs(ev(k)), 1.0, 1e-6);
   }
 }
@@ -203,8 +203,8 @@ namespace {
 // the smooth start theta_r = 0.62 (1 - cos 0.9 pi t) on the reference at rest, Table 3 arm
 SimulationConfig smooth_start_lqg(double T, double t_end) {
   SimulationConfig c;
-  c.controller = "lqg";
-  c.loop_mode = "sampled";
+  c.controller = ControllerKind::Lqg;
+  c.loop_mode = LoopMode::Sampled;
   c.sampling_period = T;
   c.t_end = t_end;
   c.reference.offset = 0.62;

@@ -3,7 +3,6 @@
 // analytic formulas and a second method.
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -12,6 +11,7 @@
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/numerics/eigen_decomposition.hpp"
 #include "flexarm/plant/plant.hpp"
 #include "test_support.hpp"
 
@@ -20,7 +20,7 @@ using namespace flexarm;
 namespace {
 SimulationConfig arm(const char* method) {
   SimulationConfig cfg;
-  cfg.discretization.method = method;
+  set_config_value(cfg, "discretization.method", method);
   cfg.discretization.nodes = std::string(method) == "fd" ? 32 : 20;
   return cfg;
 }
@@ -104,7 +104,7 @@ TEST(DistributedGravity, StaticSagMatchesTheCantileverFormula) {
   auto sag = [&](const char* method, int nodes) {
     SimulationConfig cfg;
     cfg.plant = p;
-    cfg.discretization.method = method;
+    set_config_value(cfg, "discretization.method", method);
     cfg.discretization.nodes = nodes;
     const SpatialOperator<double> op = make_operator(cfg);
     BeamDynamics<double> beam(Model(p), op);
@@ -209,11 +209,11 @@ TEST(BeamDamping, KelvinVoigtGivesStiffnessProportionalModalDamping) {
   // first clamped mode shape: eigenvector of M^-1 EI S
   Eigen::VectorXd mu = op.mass_weights * model.rho_A();
   mu(op.dofs() - 1) += model.tip_mass();
-  Eigen::EigenSolver<Eigen::MatrixXd> es(mu.cwiseInverse().asDiagonal() * (model.EI() * op.stiffness));
+  const EigenDecomposition<double> es = eigen_decompose(Eigen::MatrixXd(mu.cwiseInverse().asDiagonal() * (model.EI() * op.stiffness)), true);
   int k1 = 0;
   for (int i = 0; i < op.dofs(); ++i)
-    if (es.eigenvalues()(i).real() < es.eigenvalues()(k1).real()) k1 = i;
-  Eigen::VectorXd phi = es.eigenvectors().col(k1).real();
+    if (es.values(i).real() < es.values(k1).real()) k1 = i;
+  Eigen::VectorXd phi = es.vectors.col(k1).real();
   phi *= 1e-3 / phi(op.dofs() - 1);
   plant.set_state(0.0, 0.0, 0.0, phi, Eigen::VectorXd::Zero(op.dofs()));
   // successive positive peaks of w(l): amplitude ratio exp(-zeta omega_1 T_d)
@@ -453,9 +453,9 @@ TEST(InternalModel, ObserverWithThePlantsExtensionsRemovesTheMismatch) {
 TEST(ModelExtensionsConfig, KeysDefaultsAndErrors) {
   const SimulationConfig d = load_config_string("");
   EXPECT_FALSE(d.plant.has_extensions());
-  EXPECT_EQ(d.hub, "free");
-  EXPECT_EQ(d.observer.internal_model, "plant");
-  EXPECT_EQ(d.controller_internal_model, "plant");
+  EXPECT_EQ(d.hub, HubMode::Free);
+  EXPECT_EQ(d.observer.internal_model, InternalModel::Plant);
+  EXPECT_EQ(d.controller_internal_model, InternalModel::Plant);
   EXPECT_EQ(d.sensors.delay, 0);
   const SimulationConfig c = load_config_string(
       "plant: {distributed_gravity: true, kelvin_voigt: 0.001, air_damping: 3, geometric_stiffening: true}\n"
@@ -543,8 +543,8 @@ TEST(ModelExtensionsConfig, ExampleConfigsAreValid) {
 TEST(InternalModel, ObserverNeedsStiffeningToFollowTheSpinUp) {
   auto max_tip_error = [](const char* which) {
     SimulationConfig c = kane(4.0, true, 20.0);
-    c.observer.type = "pde";
-    c.observer.internal_model = which;
+    c.observer.type = ObserverKind::Pde;
+    set_config_value(c, "observer.internal_model", which);
     c.w_tip_hat0 = 0;
     double e = 0;
     run_closed_loop(c, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {

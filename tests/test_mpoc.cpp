@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/beam/reduced_model.hpp"
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/mpoc.hpp"
@@ -296,9 +297,9 @@ TEST(MpocController, FaultsGiveTheSafeCommand) {
 // Q = [s_l, s_h] (Assumption 6) along a closed-loop run.
 TEST(MpocAdaptation, EstimatesStayInBoundsInClosedLoop) {
   SimulationConfig cfg;
-  cfg.controller = "mpoc";
-  cfg.loop_mode = "continuous";
-  cfg.observer.type = "none";
+  cfg.controller = ControllerKind::Mpoc;
+  cfg.loop_mode = LoopMode::Continuous;
+  cfg.observer.type = ObserverKind::None;
   cfg.discretization.nodes = 12;
   cfg.t_end = 0.3;
   cfg.uncertainty.percent = 20;
@@ -326,8 +327,8 @@ TEST(MpocAdaptation, EstimatesStayInBoundsInClosedLoop) {
 // converges to theta_r, the deflection decays, the estimate converges, inputs stay bounded.
 TEST(MpocLoop, NominalScenarioConverges) {
   SimulationConfig cfg;
-  cfg.controller = "mpoc";
-  cfg.loop_mode = "continuous";
+  cfg.controller = ControllerKind::Mpoc;
+  cfg.loop_mode = LoopMode::Continuous;
   cfg.t_end = 2.0;
   double e_late = 0, w_early = 0, w_late = 0, z_late = 0, tau_late = 0, F_late = 0;
   int n_late = 0, n_early = 0;
@@ -385,8 +386,8 @@ TEST(LongMpocVsPds, SteadyStateErrorsAndInputs) {
     return s;
   };
   SimulationConfig mp;
-  mp.controller = "mpoc";
-  mp.loop_mode = "continuous";
+  mp.controller = ControllerKind::Mpoc;
+  mp.loop_mode = LoopMode::Continuous;
   SimulationConfig pd;  // defaults: the paper's PDS, continuous
   const Stats a = run(mp), b = run(pd);
   std::printf("[3,5] s  MPOC: mean|e| %.3g rad, mean|w(l)| %.3g m, max|tau| %.4g N m, max|F_b| %.4g N\n", a.e, a.w, a.tau, a.F);
@@ -401,13 +402,13 @@ TEST(LongMpocVsPds, SteadyStateErrorsAndInputs) {
 TEST(MpocLoop, SaturationAndInputDisturbance) {
   for (const char* mode : {"sampled", "continuous"}) {
     SimulationConfig cfg;
-    cfg.controller = "mpoc";
-    cfg.loop_mode = mode;
-    cfg.observer.type = "none";
+    cfg.controller = ControllerKind::Mpoc;
+    set_config_value(cfg, "loop.mode", mode);
+    cfg.observer.type = ObserverKind::None;
     cfg.discretization.nodes = 10;
     cfg.t_end = 0.02;
     cfg.sampling_period = std::string(mode) == "sampled" ? 1e-5 : 1e-4;
-    cfg.mpoc.discretization = "explicit";  // Table 2's literal law (whose commands reach the limits)
+    cfg.mpoc.discretization = MpocDiscretizationChoice::Explicit;  // Table 2's literal law (whose commands reach the limits)
     cfg.actuators.tau_max = 150;
     cfg.actuators.F_max = 800;
     cfg.disturbance.input_ratio = 0.02;
@@ -467,12 +468,12 @@ TEST(MpocNoise, HeldFactorsScaleTheLawsMeasurement) {
 TEST(MpocNoise, ContinuousLoopWithHeldNoise) {
   auto run = [](const std::string& type, double bias, double sigma, std::uint64_t seed) {
     SimulationConfig cfg;
-    cfg.controller = "mpoc";
-    cfg.loop_mode = "continuous";
-    cfg.observer.type = "pde";
+    cfg.controller = ControllerKind::Mpoc;
+    cfg.loop_mode = LoopMode::Continuous;
+    cfg.observer.type = ObserverKind::Pde;
     cfg.discretization.nodes = 10;
     cfg.t_end = 0.05;
-    cfg.sensors.type = type;
+    set_config_value(cfg, "sensors.type", type);
     cfg.sensors.bias = bias;
     cfg.sensors.sigma = sigma;
     cfg.sensors.seed = seed;

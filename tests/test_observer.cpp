@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/plant_sensing.hpp"
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/pds.hpp"
@@ -183,13 +184,13 @@ TEST(PdeObserver, NoisySensorsKeepTheEstimateBoundedOverTwentySeconds) {
   // observer alone: the arm driven open loop by a known multisine (a closed loop would feed the
   // noise back into the plant's inputs: the continuous PDS sees the noise too).
   SimulationConfig cfg;
-  cfg.controller = "none";
-  cfg.inputs.type = "multisine";
+  cfg.controller = ControllerKind::None;
+  cfg.inputs.type = InputsType::Multisine;
   cfg.inputs.multisine.amplitude_tau = 2.0;
   cfg.inputs.multisine.amplitude_F_b = 0.5;
   cfg.t_end = 20.0;
   cfg.output_every = 10;
-  cfg.sensors.type = "noisy";
+  cfg.sensors.type = SensorType::Noisy;
   cfg.sensors.seed = 7;
   double max_z_late = 0, max_hat = 0;
   bool finite = true;
@@ -207,7 +208,7 @@ TEST(PdeObserver, NoisySensorsKeepTheEstimateBoundedOverTwentySeconds) {
 TEST(PdeObserver, SameSeedSameRun) {
   SimulationConfig cfg;
   cfg.t_end = 0.3;
-  cfg.sensors.type = "noisy";
+  cfg.sensors.type = SensorType::Noisy;
   std::vector<double> a, b, c;
   run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) { a.push_back(r.w_tip_hat); });
   run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) { b.push_back(r.w_tip_hat); });
@@ -225,7 +226,7 @@ TEST(PdeObserver, PaperInjectionVariantAgainstThePdInjection) {
     SimulationConfig cfg;
     cfg.t_end = 3.0;
     cfg.theta0 = cfg.reference.amplitude;
-    cfg.observer.injection = injection;
+    set_config_value(cfg, "observer.injection", injection);
     cfg.observer.settings.epsilon = eps;
     double z0 = -1, t_last = 0;
     *worst = 0;
@@ -254,7 +255,7 @@ TEST(PdeObserver, ModalVariantRunsInTheLoopNextToThePdeObserver) {
   auto final_error = [](const std::string& type) {
     SimulationConfig cfg;
     cfg.t_end = 2.0;
-    cfg.observer.type = type;
+    set_config_value(cfg, "observer.type", type);
     double z0 = -1, zend = 0;
     run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
       if (z0 < 0) z0 = r.z_l2;

@@ -2,10 +2,10 @@
 // exact polynomial calculus, and the static cantilever.
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 
 #include "analytic.hpp"
+#include "flexarm/numerics/eigen_decomposition.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
@@ -19,7 +19,7 @@ Eigen::VectorXcd clamped_spectrum(const SpatialOperator<double>& op, double rhoA
   Eigen::VectorXd mu = op.mass_weights * rhoA;
   mu(op.dofs() - 1) += M;
   Eigen::MatrixXd A = (EI * op.stiffness).fullPivLu().solve(Eigen::MatrixXd(mu.asDiagonal()));
-  Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues();
+  Eigen::VectorXcd ev = eigenvalues(A);
   return ev;
 }
 std::vector<double> lowest_frequencies(const SpatialOperator<double>& op, double rhoA, double EI, double M, int k) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/beam/reduced_model.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
@@ -26,7 +27,7 @@ IntegratorSettings tight() {
 TEST(Plant, EnergyConservedInFreeMotionWithGravity) {
   for (const char* method : {"chebyshev", "fd"}) {
     SimulationConfig cfg;
-    cfg.discretization.method = method;
+    set_config_value(cfg, "discretization.method", method);
     cfg.discretization.nodes = std::string(method) == "fd" ? 32 : 20;
     const Model model(cfg.plant);
     Plant plant(model, make_operator(cfg), tight());
@@ -44,7 +45,7 @@ using test_support::SmoothInputs;
 TEST(Plant, PowerBalanceWithBothInputsDriven) {
   for (const char* method : {"chebyshev", "fd"}) {
     SimulationConfig cfg;
-    cfg.discretization.method = method;
+    set_config_value(cfg, "discretization.method", method);
     cfg.discretization.nodes = std::string(method) == "fd" ? 32 : 20;
     const Model model(cfg.plant);
     IntegratorSettings s = tight();
@@ -76,7 +77,7 @@ TEST(Plant, PowerBalanceWithBothInputsDriven) {
 TEST(Plant, ChebyshevAndFiniteDifferencesAgreeAsFdIsRefined) {
   auto run = [](const char* method, int nodes, std::vector<double>& th, std::vector<double>& wl) {
     SimulationConfig cfg;
-    cfg.discretization.method = method;
+    set_config_value(cfg, "discretization.method", method);
     cfg.discretization.nodes = nodes;
     const Model model(cfg.plant);
     Plant plant(model, make_operator(cfg), tight());

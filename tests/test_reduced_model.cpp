@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/beam/reduced_model.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -14,7 +15,7 @@ using namespace flexarm;
 TEST(ReducedModel, EqualsPlantAccelerationsOnPlantStates) {
   for (const char* method : {"chebyshev", "fd"}) {
     SimulationConfig cfg;
-    cfg.discretization.method = method;
+    set_config_value(cfg, "discretization.method", method);
     cfg.discretization.nodes = std::string(method) == "fd" ? 24 : 20;
     const Model model(cfg.plant);
     Plant plant(model, make_operator(cfg));

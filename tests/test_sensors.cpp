@@ -33,6 +33,7 @@ inline int eigen_assert_failures = 0;
 #include <vector>
 
 #include "analytic.hpp"
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -113,9 +114,21 @@ Eigen::VectorXd nodal(const SpatialOperator<double>& op, F f) {
   return w;
 }
 
+// the enums of sensors.w3 and sensors.type from their words, through the loader (as a file would)
+W3Source w3_source(const std::string& word) {
+  SimulationConfig c;
+  set_config_value(c, "sensors.w3", word);
+  return c.sensors.w3;
+}
+SensorType sensor_type(const std::string& word) {
+  SimulationConfig c;
+  set_config_value(c, "sensors.type", word);
+  return c.sensors.type;
+}
+
 double w3_estimate(const SpatialOperator<double>& op, const Eigen::VectorXd& w, const std::string& mode, double spacing) {
   SensorSettings s;
-  s.w3 = mode;
+  s.w3 = w3_source(mode);
   s.gauge_spacing = s.difference_spacing = spacing;
   SensorModel sm;
   sm.configure(op, s);
@@ -349,9 +362,9 @@ TEST(SensorW3, FiniteDifferenceOperatorEstimatorsOnCantilever) {
 TEST(SensorNoise, SameSeedSameSequenceDifferentSeedsDiffer) {
   const ChebyshevOperator<double> op(1.0, 20);
   SensorSettings s;
-  s.type = "noisy";
+  s.type = SensorType::Noisy;
   s.seed = 42;
-  s.w3 = "strain_gauge";
+  s.w3 = W3Source::StrainGauge;
   SensorModel a, b, c;
   a.configure(op, s);
   b.configure(op, s);
@@ -388,7 +401,7 @@ TEST(SensorNoise, SameSeedSameSequenceDifferentSeedsDiffer) {
 TEST(SensorNoise, DrawNoiseIsTheFactorsOfMeasure) {
   const ChebyshevOperator<double> op(1.0, 12);
   SensorSettings s;
-  s.type = "noisy";
+  s.type = SensorType::Noisy;
   s.seed = 9;
   SensorModel a, b, exact;
   a.configure(op, s);
@@ -425,7 +438,7 @@ TEST(SensorNoise, DrawNoiseIsTheFactorsOfMeasure) {
 TEST(SensorNoise, BiasAndStandardDeviationOfEachChannel) {
   const ChebyshevOperator<double> op(1.0, 20);
   SensorSettings s;
-  s.type = "noisy";
+  s.type = SensorType::Noisy;
   s.seed = 7;
   SensorModel sm;
   sm.configure(op, s);
@@ -501,7 +514,7 @@ TEST(SensorAdditiveNoise, MeanSigmaPerChannelAndIndependentOfTheMultiplicativeMo
   }
   // multiplicative + additive: the multiplicative factors are those of the run without it
   SensorSettings mul;
-  mul.type = "noisy";
+  mul.type = SensorType::Noisy;
   mul.seed = 5;
   SensorSettings both = mul;
   both.additive = true;
@@ -565,10 +578,10 @@ TEST(SensorModelPlant, ExactDefaultEqualsExactSensor) {
     ASSERT_NE(b.w3_tip, 0.0);
     // the estimators see the same beam: a few per cent off on the moving arm (Chebyshev)
     SensorSettings s;
-    s.w3 = "strain_gauge";
+    s.w3 = W3Source::StrainGauge;
     sm.configure(op, s);
     const double g = measure(sm, plant).w3_tip;
-    s.w3 = "backward_difference";
+    s.w3 = W3Source::BackwardDifference;
     sm.configure(op, s);
     const double bd = measure(sm, plant).w3_tip;
     std::printf("[ plant %s ] w3 exact %.6e strain_gauge %.6e backward_difference %.6e\n", method, b.w3_tip, g, bd);
@@ -587,13 +600,8 @@ TEST(SensorModelConfig, RejectsBadSettingsNamingTheKey) {
     const std::string msg = what_of(op, s);
     EXPECT_NE(msg.find(key), std::string::npos) << "expected '" << key << "' in '" << msg << "'";
   };
+  // sensors.type and sensors.w3 are enums: an unknown word is the loader's error (test_config)
   SensorSettings s;
-  s.type = "gaussian";
-  expect_key(s, "sensors.type");
-  s = {};
-  s.w3 = "gauge";
-  expect_key(s, "sensors.w3");
-  s = {};
   s.sigma = -0.1;
   expect_key(s, "sensors.sigma");
   s.sigma = std::nan("");
@@ -603,19 +611,19 @@ TEST(SensorModelConfig, RejectsBadSettingsNamingTheKey) {
   expect_key(s, "sensors.bias");
   for (double dl : {0.0, -0.01, 1.0, 2.0, std::nan("")}) {
     s = {};
-    s.w3 = "strain_gauge";
+    s.w3 = W3Source::StrainGauge;
     s.gauge_spacing = dl;
     expect_key(s, "sensors.gauge_spacing");
   }
   for (double d : {0.0, -0.01, 1.0 / 3.0, 0.5, std::nan("")}) {
     s = {};
-    s.w3 = "backward_difference";
+    s.w3 = W3Source::BackwardDifference;
     s.difference_spacing = d;
     expect_key(s, "sensors.difference_spacing");
   }
   // the message gives the admissible range
   s = {};
-  s.w3 = "strain_gauge";
+  s.w3 = W3Source::StrainGauge;
   s.gauge_spacing = 2.0;
   EXPECT_NE(what_of(op, s).find("sensors.gauge_spacing must be in (0, l)"), std::string::npos) << what_of(op, s);
   // an unused spacing beyond its bound is accepted, a non-positive one is not
@@ -627,18 +635,19 @@ TEST(SensorModelConfig, RejectsBadSettingsNamingTheKey) {
   expect_key(s, "sensors.gauge_spacing");
   // valid edge cases
   s = {};
-  s.type = "noisy";
+  s.type = SensorType::Noisy;
   s.sigma = 0.0;
-  s.w3 = "backward_difference";
+  s.w3 = W3Source::BackwardDifference;
   s.difference_spacing = 0.33;
   EXPECT_EQ(what_of(op, s), "");
   // a failed configure keeps the previous configuration
   SensorModel sm;
   sm.configure(op, SensorSettings{});
   SensorSettings bad;
-  bad.w3 = "nope";
+  bad.w3 = W3Source::StrainGauge;
+  bad.gauge_spacing = -1;
   EXPECT_THROW(sm.configure(op, bad), std::invalid_argument);
-  EXPECT_EQ(sm.settings().w3, "exact");
+  EXPECT_EQ(sm.settings().w3, W3Source::Exact);
   EXPECT_TRUE(sm.configured());
 }
 
@@ -677,8 +686,8 @@ TEST(SensorRealTime, MeasureAllocatesNothingAfterConfigure) {
     for (const char* type : {"exact", "noisy"})
       for (const char* w3 : {"exact", "strain_gauge", "backward_difference"}) {
         SensorSettings s;
-        s.type = type;
-        s.w3 = w3;
+        s.type = sensor_type(type);
+        s.w3 = w3_source(w3);
         SensorModel sm;
         sm.configure(op, s);
         sensor_test::eigen_assert_failures = 0;

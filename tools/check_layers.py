@@ -11,19 +11,20 @@ import pathlib
 import re
 import sys
 
-REALTIME = {"model", "operators", "beam", "sensors", "observer", "control"}
+REALTIME = {"numerics", "model", "operators", "beam", "sensors", "observer", "control"}
 ALLOWED = {
-    "model": {"model"},
-    "operators": {"operators"},
-    "beam": {"model", "operators", "beam"},
-    "sensors": {"model", "operators", "beam", "sensors"},
-    "observer": {"model", "operators", "beam", "sensors", "observer"},
-    "control": {"model", "operators", "beam", "sensors", "observer", "control"},
-    "plant": {"model", "operators", "beam", "plant"},
+    "numerics": {"numerics"},
+    "model": {"numerics", "model"},
+    "operators": {"numerics", "operators"},
+    "beam": {"numerics", "model", "operators", "beam"},
+    "sensors": {"numerics", "model", "operators", "beam", "sensors"},
+    "observer": {"numerics", "model", "operators", "beam", "sensors", "observer"},
+    "control": {"numerics", "model", "operators", "beam", "sensors", "observer", "control"},
+    "plant": {"numerics", "model", "operators", "beam", "plant"},
     # loop/ may read open-loop input tables (io/input_table.hpp has no flexarm dependency)
-    "loop": {"model", "operators", "beam", "sensors", "observer", "control", "plant", "loop", "io/input_table.hpp"},
-    "io": {"model", "operators", "beam", "sensors", "observer", "control", "plant", "loop", "io"},
-    "identify": {"model", "operators", "beam", "sensors", "observer", "control", "plant", "loop", "io", "identify"},
+    "loop": {"numerics", "model", "operators", "beam", "sensors", "observer", "control", "plant", "loop", "io/input_table.hpp"},
+    "io": {"numerics", "model", "operators", "beam", "sensors", "observer", "control", "plant", "loop", "io"},
+    "identify": {"numerics", "model", "operators", "beam", "sensors", "observer", "control", "plant", "loop", "io", "identify"},
 }
 INCLUDE = re.compile(r'^\s*#\s*include\s*"flexarm/([a-z_]+)/([A-Za-z0-9_.]+)"')
 

@@ -201,7 +201,7 @@ void* loop_thread(void* p) {
   auto* a = static_cast<LoopArgs*>(p);
   try {
     const auto& d = a->cfg->discretization;
-    if (d.method == "chebyshev" && d.nodes == 20)
+    if (d.method == flexarm::SpatialMethod::Chebyshev && d.nodes == 20)
       run_loop<20>(*a->cfg, *a->opt, *a->out);  // the default size, compile-time
     else
       run_loop<Eigen::Dynamic>(*a->cfg, *a->opt, *a->out);
@@ -254,7 +254,8 @@ int main(int argc, char** argv) {
     std::vector<std::string> ov = {period};
     ov.insert(ov.end(), opt.overrides.begin(), opt.overrides.end());
     cfg = opt.config.empty() ? load_config_string(kDemoYaml, ov, "flexarm-rt demo scenario") : load_config(opt.config, ov);
-    if (cfg.loop_mode != "sampled" || (cfg.controller == "pds" && cfg.pds.continuous) || cfg.hub != "free")
+    if (cfg.loop_mode != flexarm::LoopMode::Sampled || (cfg.controller == flexarm::ControllerKind::Pds && cfg.pds.continuous) ||
+        cfg.hub != flexarm::HubMode::Free)
       throw std::invalid_argument(
           "flexarm-rt runs a sampled loop: loop.mode sampled, plant.hub free, and for the PDS controller.pds.continuous false");
     if (std::abs(cfg.sampling_period * opt.rate - 1.0) > 1e-6)
@@ -323,9 +324,9 @@ int main(int argc, char** argv) {
   const std::vector<Stats> rows = {stats("period_jitter", res.period_jitter), stats("wake_latency", res.wake_latency),
                                    stats("step_latency", res.step_latency), stats("command_latency", res.command_latency),
                                    stats("plant_advance", res.plant_advance)};
-  std::printf("flexarm-rt: %g Hz for %g s, %s %d nodes, N %s\n", opt.rate, opt.duration, cfg.discretization.method.c_str(),
+  std::printf("flexarm-rt: %g Hz for %g s, %s %d nodes, N %s\n", opt.rate, opt.duration, flexarm::config_value(cfg, "discretization.method").c_str(),
               cfg.discretization.nodes,
-              (cfg.discretization.method == "chebyshev" && cfg.discretization.nodes == 20) ? "fixed (20)" : "dynamic");
+              (cfg.discretization.method == flexarm::SpatialMethod::Chebyshev && cfg.discretization.nodes == 20) ? "fixed (20)" : "dynamic");
   std::printf("  %s\n  %s\n", sched_note.c_str(), mlock_note.c_str());
   std::printf("  step latency = sensor + MPOC + observer (wake-up to end of observer step); command latency = wake-up\n"
               "  to command; plant_advance = simulated arm (IDA, not real-time), run after the real-time part\n");

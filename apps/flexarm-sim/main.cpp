@@ -73,7 +73,8 @@ std::string fmt(const char* f, double v) {
 
 int cmd_run(const RunOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
-  if (cfg.controller == "mpoc" && cfg.loop_mode == "sampled" && cfg.mpoc.discretization == "explicit" &&
+  if (cfg.controller == flexarm::ControllerKind::Mpoc && cfg.loop_mode == flexarm::LoopMode::Sampled &&
+      cfg.mpoc.discretization == flexarm::MpocDiscretizationChoice::Explicit &&
       cfg.sampling_period > 5e-6)
     std::cerr << "flexarm-sim: warning: MPOC sampled with T = " << fmt("%g", cfg.sampling_period)
               << " s and discretization explicit; with the light hub the Table 2 law diverges for T above a few microseconds "
@@ -102,7 +103,7 @@ int cmd_modes(const ModesOptions& o) {
   if (!o.output.empty())
     csv = std::make_unique<flexarm::CsvWriter>(o.output, std::vector<std::string>{"mode", "clamped_rad_s", "free_hub_rad_s"});
   const double two_pi = 6.283185307179586;
-  std::printf("Natural frequencies at rest (%s, N = %d)\n", cfg.discretization.method.c_str(), cfg.discretization.nodes);
+  std::printf("Natural frequencies at rest (%s, N = %d)\n", flexarm::config_value(cfg, "discretization.method").c_str(), cfg.discretization.nodes);
   std::printf("%4s  %18s  %14s  %18s  %14s\n", "mode", "clamped [rad/s]", "clamped [Hz]", "free hub [rad/s]", "free hub [Hz]");
   for (std::size_t k = 0; k < modes.size(); ++k) {
     const auto& m = modes[k];
@@ -148,7 +149,7 @@ int cmd_analyze(const AnalyzeOptions& o) {
   std::unique_ptr<flexarm::CsvWriter> csv;
   if (!o.output.empty()) csv = std::make_unique<flexarm::CsvWriter>(o.output, head);
   std::printf("Sampled loop: controller %s, T = %g s, design modes %d (rigid + flexible), plant modes %d (%s, N = %d)\n",
-              cfg.controller.c_str(), cfg.sampling_period, a.design_modes, a.plant_modes, cfg.discretization.method.c_str(),
+              flexarm::config_value(cfg, "controller.type").c_str(), cfg.sampling_period, a.design_modes, a.plant_modes, flexarm::config_value(cfg, "discretization.method").c_str(),
               cfg.discretization.nodes);
   std::printf("closed-loop spectral radius  %.9f  (%s)\n", a.spectral_radius, a.spectral_radius < 1 ? "stable" : "UNSTABLE");
   if (a.spectral_radius >= 1) std::printf("  worst mode grows by e in %.4g s\n", a.e_fold_s);
@@ -224,7 +225,7 @@ int cmd_identify(const IdentifyOptions& o) {
   }
   std::cout << "flexarm-sim identify: fitting " << cfg.identify.fit << " to " << o.data << " (" << data.t.size()
             << " samples, channels theta, w_tip" << (cfg.identify.use_w3 ? ", w3_tip" : "") << "; loss "
-            << cfg.identify.loss << ")\n"
+            << flexarm::config_value(cfg, "identify.loss") << ")\n"
             << std::flush;
   const flexarm::FitResult r = flexarm::fit_parameters(cfg, data);
   std::cout << r.brief_report << "\n" << flexarm::format_fit_report(r);

@@ -28,8 +28,10 @@
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/lqg.hpp"
 #include "flexarm/control/reference.hpp"
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/assembly.hpp"
-#include "flexarm/loop/realtime_path.hpp"
+#include "flexarm/loop/realtime_path_impl.hpp"  // N = 24 is not among the sizes the library compiles
+
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -72,13 +74,13 @@ struct Samples {
 // PDE observer, MPOC, a noisy sensor with the strain-gauge estimate of w3 = w_xxx(l), T = 1 ms.
 SimulationConfig bench_config(const SpatialOperator<double>& op) {
   SimulationConfig c;
-  c.sensors.type = "noisy";
-  c.sensors.w3 = "strain_gauge";
-  c.controller = "mpoc";
-  c.observer.type = "pde";
+  c.sensors.type = SensorType::Noisy;
+  c.sensors.w3 = W3Source::StrainGauge;
+  c.controller = ControllerKind::Mpoc;
+  c.observer.type = ObserverKind::Pde;
   c.sampling_period = kT;
   c.w_tip_hat0 = 0.0;
-  c.discretization.method = op.method;
+  set_config_value(c, "discretization.method", op.method);  // the operator's word for its method
   c.discretization.nodes = op.dofs();
   return c;
 }

@@ -244,9 +244,8 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
     cost->AddParameterBlock(static_cast<int>(P));
     cost->SetNumResiduals(static_cast<int>(st.functor->num_residuals()));
     ceres::LossFunction* loss = nullptr;
-    if (id.loss == "huber") loss = new ceres::HuberLoss(id.loss_scale);
-    else if (id.loss == "cauchy") loss = new ceres::CauchyLoss(id.loss_scale);
-    else if (id.loss != "none") throw std::invalid_argument("identify.loss must be 'none', 'huber' or 'cauchy'");
+    if (id.loss == IdentifyLoss::Huber) loss = new ceres::HuberLoss(id.loss_scale);
+    else if (id.loss == IdentifyLoss::Cauchy) loss = new ceres::CauchyLoss(id.loss_scale);
     st.problem = std::make_unique<ceres::Problem>();
     st.problem->AddResidualBlock(cost, loss, x.data());
     for (std::size_t i = 0; i < P; ++i) {

@@ -168,7 +168,7 @@ TEST(RealTime, ModelExtensionsAndSensorDelayDoNotAllocate) {
   MpocController<double, 20> ctl(model, op_fixed);
   ctl.configure(MpocSettings{}, 1e-3);
   SensorSettings ss;
-  ss.type = "noisy";
+  ss.type = SensorType::Noisy;
   ss.delay = 3;
   ss.lsb_theta = 1e-4;
   ss.lsb_w3 = 0.01;

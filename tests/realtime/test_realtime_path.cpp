@@ -16,10 +16,11 @@
 #include <vector>
 
 #include "eigen_guard.hpp"
+#include "flexarm/io/config_loader.hpp"
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/reference.hpp"
 #include "flexarm/loop/continuous_mpoc.hpp"
-#include "flexarm/loop/realtime_path.hpp"
+#include "flexarm/loop/realtime_path_impl.hpp"  // the blocks compiled here, under the malloc guard
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "malloc_counter.hpp"
@@ -46,9 +47,11 @@ struct Truth {
 };
 
 SensorSettings sensors(const std::string& w3, bool noisy) {
+  SimulationConfig c;  // the words of sensors.w3 through the loader, as a file gives them
+  set_config_value(c, "sensors.w3", w3);
   SensorSettings s;
-  s.type = noisy ? "noisy" : "exact";
-  s.w3 = w3;
+  s.type = noisy ? SensorType::Noisy : SensorType::Exact;
+  s.w3 = c.sensors.w3;
   s.seed = 7;
   s.bias = 1.0;
   s.sigma = 0.01;

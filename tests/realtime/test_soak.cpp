@@ -25,7 +25,7 @@
 #include "eigen_guard.hpp"
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/reference.hpp"
-#include "flexarm/loop/realtime_path.hpp"
+#include "flexarm/loop/realtime_path_impl.hpp"  // the blocks compiled here, under the malloc guard
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "malloc_counter.hpp"
 
@@ -69,8 +69,8 @@ TEST(LongSoak, TenMillionNoisyStepsNoAllocationNoNonFiniteNoDrift) {
   const ChebyshevOperator<double, 20> op(1.0);
   RealTimePath<20> path(model, op);
   SensorSettings ss;
-  ss.type = "noisy";  // the paper's model: (bias + sigma n) q, bias 0.95, sigma 0.1
-  ss.w3 = "strain_gauge";
+  ss.type = SensorType::Noisy;  // the paper's model: (bias + sigma n) q, bias 0.95, sigma 0.1
+  ss.w3 = W3Source::StrainGauge;
   ss.seed = 2024;
   MpocSettings ms;  // adaptation off: the truth ignores the command, the s_hat would drift to the bounds
   path.configure(ObserverSettings{}, ms, ss, T);

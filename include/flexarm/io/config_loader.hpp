@@ -54,6 +54,14 @@ std::string dump_config(const SimulationConfig& cfg);
 /// the same leaf name in another section), "" if nothing is close. Used by the sweep spec too.
 std::string config_key_suggestion(const std::string& unknown_key);
 
+/// The value of one key as the YAML text dump_config writes (an option's word, "mpoc"; a number
+/// that reads back bit-identically), for messages. Throws ConfigError for an unknown key.
+std::string config_value(const SimulationConfig& cfg, const std::string& key);
+
+/// Set one key from its YAML text as `--set key=value` does (an option's word becomes its enum;
+/// types are checked, ranges are not: call validate_config). Throws ConfigError naming the key.
+void set_config_value(SimulationConfig& cfg, const std::string& key, const std::string& value);
+
 /// All leaf key paths the loader knows ("plant.EI", "controller.pds.kp", ...), in file order.
 std::vector<std::string> config_keys();
 

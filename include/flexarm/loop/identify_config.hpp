@@ -15,10 +15,13 @@ struct IdentifyBounds {
   std::vector<double> EI, rho_A, tip_mass, hub_inertia;
 };
 
+/// identify.loss: the robust loss on the normalised residuals (none: least squares).
+enum class IdentifyLoss { None, Huber, Cauchy };
+
 struct IdentifyConfig {
   std::string fit = "EI,rho_A,tip_mass,hub_inertia";  ///< identify.fit: comma-separated plant.* names
   IdentifyBounds bounds;                               ///< identify.bounds.{EI,rho_A,tip_mass,hub_inertia}
-  std::string loss = "none";                           ///< identify.loss: none | huber | cauchy
+  IdentifyLoss loss = IdentifyLoss::None;              ///< identify.loss: none | huber | cauchy
   double loss_scale = 1.0;                             ///< identify.loss_scale (normalised residual units)
   bool use_w3 = false;                                 ///< identify.use_w3: also fit the w3_tip column
   int max_iterations = 50;                             ///< identify.max_iterations

@@ -30,6 +30,12 @@
 /// As a last guard command() replaces a non-finite command by zero with fault CommandReplaced,
 /// so that the actuator never sees NaN whatever the controller does.
 ///
+/// Build time: the constructor, configure(), command() and advance_observer() (which instantiate
+/// every block) are defined in loop/realtime_path_impl.hpp and compiled once in the library for
+/// N = Eigen::Dynamic and N = 20 (src/realtime_path.cpp). Code that needs another N, or that must
+/// compile the blocks with its own flags (tests/realtime: Eigen's malloc guard), includes
+/// realtime_path_impl.hpp instead of this header.
+///
 /// In a real embedding the `sensor` stage is what turns raw readings into a Measurement; here it
 /// is SensorModel (exact or noisy, quantised, delayed, and the w''' estimators) applied to the
 /// beam state given to step(), as in the simulation.
@@ -45,6 +51,7 @@
 #include "flexarm/control/mpoc.hpp"
 #include "flexarm/control/pds.hpp"
 #include "flexarm/control/reference.hpp"
+#include "flexarm/loop/block_kind.hpp"
 #include "flexarm/loop/open_loop.hpp"
 #include "flexarm/observer/modal_observer.hpp"
 #include "flexarm/observer/no_observer.hpp"
@@ -54,12 +61,6 @@
 #include "flexarm/sensors/sensor_model.hpp"
 
 namespace flexarm {
-
-/// observer.type
-enum class ObserverKind { Pde, Modal, None };
-/// controller.type; External: the law runs inside the plant residual (continuous PDS), the path
-/// only measures and steps the observer.
-enum class ControllerKind { None, Pds, Mpoc, Lqg, External };
 
 /// Everything the path's blocks are configured with (loop/assembly.hpp fills it from a config).
 struct RealTimePathSettings {
@@ -102,54 +103,13 @@ class RealTimePath {
   };
 
   /// The observer's and the controller's model and the operator (the estimate's grid). Not RT.
-  RealTimePath(const Model& observer_model, const Model& controller_model, const Op& op)
-      : observer_model_(observer_model),
-        controller_model_(controller_model),
-        op_(op),
-        op_dyn_(op.template cast<double, Eigen::Dynamic>()),
-        observer_(std::in_place_type<PdeObserver<double, N>>, observer_model, op),
-        controller_(std::in_place_type<MpocController<double, N>>, controller_model, op) {}
+  RealTimePath(const Model& observer_model, const Model& controller_model, const Op& op);
   /// One model for both. Not RT.
   RealTimePath(const Model& nominal, const Op& op) : RealTimePath(nominal, nominal, op) {}
 
   /// Choose, validate, allocate and prefactorise the blocks for the period T. Throws
   /// std::invalid_argument naming the key. Not RT.
-  void configure(const RealTimePathSettings& s, double T) {
-    sensor_.configure(op_dyn_, s.sensors);
-    switch (s.observer) {
-      case ObserverKind::Pde:
-        observer_.template emplace<PdeObserver<double, N>>(observer_model_, op_);
-        std::get<PdeObserver<double, N>>(observer_).configure(s.observer_settings, T);
-        break;
-      case ObserverKind::Modal:
-        observer_.template emplace<ModalObserver<double, N>>(observer_model_, op_);
-        std::get<ModalObserver<double, N>>(observer_).configure(s.observer_settings, T);
-        break;
-      case ObserverKind::None:
-        observer_.template emplace<NoObserver<double, N>>(op_.dofs());
-        break;
-    }
-    switch (s.controller) {
-      case ControllerKind::Mpoc:
-        controller_.template emplace<MpocController<double, N>>(controller_model_, op_);
-        std::get<MpocController<double, N>>(controller_).configure(s.mpoc, T);
-        break;
-      case ControllerKind::Pds:
-        controller_.template emplace<PdsController>().configure(s.pds, T);
-        break;
-      case ControllerKind::Lqg:
-        controller_.template emplace<LqgController<double, N>>(controller_model_, op_);
-        std::get<LqgController<double, N>>(controller_).configure(s.lqg, T);
-        break;
-      case ControllerKind::None:
-        controller_.template emplace<OpenLoopController>().configure(s.open_loop, T);
-        break;
-      case ControllerKind::External:
-        controller_.template emplace<std::monostate>();
-        break;
-    }
-    limits_ = ActuatorLimits(s.actuators, T);
-  }
+  void configure(const RealTimePathSettings& s, double T);
   /// The PDE observer and MPOC (the paper's Table 2), no actuator limits. Not RT, may throw.
   void configure(const ObserverSettings& os, const MpocSettings& ms, const SensorSettings& ss, double T) {
     RealTimePathSettings s;
@@ -208,36 +168,12 @@ class RealTimePath {
   /// The deadline-critical half of step(): the controller's command for measurement m at time t,
   /// guarded against NaN and limited by the actuators. Call advance_observer() afterwards in the
   /// same period. RT-safe.
-  Command command(double t, const Measurement& m, const ReferenceSample& ref) noexcept {
-    Command out;
-    std::visit(
-        [&](auto& c) {
-          using C = std::decay_t<decltype(c)>;
-          if constexpr (!std::is_same_v<C, std::monostate>) {
-            const ControllerInput<double, N> in{t, m, ref, w_hat(), v_hat(), injection(m)};
-            const auto r = c.step(in);
-            out.tau = r.tau;
-            out.F_b = r.F_b;
-            out.fault = r.fault;
-            out.diagnostics = r;  // MpocOutput, or a ControlCommand (LqgCommand is one)
-          }
-        },
-        controller_);
-    if (!std::isfinite(out.tau) || !std::isfinite(out.F_b)) {  // never NaN to an actuator
-      out.tau = 0;
-      out.F_b = 0;
-      out.fault = ControllerFault::CommandReplaced;
-    }
-    out.saturated = limits_.apply(out.tau, out.F_b);
-    return out;
-  }
+  Command command(double t, const Measurement& m, const ReferenceSample& ref) noexcept;
   /// The same at t = 0. RT-safe.
   Command command(const Measurement& m, const ReferenceSample& ref) noexcept { return command(0.0, m, ref); }
 
   /// The second half: advance the observer over the period with the applied inputs. RT-safe.
-  ObserverStatus advance_observer(const Measurement& m, double tau, double F_b) noexcept {
-    return std::visit([&](auto& o) { return o.step(m, tau, F_b); }, observer_);
-  }
+  ObserverStatus advance_observer(const Measurement& m, double tau, double F_b) noexcept;
   /// The same with a command (anything with tau and F_b). RT-safe.
   template <typename U>
   ObserverStatus advance_observer(const Measurement& m, const U& u) noexcept {
@@ -289,5 +225,12 @@ class RealTimePath {
   Controller controller_;
   ActuatorLimits limits_;
 };
+
+// compiled in the library (src/realtime_path.cpp); FLEXARM_COMPILE_BLOCKS_LOCALLY (tests/realtime,
+// under Eigen's malloc guard) instantiates them in the including file instead
+#ifndef FLEXARM_COMPILE_BLOCKS_LOCALLY
+extern template class RealTimePath<Eigen::Dynamic>;
+extern template class RealTimePath<20>;
+#endif
 
 }  // namespace flexarm

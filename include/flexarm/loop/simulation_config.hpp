@@ -2,7 +2,9 @@
 /// @file simulation_config.hpp
 /// Everything a closed-loop run needs, as plain data. Every field has the paper's default;
 /// the YAML loader (io/config_loader.hpp) fills it and validates ranges. Key names in the
-/// comments are the YAML keys (docs/config.md).
+/// comments are the YAML keys (docs/config.md). Every enumerated option is an enum here: the
+/// loader turns the YAML words into them once (and back, in dump_config), so no code below it
+/// compares strings.
 #include <string>
 #include <vector>
 #include "flexarm/control/lqg.hpp"
@@ -11,6 +13,8 @@
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/control/actuator_limits.hpp"
 #include "flexarm/control/excitation.hpp"
+#include "flexarm/control/reference.hpp"
+#include "flexarm/loop/block_kind.hpp"
 #include "flexarm/loop/identify_config.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -18,13 +22,29 @@
 
 namespace flexarm {
 
+/// discretization.method: chebyshev | fd (operators/).
+enum class SpatialMethod { Chebyshev, FiniteDifference };
+/// inputs.type: auto (file if inputs.file is set, else constant) | constant | file | chirp | multisine.
+enum class InputsType { Auto, Constant, File, Chirp, Multisine };
+/// controller.mpoc.discretization: auto (implicit when loop.mode is sampled; the continuous loop
+/// evaluates the continuous law) | explicit (Table 2 literally) | implicit (docs/mpoc-implicit.md).
+enum class MpocDiscretizationChoice { Auto, Explicit, Implicit };
+/// observer.internal_model / controller.internal_model: plant (the plant's extensions) | paper
+/// (none) | own (internal_model.*); docs/model.md.
+enum class InternalModel { Plant, Paper, Own };
+/// plant.hub: free | prescribed (theta(t) = the reference, controller none).
+enum class HubMode { Free, Prescribed };
+/// loop.mode: sampled (Table 2: observer and controller once per period T, zero-order hold) |
+/// continuous (plant, observer and controller integrated together by IDA; MPOC only).
+enum class LoopMode { Sampled, Continuous };
+
 struct DiscretizationConfig {
-  std::string method = "chebyshev";  ///< discretization.method: chebyshev | fd
+  SpatialMethod method = SpatialMethod::Chebyshev;  ///< discretization.method
   int nodes = 20;                    ///< discretization.nodes: unknown nodes N (grid has N+1 points incl. the clamped root)
 };
 
 struct ReferenceConfig {
-  std::string type = "cosine";  ///< reference.type: cosine | constant | quintic
+  Reference::Type type = Reference::Type::Cosine;  ///< reference.type: cosine | constant | quintic | spin_up
   double amplitude = 0.62;      ///< reference.amplitude a_r [rad] (cosine)
   double omega = 2.827433388230814;  ///< reference.omega omega_r [rad/s] (cosine; 0.9 pi)
   double offset = 0.0;          ///< reference.offset c [rad] (cosine: theta_r = c + a_r cos(omega t))
@@ -46,7 +66,7 @@ struct InputsConfig {
   double tau = 0.0;   ///< inputs.tau [N m] (controller.type none)
   double F_b = 0.0;   ///< inputs.F_b [N]
   std::string file;   ///< inputs.file: CSV table t,tau,F_b (linear interpolation; held after the last row)
-  std::string type = "auto";  ///< inputs.type: auto (file if inputs.file is set, else constant) | constant | file | chirp | multisine
+  InputsType type = InputsType::Auto;  ///< inputs.type
   ChirpConfig chirp;          ///< inputs.chirp.* (type chirp; offset by tau, F_b)
   MultisineConfig multisine;  ///< inputs.multisine.* (type multisine; offset by tau, F_b)
 };
@@ -61,14 +81,11 @@ struct DisturbanceConfig {
   double F_b = 0.0;          ///< disturbance.F_b [N] (additive)
 };
 
-/// MPOC (controller.mpoc.*); the enum-like options are strings here, validated by the loader.
+/// MPOC (controller.mpoc.*): the block's settings (regularization and fault_action included)
+/// and the discretization choice, which the assembly resolves with loop.mode.
 struct MpocConfig {
-  MpocSettings settings;                    ///< lambda_theta, lambda_omega, c_f, c_delta1, c_delta2, zeta1, zeta2, ...
-  std::string regularization = "saturation";  ///< controller.mpoc.regularization: saturation | tanh | none
-  std::string fault_action = "hold";          ///< controller.mpoc.fault_action: hold | zero
-  /// controller.mpoc.discretization: auto (implicit when loop.mode is sampled; the continuous loop
-  /// evaluates the continuous law) | explicit (Table 2 literally) | implicit (docs/mpoc-implicit.md)
-  std::string discretization = "auto";
+  MpocSettings settings;  ///< lambda_theta, lambda_omega, c_f, ..., regularization, fault_hold
+  MpocDiscretizationChoice discretization = MpocDiscretizationChoice::Auto;  ///< controller.mpoc.discretization
 };
 
 /// Parametric uncertainty: the controller's and observer's nominal model is the plant's with
@@ -89,11 +106,11 @@ struct InternalModelConfig {
 
 /// Observer selection and gains (observer.*).
 struct ObserverConfig {
-  std::string type = "pde";            ///< observer.type: pde | modal | none (none: no estimator runs)
-  ObserverSettings settings;            ///< observer.kp, observer.kd, observer.rho_inf, observer.substeps, observer.modes
-  std::string joint_acceleration = "model";  ///< observer.joint_acceleration: model | measured
-  std::string injection = "pd";               ///< observer.injection: pd | paper (observer.epsilon)
-  std::string internal_model = "plant";       ///< observer.internal_model: plant | paper | own (docs/model.md)
+  ObserverKind type = ObserverKind::Pde;  ///< observer.type: pde | modal | none (none: no estimator runs)
+  /// observer.kp, kd, rho_inf, substeps, modes, epsilon; observer.joint_acceleration (model |
+  /// measured: settings.thdd_from_model) and observer.injection (pd | paper: settings.paper_injection)
+  ObserverSettings settings;
+  InternalModel internal_model = InternalModel::Plant;  ///< observer.internal_model
 };
 
 /// Interval and threshold of the paper's error measures (loop/metrics.hpp).
@@ -105,7 +122,7 @@ struct MetricsSettings {
 
 struct SimulationConfig {
   Parameters plant;                ///< plant.rho_A, plant.EI, plant.length, plant.tip_mass, plant.hub_inertia, plant.gravity, extensions
-  std::string hub = "free";        ///< plant.hub: free | prescribed (theta(t) = the reference, controller none)
+  HubMode hub = HubMode::Free;     ///< plant.hub
   DiscretizationConfig discretization;
   IntegratorSettings integrator;   ///< integrator.rtol, integrator.atol, integrator.max_order, integrator.max_steps
   double sampling_period = 1e-3;   ///< sampling.period T [s]
@@ -118,16 +135,14 @@ struct SimulationConfig {
   ObserverConfig observer;
   SensorSettings sensors;          ///< sensors.*: what the observer and a sampled controller measure
   ReferenceConfig reference;
-  std::string controller = "pds";  ///< controller.type: none | pds | mpoc | lqg
-  std::string controller_internal_model = "plant";  ///< controller.internal_model: plant | paper | own (MPOC)
+  ControllerKind controller = ControllerKind::Pds;  ///< controller.type: none | pds | mpoc | lqg
+  InternalModel controller_internal_model = InternalModel::Plant;  ///< controller.internal_model (MPOC)
   InternalModelConfig internal_model;  ///< internal_model.*: the switches of the `own` internal model
   PdsConfig pds;
   MpocConfig mpoc;
   LqgSettings lqg;                 ///< controller.lqg.* (control/lqg.hpp, docs/lqg.md)
   std::string lqg_outputs = "theta,theta_d,w_tip,w_tip_d";  ///< controller.lqg.outputs (parsed into LqgSettings::outputs by lqg_settings())
-  /// loop.mode: sampled (Table 2: observer and controller once per period T, zero-order hold) |
-  /// continuous (plant, observer and controller integrated together by IDA; MPOC only)
-  std::string loop_mode = "sampled";
+  LoopMode loop_mode = LoopMode::Sampled;  ///< loop.mode
   UncertaintyConfig uncertainty;
   ActuatorLimitSettings actuators;  ///< actuators.*: saturation and rate limits (CSV column `saturated`)
   MetricsSettings metrics;
@@ -147,13 +162,13 @@ inline LqgSettings lqg_settings(const SimulationConfig& cfg) {
 /// An internal model's extension switches (observer.internal_model, controller.internal_model):
 /// "plant" keeps those of p (the plant's), "paper" switches every extension off, "own" takes
 /// internal_model.*. The physical parameters of p are kept (uncertainty.percent applies to them).
-inline Parameters apply_internal_model(Parameters p, const SimulationConfig& cfg, const std::string& which) {
-  if (which == "paper") {
+inline Parameters apply_internal_model(Parameters p, const SimulationConfig& cfg, InternalModel which) {
+  if (which == InternalModel::Paper) {
     p.distributed_gravity = false;
     p.kelvin_voigt = 0;
     p.air_damping = 0;
     p.geometric_stiffening = false;
-  } else if (which == "own") {
+  } else if (which == InternalModel::Own) {
     const InternalModelConfig& im = cfg.internal_model;
     p.distributed_gravity = im.distributed_gravity;
     p.kelvin_voigt = im.kelvin_voigt;

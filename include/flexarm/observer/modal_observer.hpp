@@ -40,13 +40,13 @@
 /// step() costs one m x m LU solve, two m x m products and the reconstruction Phi eta,
 /// Phi eta' (2 N m): O(m^2 + N m) against the PDE observer's O(N^2).
 #include <Eigen/Dense>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "flexarm/numerics/eigen_decomposition.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 
 namespace flexarm {
@@ -67,12 +67,12 @@ void clamped_modes(const BeamDynamics<Scalar, N>& beam, typename BeamDynamics<Sc
     const VecLD mu = beam.node_masses().template cast<LD>();
     if (!(mu.minCoeff() > 0)) throw std::runtime_error("clamped modes: node masses must be positive");
     const MatLD A = K.fullPivLu().solve(MatLD(mu.asDiagonal()));  // eigenvalues 1/omega^2
-    Eigen::EigenSolver<MatLD> es(A, true);
-    if (es.info() != Eigen::Success) throw std::runtime_error("clamped modes: eigenvalue computation failed");
+    const EigenDecomposition<LD> es = eigen_decompose(A, true);
+    if (!es.ok) throw std::runtime_error("clamped modes: eigenvalue computation failed");
     std::vector<int> order(n);
     for (int i = 0; i < n; ++i) order[i] = i;
-    const auto& ev = es.eigenvalues();
-    const Eigen::Matrix<std::complex<LD>, Eigen::Dynamic, Eigen::Dynamic> vecs = es.eigenvectors();
+    const auto& ev = es.values;
+    const auto& vecs = es.vectors;
     std::sort(order.begin(), order.end(), [&](int a, int c) { return ev(a).real() > ev(c).real(); });
     Phi_all.resize(n, n);
     omega_all.resize(n);

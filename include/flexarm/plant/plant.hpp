@@ -27,17 +27,20 @@
 
 namespace flexarm {
 
+/// integrator.type: ida (variable-step BDF, the reference) | generalized_alpha (fixed step).
+enum class IntegratorType { Ida, GeneralizedAlpha };
+/// plant.model: full (N nodal unknowns) | modal (the first plant.modes clamped modes).
+enum class PlantModel { Full, Modal };
+
 /// Solver settings (config keys integrator.*, and plant.model / plant.modes).
 struct IntegratorSettings {
-  /// integrator.type: "ida" (variable-step BDF, the reference) | "generalized_alpha" (fixed step)
-  std::string type = "ida";
+  IntegratorType type = IntegratorType::Ida;  ///< integrator.type
   /// integrator.step [s]: generalised-alpha step; advance(dt) takes ceil(dt / step) equal steps
   /// (the loader requires a divisor of sampling.period). docs/fast-plant.md for the default.
   double step = 1e-5;
   /// integrator.rho_inf: generalised-alpha spectral radius at infinite frequency, in [0, 1]
   double rho_inf = 0.8;
-  /// plant.model: "full" (N nodal unknowns) | "modal" (the first `modes` clamped modes)
-  std::string model = "full";
+  PlantModel model = PlantModel::Full;  ///< plant.model
   int modes = 8;  ///< plant.modes: mode count of plant.model modal, in [1, N]
   double rtol = 1e-8;
   double atol = 1e-10;

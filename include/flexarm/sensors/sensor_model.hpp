@@ -52,13 +52,19 @@
 
 namespace flexarm {
 
+/// sensors.type: exact | noisy (the multiplicative bias-and-noise model of Section 5).
+enum class SensorType { Exact, Noisy };
+/// sensors.w3: where w'''(l) comes from (docs/sensors.md): the plant's exact value, two strain
+/// gauges, or a backward difference of the deflection.
+enum class W3Source { Exact, StrainGauge, BackwardDifference };
+
 /// Sensor settings (config keys sensors.*, docs/sensors.md).
 struct SensorSettings {
-  std::string type = "exact";      ///< sensors.type: exact | noisy
+  SensorType type = SensorType::Exact;  ///< sensors.type: exact | noisy
   std::uint64_t seed = 1;          ///< sensors.seed: seed of the std::mt19937_64 noise generator
   double bias = 0.95;              ///< sensors.bias: multiplicative bias (noisy)
   double sigma = 0.1;              ///< sensors.sigma: std of the multiplicative Gaussian noise (noisy), >= 0
-  std::string w3 = "exact";        ///< sensors.w3: exact | strain_gauge | backward_difference
+  W3Source w3 = W3Source::Exact;   ///< sensors.w3: exact | strain_gauge | backward_difference
   double gauge_spacing = 0.05;     ///< sensors.gauge_spacing: strain-gauge spacing dl [m], in (0, l)
   double difference_spacing = 0.05;///< sensors.difference_spacing: backward-difference spacing d [m], in (0, l/3)
   int delay = 0;                   ///< sensors.delay: measurement delay in samples (>= 0; the first measurement is held until filled)
@@ -99,20 +105,8 @@ class SensorModel {
     const double l = op.length;
     const int n = op.dofs();
     if (n < 1 || !(l > 0)) throw std::invalid_argument("SensorModel: the spatial operator is empty");
-    bool noisy = false;
-    if (s.type == "noisy")
-      noisy = true;
-    else if (s.type != "exact")
-      throw std::invalid_argument("sensors.type must be 'exact' or 'noisy' (got '" + s.type + "')");
-    W3 mode;
-    if (s.w3 == "exact")
-      mode = W3::exact;
-    else if (s.w3 == "strain_gauge")
-      mode = W3::strain_gauge;
-    else if (s.w3 == "backward_difference")
-      mode = W3::backward_difference;
-    else
-      throw std::invalid_argument("sensors.w3 must be 'exact', 'strain_gauge' or 'backward_difference' (got '" + s.w3 + "')");
+    const bool noisy = s.type == SensorType::Noisy;
+    const W3Source mode = s.w3;
     if (s.delay < 0 || s.delay > 100000) throw std::invalid_argument("sensors.delay must be in [0, 100000] samples");
     for (const auto& [key, v] : {std::pair<const char*, double>{"sensors.quantisation.theta", s.lsb_theta},
                                  {"sensors.quantisation.theta_d", s.lsb_theta_d},
@@ -131,23 +125,23 @@ class SensorModel {
       throw std::invalid_argument("sensors.sigma must be finite and >= 0 (got " + fmt(s.sigma) + ")");
     // The spacings must be positive whether used or not; the bound in terms of l applies only
     // to the estimator in use (a short beam with w3 = exact must not trip on the other one).
-    const double lmax_g = mode == W3::strain_gauge ? l : std::numeric_limits<double>::infinity();
+    const double lmax_g = mode == W3Source::StrainGauge ? l : std::numeric_limits<double>::infinity();
     if (!std::isfinite(s.gauge_spacing) || !(s.gauge_spacing > 0) || !(s.gauge_spacing < lmax_g))
       throw std::invalid_argument("sensors.gauge_spacing must be in (0, l) = (0, " + fmt(l) + ") m (got " +
                                   fmt(s.gauge_spacing) + ")");
-    const double lmax_d = mode == W3::backward_difference ? l / 3 : std::numeric_limits<double>::infinity();
+    const double lmax_d = mode == W3Source::BackwardDifference ? l / 3 : std::numeric_limits<double>::infinity();
     if (!std::isfinite(s.difference_spacing) || !(s.difference_spacing > 0) || !(s.difference_spacing < lmax_d))
       throw std::invalid_argument("sensors.difference_spacing must be in (0, l/3) = (0, " + fmt(l / 3) + ") m (got " +
                                   fmt(s.difference_spacing) + ")");
 
     // Evaluation rows of the operator's reconstruction.
     RowVector g_tip, g_in, b0, b1, b2, b3;
-    if (mode != W3::exact) {
+    if (mode != W3Source::Exact) {
       auto rows = [&](const auto& built) {
         if (built.dofs() != n || !same(built.xi_all, op.xi_all) || !same(built.stiffness, op.stiffness))
           throw std::invalid_argument("SensorModel: the spatial operator is not a standard '" + op.method +
                                       "' operator (cannot evaluate it off the grid)");
-        if (mode == W3::strain_gauge) {
+        if (mode == W3Source::StrainGauge) {
           g_tip = built.evaluation_row(l, 2);
           g_in = built.evaluation_row(l - s.gauge_spacing, 2);
         } else {
@@ -163,7 +157,7 @@ class SensorModel {
       else if (op.method == "fd")
         rows(FiniteDifferenceOperator<double>(l, n));
       else
-        throw std::invalid_argument("SensorModel: sensors.w3 = " + s.w3 + " needs a 'chebyshev' or 'fd' operator (got '" +
+        throw std::invalid_argument("SensorModel: sensors.w3 (gauge or difference) needs a 'chebyshev' or 'fd' operator (got '" +
                                     op.method + "')");
     }
 
@@ -219,13 +213,13 @@ class SensorModel {
     m.w_tip = w(n_ - 1);
     m.w_tip_d = v(n_ - 1);
     switch (mode_) {
-      case W3::exact:
+      case W3Source::Exact:
         m.w3_tip = tip_third_derivative(w);
         break;
-      case W3::strain_gauge:
+      case W3Source::StrainGauge:
         m.w3_tip = (gauge_tip_.dot(w) - gauge_in_.dot(w)) * inv_dl_;
         break;
-      case W3::backward_difference:
+      case W3Source::BackwardDifference:
         m.w3_tip = (bd_[0].dot(w) - 3.0 * bd_[1].dot(w) + 3.0 * bd_[2].dot(w) - bd_[3].dot(w)) * inv_d3_;
         break;
     }
@@ -331,7 +325,6 @@ class SensorModel {
   const SensorSettings& settings() const noexcept { return settings_; }
 
  private:
-  enum class W3 { exact, strain_gauge, backward_difference };
 
   double factor() noexcept { return settings_.bias + settings_.sigma * normal_(rng_); }
   // sensors.noise.*: one draw per channel in the order theta, theta_d, w_tip, w_tip_d, w3 (none when off)
@@ -367,7 +360,7 @@ class SensorModel {
   SensorSettings settings_;
   bool configured_ = false;
   bool noisy_ = false;
-  W3 mode_ = W3::exact;
+  W3Source mode_ = W3Source::Exact;
   int n_ = 0;
   Eigen::MatrixXd tip_row_;        ///< 1 x N: S.row(N-1); w'''(l) = -tip_row_ w (op.tip_third_derivative)
   RowVector gauge_tip_, gauge_in_; ///< w'' rows at l and l - dl
