@@ -18,6 +18,8 @@ include(CMakePackageConfigHelpers)
 option(FLEXARM_BUILD_TESTS "Build the flexarm unit tests" ON)
 option(FLEXARM_BUILD_APPS "Build the flexarm-sim command line tool" ON)
 option(FLEXARM_BUILD_BENCH "Build the benchmarks (if bench/*.cpp exist)" ON)
+# Python module `flexarm` (python/, docs/python.md); ON when Debian's python3-dev and pybind11-dev are found
+option(FLEXARM_BUILD_PYTHON "Build the flexarm Python module (pybind11)" ON)
 # libFuzzer targets (clang; separate build dir, tools/run_fuzzers.sh; docs/hardening.md)
 option(FLEXARM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 
@@ -40,6 +42,20 @@ if(FLEXARM_BUILD_TESTS)
 endif()
 if(FLEXARM_BUILD_BENCH)
   find_package(benchmark QUIET)                 # benchmark::benchmark
+endif()
+if(FLEXARM_BUILD_PYTHON)
+  # Debian's interpreter (numpy, scipy, pytest are Debian packages), not one first on PATH (pyenv, venv)
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)         # pybind11_add_module
+  endif()
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(STATUS "flexarm: Python module off (needs python3-dev and pybind11-dev: make deps)")
+    set(FLEXARM_BUILD_PYTHON OFF)
+  endif()
 endif()
 
 # Strict warnings on our own targets only (not -Werror).
@@ -84,6 +100,7 @@ if(FLEXARM_IDENTIFY_SOURCES AND (FLEXARM_BUILD_APPS OR FLEXARM_BUILD_TESTS OR FL
     message(FATAL_ERROR "flexarm-sim identify needs Ceres (Debian: libceres-dev); run `make deps`.")
   endif()
   add_library(flexarm_identify STATIC ${FLEXARM_IDENTIFY_SOURCES})
+  set_target_properties(flexarm_identify PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
   target_link_libraries(flexarm_identify PUBLIC flexarm PRIVATE Ceres::ceres)
   target_compile_options(flexarm_identify PRIVATE ${FLEXARM_WARNINGS})
 endif()
@@ -273,6 +290,11 @@ if(FLEXARM_BUILD_TESTS)
       COMMAND flexarm-bench --benchmark_min_time=0.001 "--benchmark_filter=^BM_(LoopStep|ObserverStep_FD|ControllerStep_Fixed)/(8|20)$")
     set_tests_properties(flexarm_bench_smoke PROPERTIES LABELS unit TIMEOUT 20)
   endif()
+endif()
+
+# Python module and its tests (label unit)
+if(FLEXARM_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # Fuzz targets (libFuzzer with FLEXARM_FUZZ=ON; otherwise corpus replay smoke tests, label unit)

@@ -21,7 +21,8 @@ PYTHON     ?= /usr/bin/python3
 DEMO_CONFIG ?= configs/paper/nominal.yaml
 
 DEB_PACKAGES := libeigen3-dev libsundials-dev libceres-dev libcli11-dev libyaml-cpp-dev \
-                libgtest-dev libbenchmark-dev cmake g++ make python3-numpy python3-matplotlib
+                libgtest-dev libbenchmark-dev cmake g++ make python3-numpy python3-matplotlib \
+                pybind11-dev python3-dev python3-pytest python3-scipy
 
 # only for `make fuzz` (clang's libFuzzer runtime); not needed by `make test`
 FUZZ_DEB_PACKAGES := clang libclang-rt-14-dev

@@ -1,0 +1,529 @@
+// The `flexarm` Python module (pybind11): the library from Python (docs/python.md).
+//
+// One translation unit that links the flexarm library; it adds no simulation logic of its own:
+// configurations go through the C++ loader (io/config_loader), runs through run_rows()
+// (io/run_output, the loop behind `flexarm-sim run`), the real-time path through the assembly
+// (loop/assembly). Only conversions between Python objects and the library's types live here.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/io/input_table.hpp"
+#include "flexarm/io/run_output.hpp"
+#include "flexarm/loop/assembly.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/linear_analysis.hpp"
+#include "flexarm/loop/metrics.hpp"
+#include "flexarm/plant/plant.hpp"
+#ifdef FLEXARM_PYTHON_IDENTIFY
+#include "flexarm/identify/identification.hpp"
+#endif
+
+namespace py = pybind11;
+using namespace flexarm;
+
+namespace {
+
+using Vec = Eigen::VectorXd;
+using VecRef = Eigen::Ref<const Eigen::VectorXd>;
+
+// ---- Python values -> YAML text (dicts and overrides go through the C++ loader) -------------
+
+std::string yaml_quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string yaml_scalar(const py::handle& v, const std::string& key) {
+  if (v.is_none()) return "null";
+  if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::int_>(v)) return py::str(v).cast<std::string>();
+  if (py::isinstance<py::float_>(v)) {
+    const double x = v.cast<double>();
+    if (std::isnan(x)) return ".nan";
+    if (std::isinf(x)) return x > 0 ? ".inf" : "-.inf";
+    return py::repr(v).cast<std::string>();  // shortest text that reads back to the same double
+  }
+  if (py::isinstance<py::str>(v)) return yaml_quoted(v.cast<std::string>());
+  if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    std::string out = "[";
+    for (const py::handle& e : v) out += (out.size() > 1 ? ", " : "") + yaml_scalar(e, key);
+    return out + "]";
+  }
+  if (py::hasattr(v, "__float__") && !py::isinstance<py::dict>(v)) {  // numpy scalars
+    return yaml_scalar(py::float_(v.cast<py::object>()), key);
+  }
+  throw py::type_error(key + ": cannot use a value of type " + py::str(v.get_type()).cast<std::string>() +
+                       " in a configuration (expected bool, int, float, str, list or dict)");
+}
+
+// {"plant.EI": 1} and {"plant": {"EI": 1}} both become the nested form
+py::dict nest_dotted(const py::dict& d) {
+  py::dict out;
+  for (const auto& kv : d) {
+    if (!py::isinstance<py::str>(kv.first)) throw py::type_error("configuration keys must be strings");
+    std::string key = kv.first.cast<std::string>();
+    std::size_t dot;
+    py::dict cur = out;  // a handle: writes through it change `out`
+    while ((dot = key.find('.')) != std::string::npos) {
+      const std::string head = key.substr(0, dot);
+      if (!cur.contains(head) || !py::isinstance<py::dict>(cur[head.c_str()])) cur[head.c_str()] = py::dict();
+      cur = cur[head.c_str()].cast<py::dict>();
+      key = key.substr(dot + 1);
+    }
+    py::object value = py::reinterpret_borrow<py::object>(kv.second);
+    if (py::isinstance<py::dict>(value)) {
+      py::dict sub = nest_dotted(value.cast<py::dict>());
+      if (cur.contains(key) && py::isinstance<py::dict>(cur[key.c_str()])) {
+        py::dict merged = cur[key.c_str()].cast<py::dict>();
+        for (const auto& s : sub) merged[s.first] = s.second;
+      } else {
+        cur[key.c_str()] = sub;
+      }
+    } else {
+      cur[key.c_str()] = value;
+    }
+  }
+  return out;
+}
+
+void emit_yaml(const py::dict& d, int indent, const std::string& prefix, std::string& out) {
+  for (const auto& kv : d) {
+    const std::string key = kv.first.cast<std::string>();
+    out += std::string(std::size_t(indent), ' ') + key + ":";
+    if (py::isinstance<py::dict>(kv.second)) {
+      out += "\n";
+      emit_yaml(kv.second.cast<py::dict>(), indent + 2, prefix + key + ".", out);
+    } else {
+      out += " " + yaml_scalar(kv.second, prefix + key) + "\n";
+    }
+  }
+}
+
+std::vector<std::string> override_list(const py::object& overrides) {
+  std::vector<std::string> out;
+  if (overrides.is_none()) return out;
+  if (py::isinstance<py::dict>(overrides)) {
+    for (const auto& kv : overrides.cast<py::dict>()) {
+      const std::string key = py::str(kv.first).cast<std::string>();
+      const py::handle v = kv.second;
+      // a plain string is the value itself (as with --set key=value); others as YAML
+      out.push_back(key + "=" + (py::isinstance<py::str>(v) ? v.cast<std::string>() : yaml_scalar(v, key)));
+    }
+    return out;
+  }
+  for (const py::handle& s : overrides) out.push_back(s.cast<std::string>());  // ["key=value", ...]
+  return out;
+}
+
+// ---- YAML -> Python (Config.to_dict) ------------------------------------------------------
+
+py::object yaml_to_python(const YAML::Node& n) {
+  if (n.IsMap()) {
+    py::dict d;
+    for (auto it = n.begin(); it != n.end(); ++it) d[py::str(it->first.as<std::string>())] = yaml_to_python(it->second);
+    return std::move(d);
+  }
+  if (n.IsSequence()) {
+    py::list l;
+    for (const auto& e : n) l.append(yaml_to_python(e));
+    return std::move(l);
+  }
+  if (!n.IsScalar()) return py::none();
+  const std::string s = n.Scalar();
+  if (n.Tag() == "!") return py::str(s);  // quoted in the dump
+  if (s == "true" || s == "false") return py::bool_(s == "true");
+  if (s == ".inf" || s == "-.inf" || s == ".nan") return py::float_(s == ".nan" ? NAN : (s[0] == '-' ? -INFINITY : INFINITY));
+  char* end = nullptr;
+  errno = 0;
+  const long long i = std::strtoll(s.c_str(), &end, 10);
+  if (!s.empty() && *end == '\0' && errno == 0) return py::int_(i);
+  const double x = std::strtod(s.c_str(), &end);
+  if (!s.empty() && *end == '\0') return py::float_(x);
+  return py::str(s);
+}
+
+py::dict config_to_dict(const SimulationConfig& c) { return yaml_to_python(YAML::Load(dump_config(c))).cast<py::dict>(); }
+
+py::object config_item(const SimulationConfig& c, const std::string& key) {
+  py::object node = config_to_dict(c);
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (!py::isinstance<py::dict>(node) || !node.cast<py::dict>().contains(part))
+      throw py::key_error("unknown configuration key '" + key + "'" + config_key_suggestion(key));
+    node = node.cast<py::dict>()[part.c_str()];
+    if (dot == std::string::npos) return node;
+    start = dot + 1;
+  }
+}
+
+// ---- load_config ---------------------------------------------------------------------------
+
+SimulationConfig load_any(const py::object& source, const py::object& overrides) {
+  const std::vector<std::string> ov = override_list(overrides);
+  if (py::isinstance<SimulationConfig>(source)) return load_config_string(dump_config(source.cast<SimulationConfig>()), ov, "<Config>");
+  if (py::isinstance<py::dict>(source)) {
+    std::string text;
+    emit_yaml(nest_dotted(source.cast<py::dict>()), 0, "", text);
+    return load_config_string(text, ov, "<dict>");
+  }
+  const py::object os = py::module_::import("os");
+  if (py::isinstance<py::str>(source) || py::isinstance(source, os.attr("PathLike")))
+    return load_config(os.attr("fspath")(source).cast<std::string>(), ov);
+  throw py::type_error("load_config: expected a file path, a dict or a flexarm.Config");
+}
+
+// run/modes/analyze take a Config or anything load_config takes
+SimulationConfig as_config(const py::object& c) {
+  if (py::isinstance<SimulationConfig>(c)) return c.cast<SimulationConfig>();
+  return load_any(c, py::none());
+}
+
+// ---- run -----------------------------------------------------------------------------------
+
+py::array_t<double> column(const std::vector<double>& rows, std::size_t ncols, std::size_t j) {
+  const std::size_t n = ncols ? rows.size() / ncols : 0;
+  py::array_t<double> a(static_cast<py::ssize_t>(n));
+  double* p = a.mutable_data();
+  for (std::size_t i = 0; i < n; ++i) p[i] = rows[i * ncols + j];
+  return a;
+}
+
+py::dict columns_dict(const std::vector<double>& rows, const std::vector<std::string>& names) {
+  py::dict d;
+  for (std::size_t j = 0; j < names.size(); ++j) d[py::str(names[j])] = column(rows, names.size(), j);
+  return d;
+}
+
+py::dict metrics_dict(const Metrics& m) {
+  py::dict d;
+  const auto names = Metrics::names();
+  const auto values = m.values();
+  for (std::size_t k = 0; k < names.size(); ++k) d[py::str(names[k])] = values[k];
+  d["samples"] = m.samples;
+  return d;
+}
+
+py::dict run(const py::object& config, bool profile) {
+  const SimulationConfig cfg = as_config(config);
+  std::vector<double> rows, prof;
+  RunRowSinks sinks;
+  sinks.sample = [&](const double* r, std::size_t n) { rows.insert(rows.end(), r, r + n); };
+  if (profile) sinks.profile = [&](const double* r, std::size_t n) { prof.insert(prof.end(), r, r + n); };
+  RunOutcome outcome;
+  {
+    py::gil_scoped_release release;  // the sinks touch no Python object
+    outcome = run_rows(cfg, sinks);
+  }
+  py::dict d = columns_dict(rows, run_csv_header());
+  d["metrics"] = metrics_dict(outcome.metrics);
+  if (profile) d["profile"] = columns_dict(prof, profile_header());
+  d["wall_s"] = outcome.wall_s;
+  return d;
+}
+
+// ---- modes / analyze / identify ------------------------------------------------------------
+
+py::dict modes(const py::object& config, int count) {
+  const SimulationConfig cfg = as_config(config);
+  std::vector<ModeFrequency> m;
+  {
+    py::gil_scoped_release release;
+    m = compute_modes(cfg, count);
+  }
+  std::vector<double> rows;
+  for (std::size_t k = 0; k < m.size(); ++k) rows.insert(rows.end(), {double(k + 1), m[k].clamped, m[k].free_hub});
+  return columns_dict(rows, {"mode", "clamped_rad_s", "free_hub_rad_s"});
+}
+
+py::dict analyze(const py::object& config, double growth_tolerance) {
+  const SimulationConfig cfg = as_config(config);
+  LoopAnalysis a;
+  {
+    py::gil_scoped_release release;
+    a = analyze_sampled_loop(cfg, growth_tolerance);
+  }
+  py::dict d;
+  d["T"] = cfg.sampling_period;
+  d["spectral_radius"] = a.spectral_radius;
+  d["disk_margin"] = a.disk_margin;
+  d["disk_gain_low"] = a.disk_gain_low;
+  d["disk_gain_high"] = a.disk_gain_high;
+  d["disk_phase_deg"] = a.disk_phase_deg;
+  d["delay_margin_s"] = a.delay_margin;
+  d["delay_cap_s"] = a.delay_cap;
+  d["e_fold_s"] = a.e_fold_s;
+  d["plant_modes"] = a.plant_modes;
+  d["design_modes"] = a.design_modes;
+  std::vector<double> mrows;
+  for (const auto& m : a.modes) mrows.insert(mrows.end(), {m.freq_hz, m.damping, m.abs_z});
+  d["modes"] = columns_dict(mrows, {"freq_hz", "damping", "abs_z"});
+  py::dict ranges;
+  for (const auto& r : a.ranges) ranges[py::str(r.parameter)] = py::make_tuple(r.low, r.high);
+  d["ranges"] = ranges;
+  return d;
+}
+
+#ifdef FLEXARM_PYTHON_IDENTIFY
+py::dict identify(const py::object& config, const py::object& data) {
+  const SimulationConfig cfg = as_config(config);
+  const py::object os = py::module_::import("os");
+  const RunData rd = read_run_data(os.attr("fspath")(data).cast<std::string>(), cfg.identify.use_w3);
+  FitResult r;
+  {
+    py::gil_scoped_release release;
+    r = fit_parameters(cfg, rd);
+  }
+  py::dict d, params;
+  for (const auto& e : r.parameters) {
+    py::dict p;
+    p["initial"] = e.initial;
+    p["value"] = e.value;
+    p["std_dev"] = e.std_dev;
+    p["relative_std"] = e.relative_std;
+    p["identifiable"] = e.identifiable;
+    p["note"] = e.note;
+    params[py::str(e.name)] = p;
+  }
+  SimulationConfig fitted = cfg;
+  fitted.plant = r.fitted;
+  d["parameters"] = params;
+  d["fitted"] = fitted;
+  d["all_identifiable"] = r.all_identifiable;
+  d["converged"] = r.converged;
+  d["rms_initial"] = r.rms_initial;
+  d["rms_final"] = r.rms_final;
+  d["iterations"] = r.iterations;
+  d["report"] = format_fit_report(r);
+  return d;
+}
+#endif
+
+// ---- real-time blocks and the plant --------------------------------------------------------
+
+ReferenceSample as_reference(const py::object& ref, const Reference& fallback, double t) {
+  if (ref.is_none()) return fallback.evaluate(t);
+  const auto v = ref.cast<std::vector<double>>();
+  if (v.size() != 3) throw py::value_error("ref: expected (r, rd, rdd)");
+  return {v[0], v[1], v[2]};
+}
+
+void check_size(const VecRef& x, int n, const char* name) {
+  if (x.size() != n)
+    throw py::value_error(std::string(name) + ": expected " + std::to_string(n) + " values (the operator's unknown nodes), got " +
+                          std::to_string(x.size()));
+}
+
+/// RealTimePath<> of a config with its operator and reference (python: flexarm.RealTimePath).
+struct PyPath {
+  SimulationConfig cfg;
+  SpatialOperator<double> op;
+  Reference ref;
+  RealTimePath<> path;
+  explicit PyPath(const SimulationConfig& c)
+      : cfg(c), op(make_operator(c)), ref(make_reference(c.reference)), path(make_realtime_path(c, op)) {}
+
+  RealTimePath<>::Output step(double t, double theta, double theta_d, const VecRef& w, const VecRef& v, const py::object& r) {
+    check_size(w, op.dofs(), "w");
+    check_size(v, op.dofs(), "v");
+    return path.step(t, theta, theta_d, w, v, as_reference(r, ref, t));
+  }
+  Measurement measure(double theta, double theta_d, const VecRef& w, const VecRef& v, double theta_dd) {
+    check_size(w, op.dofs(), "w");
+    check_size(v, op.dofs(), "v");
+    return path.measure(theta, theta_d, w, v, theta_dd);
+  }
+  void reset(const std::optional<Vec>& w_hat, const std::optional<Vec>& v_hat) {
+    if (!w_hat && !v_hat) {
+      path = make_realtime_path(cfg, op);
+      return;
+    }
+    const Vec w = w_hat ? *w_hat : Vec::Zero(op.dofs()), v = v_hat ? *v_hat : Vec::Zero(op.dofs());
+    check_size(w, op.dofs(), "w_hat");
+    check_size(v, op.dofs(), "v_hat");
+    path.reset(w, v);
+  }
+};
+
+/// The simulated arm of a config (python: flexarm.Plant).
+struct PyPlant {
+  SimulationConfig cfg;
+  SpatialOperator<double> op;
+  InputDisturbance disturbance;
+  Plant plant;
+  explicit PyPlant(const SimulationConfig& c)
+      : cfg(c), op(make_operator(c)), disturbance(input_disturbance(c)), plant(Model(c.plant), op, c.integrator) {
+    plant.set_state(0.0, c.theta0, c.theta_d0);
+  }
+  void set_inputs(double tau, double F_b, bool with_disturbance) {
+    ArmInputs<double> u;
+    u.tau = tau;
+    u.F_b = F_b;
+    if (with_disturbance) disturbance.apply(tau, F_b, u.tau, u.F_b);
+    plant.set_inputs(u);
+  }
+  void set_state(double t, double theta, double theta_d, const std::optional<Vec>& w, const std::optional<Vec>& v) {
+    plant.set_state(t, theta, theta_d, w ? *w : Vec(), v ? *v : Vec());
+  }
+};
+
+PyObject* g_config_error = nullptr;  // flexarm.ConfigError (set once at import)
+
+void translate(std::exception_ptr p) {
+  try {
+    if (p) std::rethrow_exception(p);
+  } catch (const ConfigError& e) {
+    py::object cls = py::reinterpret_borrow<py::object>(g_config_error);
+    py::object exc = cls(e.what());
+    exc.attr("key") = e.key();
+    exc.attr("line") = e.line();
+    exc.attr("column") = e.column();
+    PyErr_SetObject(g_config_error, exc.ptr());
+  } catch (const DataError& e) {  // a bad data file (identify, inputs.file): the CLI's exit code 2
+    PyErr_SetString(PyExc_ValueError, e.what());
+  }
+}
+
+void bind_config(py::module_& m) {
+  py::class_<SimulationConfig>(m, "Config", "A validated configuration (flexarm.load_config). Values are read-only; "
+                                            "derive a new one with load_config(config, overrides={...}).")
+      .def("yaml", &dump_config, "The fully resolved YAML (every key; numbers read back bit-identically).")
+      .def("to_dict", &config_to_dict, "Every key as a nested dict.")
+      .def("__getitem__", &config_item, py::arg("key"), "The value of a full key path, e.g. config['plant.EI'].")
+      .def("__eq__", [](const SimulationConfig& a, const SimulationConfig& b) { return dump_config(a) == dump_config(b); })
+      .def("__repr__", [](const SimulationConfig& c) {
+        return "<flexarm.Config controller=" + c.controller + " observer=" + c.observer.type + " T=" + py::repr(py::float_(c.sampling_period)).cast<std::string>() +
+               " t_end=" + py::repr(py::float_(c.t_end)).cast<std::string>() + ">";
+      })
+      .def_property_readonly("t_end", [](const SimulationConfig& c) { return c.t_end; })
+      .def_property_readonly("sampling_period", [](const SimulationConfig& c) { return c.sampling_period; });
+  m.def("load_config", &load_any, py::arg("source"), py::arg("overrides") = py::none(),
+        "Load and validate a configuration: source is a YAML file path, a dict (nested or with dotted keys) or a "
+        "Config; overrides a dict {key: value} or a list of 'key=value' strings (as flexarm-sim --set). "
+        "Raises flexarm.ConfigError (a ValueError with .key, .line, .column) naming the key.");
+  m.def("config_keys", &config_keys, "Every leaf key path the loader knows, in file order.");
+}
+
+void bind_runs(py::module_& m) {
+  m.attr("RUN_COLUMNS") = run_csv_header();
+  m.def("run", &run, py::arg("config"), py::arg("profile") = false,
+        "Run the closed loop (as flexarm-sim run): a dict of numpy arrays named as the CLI's CSV columns, "
+        "'metrics' (dict), 'wall_s' and, with profile=True, 'profile' (dict t, xi, w, w_hat). Releases the GIL.");
+  m.def("modes", &modes, py::arg("config"), py::arg("count") = 6,
+        "Natural frequencies at rest (as flexarm-sim modes): mode, clamped_rad_s, free_hub_rad_s.");
+  m.def("analyze", &analyze, py::arg("config"), py::arg("growth_tolerance") = 0.0,
+        "Linear analysis of the sampled loop (as flexarm-sim analyze).");
+#ifdef FLEXARM_PYTHON_IDENTIFY
+  m.def("identify", &identify, py::arg("config"), py::arg("data"),
+        "Fit plant parameters (identify.* settings) to a recorded run CSV (as flexarm-sim identify); "
+        "'fitted' is the config with the estimates.");
+#endif
+}
+
+void bind_blocks(py::module_& m) {
+  py::class_<Measurement>(m, "Measurement", "A processed measurement (sensors/measurement.hpp).")
+      .def(py::init<>())
+      .def_readwrite("theta", &Measurement::theta)
+      .def_readwrite("theta_d", &Measurement::theta_d)
+      .def_readwrite("w_tip", &Measurement::w_tip)
+      .def_readwrite("w_tip_d", &Measurement::w_tip_d)
+      .def_readwrite("w3_tip", &Measurement::w3_tip)
+      .def_readwrite("theta_dd", &Measurement::theta_dd);
+  using Path = RealTimePath<>;
+  py::class_<Path::Command>(m, "Command", "The command of one sample after the actuator limits.")
+      .def_readonly("tau", &Path::Command::tau)
+      .def_readonly("F_b", &Path::Command::F_b)
+      .def_property_readonly("fault", [](const Path::Command& c) { return int(c.fault); })
+      .def_readonly("saturated", &Path::Command::saturated);
+  py::class_<Path::Output>(m, "StepOutput", "What RealTimePath.step returns: measurement m, command u, observer status.")
+      .def_readonly("m", &Path::Output::m)
+      .def_readonly("u", &Path::Output::u)
+      .def_property_readonly("observer", [](const Path::Output& o) { return int(o.observer); });
+  py::class_<PyPath>(m, "RealTimePath",
+                     "The real-time path of a config (sensor -> controller -> actuator limits -> observer), assembled "
+                     "as the simulation assembles it. The C++ step is real-time safe; a call from Python is not "
+                     "(it converts arguments and allocates the result).")
+      .def(py::init([](const py::object& c) { return new PyPath(as_config(c)); }), py::arg("config"))
+      .def("step", &PyPath::step, py::arg("t"), py::arg("theta"), py::arg("theta_d"), py::arg("w"), py::arg("v"),
+           py::arg("ref") = py::none(), "One sample: measure, command, advance the observer. ref (r, rd, rdd) defaults "
+                                        "to the config's reference at t.")
+      .def("measure", &PyPath::measure, py::arg("theta"), py::arg("theta_d"), py::arg("w"), py::arg("v"),
+           py::arg("theta_dd") = NAN)
+      .def("command", [](PyPath& p, double t, const Measurement& mm, const py::object& r) {
+             return p.path.command(t, mm, as_reference(r, p.ref, t));
+           }, py::arg("t"), py::arg("m"), py::arg("ref") = py::none())
+      .def("advance_observer", [](PyPath& p, const Measurement& mm, double tau, double F_b) {
+             return int(p.path.advance_observer(mm, tau, F_b));
+           }, py::arg("m"), py::arg("tau"), py::arg("F_b"))
+      .def("reset", &PyPath::reset, py::arg("w_hat") = py::none(), py::arg("v_hat") = py::none(),
+           "Without arguments: rebuilt from the config (initial estimate); else back to the given estimate.")
+      .def("reference", [](const PyPath& p, double t) {
+             const ReferenceSample s = p.ref.evaluate(t);
+             return py::make_tuple(s.r, s.rd, s.rdd);
+           }, py::arg("t"), "The config's reference (r, rd, rdd) at t.")
+      .def_property_readonly("w_hat", [](const PyPath& p) { return Vec(p.path.w_hat()); })
+      .def_property_readonly("v_hat", [](const PyPath& p) { return Vec(p.path.v_hat()); })
+      .def_property_readonly("w_tip_hat", [](const PyPath& p) { return p.path.w_tip_hat(); })
+      .def_property_readonly("u_ob", [](const PyPath& p) { return p.path.u_ob(); })
+      .def_property_readonly("has_observer", [](const PyPath& p) { return p.path.has_observer(); })
+      .def_property_readonly("dofs", [](const PyPath& p) { return p.op.dofs(); })
+      .def_property_readonly("xi", [](const PyPath& p) { return Vec(p.op.xi); }, "the unknown nodes (w, v)")
+      .def_property_readonly("period", [](const PyPath& p) { return p.cfg.sampling_period; });
+}
+
+void bind_plant(py::module_& m) {
+  py::class_<PyPlant>(m, "Plant", "The simulated arm of a config (SUNDIALS IDA or the configured integrator), at "
+                                  "the initial state; for driving RealTimePath against the library's plant.")
+      .def(py::init([](const py::object& c) { return new PyPlant(as_config(c)); }), py::arg("config"))
+      .def("set_state", &PyPlant::set_state, py::arg("t"), py::arg("theta"), py::arg("theta_d"),
+           py::arg("w") = py::none(), py::arg("v") = py::none())
+      .def("set_inputs", &PyPlant::set_inputs, py::arg("tau"), py::arg("F_b"), py::arg("disturbance") = true,
+           "Inputs held until the next call; disturbance=True adds the config's input disturbance (disturbance.*).")
+      .def("advance", [](PyPlant& p, double dt) {
+             py::gil_scoped_release release;
+             p.plant.advance(dt);
+           }, py::arg("dt"))
+      .def_property_readonly("time", [](const PyPlant& p) { return p.plant.time(); })
+      .def_property_readonly("theta", [](const PyPlant& p) { return p.plant.theta(); })
+      .def_property_readonly("theta_d", [](const PyPlant& p) { return p.plant.theta_d(); })
+      .def_property_readonly("w", [](const PyPlant& p) { return Vec(p.plant.w()); })
+      .def_property_readonly("w_t", [](const PyPlant& p) { return Vec(p.plant.w_t()); })
+      .def_property_readonly("w_tip", [](const PyPlant& p) { return p.plant.w_tip(); })
+      .def_property_readonly("w_tip_d", [](const PyPlant& p) { return p.plant.w_tip_d(); })
+      .def("energy", [](const PyPlant& p) { return p.plant.energy(); });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(flexarm, m) {
+  m.doc() = "flexarm: simulation and control of a single-link flexible arm (docs/python.md)";
+  m.attr("__version__") = FLEXARM_VERSION;
+  static py::exception<ConfigError> exc(m, "ConfigError", PyExc_ValueError);  // a ValueError with .key/.line/.column
+  g_config_error = exc.ptr();
+  py::register_exception_translator(&translate);
+  bind_config(m);
+  bind_runs(m);
+  bind_blocks(m);
+  bind_plant(m);
+}
