@@ -26,7 +26,7 @@ endif()
 # the module's file must be the installed one, and it must run a configuration
 execute_process(COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${site}" "${FLEXARM_PYTHON}" -c
   "import flexarm, sys; p = flexarm.__file__; assert p.startswith(sys.argv[1]), p; c = flexarm.load_config({'simulation': {'t_end': 0.01}}); r = flexarm.run(c); assert len(r['t']) == 11, len(r['t']); print('imported', p)"
-  "${site}" RESULT_VARIABLE rc)
+  "${site}" WORKING_DIRECTORY "${FLEXARM_WORK_DIR}" RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "[python_install] importing the installed module failed (${rc})")
 endif()

@@ -1,7 +1,8 @@
 # The `flexarm` Python module (pybind11, docs/python.md): one translation unit linked against the
 # flexarm library (no library source is compiled again). Output: <build>/python/flexarm*.so, so that
 # PYTHONPATH=build/python works; installed to <prefix>/${FLEXARM_PYTHON_INSTALL_DIR}.
-pybind11_add_module(flexarm_python MODULE flexarm_module.cpp)
+# NO_EXTRAS: no LTO / strip (the library it links is not LTO-built; measured: the same ~2 min either way)
+pybind11_add_module(flexarm_python MODULE NO_EXTRAS flexarm_module.cpp)
 set_target_properties(flexarm_python PROPERTIES
   OUTPUT_NAME flexarm
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)

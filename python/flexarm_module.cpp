@@ -69,9 +69,9 @@ std::string yaml_scalar(const py::handle& v, const std::string& key) {
     for (const py::handle& e : v) out += (out.size() > 1 ? ", " : "") + yaml_scalar(e, key);
     return out + "]";
   }
-  if (py::hasattr(v, "__float__") && !py::isinstance<py::dict>(v)) {  // numpy scalars
-    return yaml_scalar(py::float_(v.cast<py::object>()), key);
-  }
+  // numpy scalars: integers (numpy.int64 has __index__) stay integers, the others become floats
+  if (py::hasattr(v, "__index__")) return yaml_scalar(py::int_(v.cast<py::object>()), key);
+  if (py::hasattr(v, "__float__")) return yaml_scalar(py::float_(v.cast<py::object>()), key);
   throw py::type_error(key + ": cannot use a value of type " + py::str(v.get_type()).cast<std::string>() +
                        " in a configuration (expected bool, int, float, str, list or dict)");
 }

@@ -10,8 +10,8 @@ is a trade-off between tracking and effort over the run, both from flexarm.run's
 
     J(r_tau) = atem_theta / 1e-4 rad + mim_tau / 10 N m
 
-(mean |theta - theta_r| against 0.1 mrad, peak |tau| against 10 N m; the scales are the
-example's choice). --short: a short horizon and few evaluations (what the test suite runs).
+(mean |theta - theta_r| against 0.1 mrad, peak |tau| against 10 N m, over the whole run:
+metrics.t_from = 0, metrics.t_to = t_end; the scales are the example's choice). --short: a short horizon and few evaluations (what the test suite runs).
 """
 import argparse
 import math
@@ -33,7 +33,8 @@ def main():
     a = ap.parse_args()
     t_end, maxiter = (0.2, 6) if a.short else (a.t_end, 25)
 
-    base = flexarm.load_config(a.config, overrides={"controller.type": "lqg", "simulation.t_end": t_end})
+    base = flexarm.load_config(a.config, overrides={"controller.type": "lqg", "simulation.t_end": t_end,
+                                                       "metrics.t_from": 0.0, "metrics.t_to": t_end})
     history = []
 
     def cost(log10_r):

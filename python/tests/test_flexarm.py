@@ -145,6 +145,9 @@ def test_config_dict_round_trip_and_overrides():
     assert d != c
     # nested and dotted dict keys are the same thing
     assert flexarm.load_config({"plant.EI": 5000.5}) == flexarm.load_config({"plant": {"EI": 5000.5}})
+    # numpy scalars: integers stay integers (discretization.nodes must be one)
+    e = flexarm.load_config({"discretization.nodes": np.int64(8), "plant.EI": np.float64(5000.25)})
+    assert e["discretization.nodes"] == 8 and e["plant.EI"] == 5000.25
     with pytest.raises(KeyError):
         c["plant.nope"]
     assert set(flexarm.config_keys()) >= {"plant.EI", "controller.type", "simulation.t_end"}
