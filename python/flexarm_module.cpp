@@ -76,32 +76,32 @@ std::string yaml_scalar(const py::handle& v, const std::string& key) {
                        " in a configuration (expected bool, int, float, str, list or dict)");
 }
 
+// dst <- src, nested dicts merged key by key
+void merge_into(py::dict dst, const py::dict& src) {
+  for (const auto& kv : src) {
+    if (py::isinstance<py::dict>(kv.second) && dst.contains(kv.first) && py::isinstance<py::dict>(dst[kv.first]))
+      merge_into(dst[kv.first].cast<py::dict>(), kv.second.cast<py::dict>());
+    else
+      dst[kv.first] = kv.second;
+  }
+}
+
 // {"plant.EI": 1} and {"plant": {"EI": 1}} both become the nested form
 py::dict nest_dotted(const py::dict& d) {
   py::dict out;
   for (const auto& kv : d) {
     if (!py::isinstance<py::str>(kv.first)) throw py::type_error("configuration keys must be strings");
     std::string key = kv.first.cast<std::string>();
-    std::size_t dot;
-    py::dict cur = out;  // a handle: writes through it change `out`
-    while ((dot = key.find('.')) != std::string::npos) {
-      const std::string head = key.substr(0, dot);
-      if (!cur.contains(head) || !py::isinstance<py::dict>(cur[head.c_str()])) cur[head.c_str()] = py::dict();
-      cur = cur[head.c_str()].cast<py::dict>();
-      key = key.substr(dot + 1);
-    }
     py::object value = py::reinterpret_borrow<py::object>(kv.second);
-    if (py::isinstance<py::dict>(value)) {
-      py::dict sub = nest_dotted(value.cast<py::dict>());
-      if (cur.contains(key) && py::isinstance<py::dict>(cur[key.c_str()])) {
-        py::dict merged = cur[key.c_str()].cast<py::dict>();
-        for (const auto& s : sub) merged[s.first] = s.second;
-      } else {
-        cur[key.c_str()] = sub;
-      }
-    } else {
-      cur[key.c_str()] = value;
+    if (py::isinstance<py::dict>(value)) value = nest_dotted(value.cast<py::dict>());
+    for (std::size_t dot; (dot = key.rfind('.')) != std::string::npos; key.erase(dot)) {
+      py::dict wrap;
+      wrap[py::str(key.substr(dot + 1))] = value;
+      value = wrap;
     }
+    py::dict one;
+    one[py::str(key)] = value;
+    merge_into(out, one);
   }
   return out;
 }

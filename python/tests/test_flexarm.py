@@ -145,6 +145,8 @@ def test_config_dict_round_trip_and_overrides():
     assert d != c
     # nested and dotted dict keys are the same thing
     assert flexarm.load_config({"plant.EI": 5000.5}) == flexarm.load_config({"plant": {"EI": 5000.5}})
+    mixed = flexarm.load_config({"controller.mpoc.lambda_theta": 7, "controller": {"mpoc": {"lambda_omega": 6}}})
+    assert (mixed["controller.mpoc.lambda_theta"], mixed["controller.mpoc.lambda_omega"]) == (7, 6)
     # numpy scalars: integers stay integers (discretization.nodes must be one)
     e = flexarm.load_config({"discretization.nodes": np.int64(8), "plant.EI": np.float64(5000.25)})
     assert e["discretization.nodes"] == 8 and e["plant.EI"] == 5000.25
@@ -205,6 +207,24 @@ def test_realtime_path_from_python_matches_the_simulation_sample_by_sample(tmp_p
     assert_same(F, sim["F_b"], "F_b")
     assert np.max(np.abs(tau)) > 1.0  # the loop did something
     assert sat & 12 and sat == int(np.bitwise_or.reduce(sim["saturated"].astype(int)))  # the rate limits acted
+
+
+def test_observer_on_logged_data_reproduces_the_simulations_estimate():
+    """The observer alone, fed a run's logged measurements and inputs (what a user does with
+    data from a real arm): its tip estimate equals the run's w_tip_hat column sample by sample."""
+    c = flexarm.load_config({"plant.hub_inertia": 1.0, "discretization.nodes": 10, "controller.type": "mpoc",
+                             "observer.type": "pde", "loop.mode": "sampled", "simulation.t_end": 0.1})
+    log = flexarm.run(c)
+    path = flexarm.RealTimePath(c)
+    est = []
+    for k in range(len(log["t"])):
+        est.append(path.w_tip_hat)  # the record at t_k holds the estimate before the step at t_k
+        m = flexarm.Measurement()
+        m.theta, m.theta_d, m.w_tip, m.w_tip_d, m.w3_tip = (log[n][k] for n in ("theta", "theta_d", "w_tip", "w_tip_d",
+                                                                                "w3_tip"))
+        assert path.advance_observer(m, log["tau"][k], log["F_b"][k]) == 0
+    assert_same(est, log["w_tip_hat"], "w_tip_hat")
+    assert est[0] == c["initial.w_tip_hat"] and abs(est[-1]) < 0.5 * abs(est[0])  # the estimate moved
 
 
 def test_realtime_path_split_calls_equal_step():

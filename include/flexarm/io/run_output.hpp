@@ -16,16 +16,16 @@
 
 namespace flexarm {
 
-/// Columns of the run CSV: t,theta,theta_d,theta_r,w_tip,... (the SampleRecord fields).
+/// Columns of the run CSV: t,theta,theta_d,theta_r,w_tip,... (the SampleRecord fields). Not RT.
 const std::vector<std::string>& run_csv_header();
 
 /// Number of run CSV columns (run_csv_header().size()).
 constexpr std::size_t kRunColumns = 34;
-/// One SampleRecord as the values of a run CSV row, in run_csv_header() order. Not RT (noexcept, no allocation).
+/// One SampleRecord as the values of a run CSV row, in run_csv_header() order. RT-safe (noexcept, no allocation).
 std::array<double, kRunColumns> run_row(const SampleRecord& s) noexcept;
 /// One SampleRecord as a run CSV row. Not RT.
 void write_run_row(CsvWriter& out, const SampleRecord& s);
-/// Columns of the profile output: t, xi, w, w_hat.
+/// Columns of the profile output: t, xi, w, w_hat. Not RT.
 const std::vector<std::string>& profile_header();
 
 struct RunOutputPaths {
