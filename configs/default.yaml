@@ -222,6 +222,8 @@ identify:                   # flexarm-sim identify (docs/identification.md)
     rho_A: []
     tip_mass: []
     hub_inertia: []
+    kelvin_voigt: []
+    air_damping: []
   loss: none                # none | huber | cauchy (--loss)
   loss_scale: 1.0           # robust loss scale, normalised residual units (--loss-scale)
   use_w3: false             # also fit w3_tip (--use-w3)
@@ -233,3 +235,10 @@ identify:                   # flexarm-sim identify (docs/identification.md)
   max_relative_std: 0.25    # std / estimate above this: not identifiable
   min_sensitivity: 1.0e-6   # RMS normalised output change per unit ln p below this: not identifiable
   initial_trust_region: 1.0e4   # Ceres initial_trust_region_radius
+  init: frequency           # frequency: start from the measured modal frequencies | config: plant.* as given
+  init_modes: 2             # flexible modes measured and matched by the frequency start
+  init_f_min: 0.0           # [Hz] ignore spectral peaks below; 0 = half the start model's first free-hub mode
+  starts: 1                 # multi-start: extra starts x U(1 - start_spread, 1 + start_spread) (--starts)
+  seed: 1                   # seed of the extra starts
+  start_spread: 0.3
+  jobs: 1                   # starts fitted in parallel (--jobs)

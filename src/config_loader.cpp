@@ -224,6 +224,16 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("identify.max_relative_std", Real, identify.max_relative_std),
       FLEXARM_FIELD("identify.min_sensitivity", Real, identify.min_sensitivity),
       FLEXARM_FIELD("identify.initial_trust_region", Real, identify.initial_trust_region),
+      // issue 17 (identification from any start): one block
+      FLEXARM_FIELD("identify.bounds.kelvin_voigt", RealList, identify.bounds.kelvin_voigt),
+      FLEXARM_FIELD("identify.bounds.air_damping", RealList, identify.bounds.air_damping),
+      FLEXARM_FIELD("identify.init", String, identify.init),
+      FLEXARM_FIELD("identify.init_modes", Int, identify.init_modes),
+      FLEXARM_FIELD("identify.init_f_min", Real, identify.init_f_min),
+      FLEXARM_FIELD("identify.starts", Int, identify.starts),
+      FLEXARM_FIELD("identify.seed", Int, identify.seed),
+      FLEXARM_FIELD("identify.start_spread", Real, identify.start_spread),
+      FLEXARM_FIELD("identify.jobs", Int, identify.jobs),
   };
   return f;
 }
@@ -881,6 +891,19 @@ class Validator {
     require(id.min_sensitivity >= 0, "identify.min_sensitivity", "must be >= 0 (got " + format_number(id.min_sensitivity) + ")");
     require(id.initial_trust_region > 0, "identify.initial_trust_region",
             "must be > 0 (got " + format_number(id.initial_trust_region) + ")");
+    // issue 17 (identification from any start): one block
+    for (const auto& [key, bd] : {std::pair<const char*, const std::vector<double>*>{"identify.bounds.kelvin_voigt", &id.bounds.kelvin_voigt},
+                                  {"identify.bounds.air_damping", &id.bounds.air_damping}})
+      require(bd->empty() || (bd->size() == 2 && (*bd)[0] > 0 && (*bd)[0] < (*bd)[1]), key,
+              "must be [] (unbounded) or [lower, upper] with 0 < lower < upper");
+    require(id.init == "frequency" || id.init == "config", "identify.init", "must be 'frequency' or 'config' (got '" + id.init + "')");
+    require(id.init_modes >= 1 && id.init_modes <= 6, "identify.init_modes", "must be in [1, 6] (got " + std::to_string(id.init_modes) + ")");
+    require(id.init_f_min >= 0 && id.init_f_min < nyquist, "identify.init_f_min",
+            "must be >= 0 and below the Nyquist frequency " + format_number(nyquist) + " Hz (got " + format_number(id.init_f_min) + ")");
+    require(id.starts >= 1 && id.starts <= 1000, "identify.starts", "must be in [1, 1000] (got " + std::to_string(id.starts) + ")");
+    require(id.start_spread > 0 && id.start_spread < 1, "identify.start_spread",
+            "must be in (0, 1) (got " + format_number(id.start_spread) + ")");
+    require(id.jobs >= 1 && id.jobs <= 64, "identify.jobs", "must be in [1, 64] (got " + std::to_string(id.jobs) + ")");
   }
 
   Location location(const std::string& key) const {

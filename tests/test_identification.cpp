@@ -13,6 +13,7 @@
 
 #include "test_support.hpp"
 #include "flexarm/control/excitation.hpp"
+#include "flexarm/identify/frequency_start.hpp"
 #include "flexarm/identify/identification.hpp"
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/io/input_table.hpp"
@@ -167,6 +168,127 @@ TEST(Identify, OnePercentNoiseEstimatesWithinThreeSigmaAndTwoPercent) {
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Frequency-domain start (issue 17)
+
+TEST(FrequencyStart, SpectralPeaksOfKnownDampedTonesWithinTheResolution) {
+  // independent truth: a sum of two damped tones (each re-excited every 0.1 s) plus a slow
+  // forced component, sampled as the recorded runs (T = 2 ms, 0.5 s)
+  const double dt = 2e-3;
+  const std::size_t n = 250;
+  const double f1 = 71.3, z1 = 0.01, f2 = 187.9, z2 = 0.005;
+  std::vector<double> y(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = k * dt, tr = std::fmod(t, 0.1);
+    y[k] = 0.3 * std::sin(2 * kPi * 6 * t) + std::exp(-z1 * 2 * kPi * f1 * tr) * std::sin(2 * kPi * f1 * t) +
+           0.3 * std::exp(-z2 * 2 * kPi * f2 * tr) * std::sin(2 * kPi * f2 * t + 0.4);
+  }
+  const std::vector<MeasuredMode> p = spectral_peaks(y, dt, 30.0, 2);
+  ASSERT_EQ(p.size(), 2u);
+  const double resolution = 1.0 / (n * dt);  // 2 Hz
+  EXPECT_LT(std::abs(p[0].freq_hz - f1), 0.25 * resolution) << p[0].freq_hz;
+  EXPECT_LT(std::abs(p[1].freq_hz - f2), 0.25 * resolution) << p[1].freq_hz;
+  std::cout << "peaks: " << p[0].freq_hz << " Hz zeta " << p[0].damping << ", " << p[1].freq_hz << " Hz zeta " << p[1].damping << "\n";
+}
+
+TEST(FrequencyStart, SyntheticRunGivesTheModelFrequenciesAndMapsBackToEI) {
+  // the run of the test experiment: its w_tip spectrum peaks at the model's own free-hub
+  // frequencies (flexarm-sim modes); matching them from EI -20 % returns the generating EI
+  const SimulationConfig truth = experiment({"simulation.t_end=0.5"});
+  const RunData d = record(truth);
+  const std::vector<double> f_true = free_hub_frequencies_hz(truth, truth.plant, 2);
+  SimulationConfig start = truth;
+  start.plant.EI *= 0.8;
+  const FrequencyStart fs = frequency_start(start, d, {"EI"});
+  std::cout << "frequency start: " << fs.note << "\n";
+  ASSERT_TRUE(fs.used) << fs.note;
+  const double resolution = 1.0 / (d.t.back() - d.t.front());
+  ASSERT_GE(fs.measured.size(), 1u);
+  for (std::size_t k = 0; k < fs.measured.size(); ++k) {
+    const double f = f_true[static_cast<std::size_t>(fs.mode_index[k] - 1)];
+    std::cout << "mode " << fs.mode_index[k] << ": measured " << fs.measured[k].freq_hz << " Hz, model " << f << " Hz\n";
+    EXPECT_LT(std::abs(fs.measured[k].freq_hz - f), resolution) << "mode " << fs.mode_index[k];
+  }
+  // f ~ sqrt(EI): the EI error is twice the relative error of the matched frequency (mode 1)
+  const double rel_f = std::abs(fs.measured[0].freq_hz / f_true[0] - 1);
+  std::cout << "EI from the frequencies: " << fs.start.EI << " (truth " << truth.plant.EI << ")\n";
+  EXPECT_LT(std::abs(fs.start.EI / truth.plant.EI - 1), 2.5 * rel_f + 1e-9);
+  EXPECT_LT(std::abs(fs.start.EI / truth.plant.EI - 1), 2 * resolution / f_true[0]);
+}
+
+TEST(Identify, MixedDirectionStartsThatFailedWithoutTheFrequencyStartConverge) {
+  // docs/identification.md (before issue 17): EI alone from 4000 stopped at 3855; four
+  // parameters from (+11 %, +7 %, +10 %, +50 %) ended at a wrong hub inertia
+  const SimulationConfig truth = experiment();
+  const RunData d = record(truth);
+  SimulationConfig one = truth;
+  one.identify.fit = "EI";
+  one.plant.EI = 4000;
+  const FitResult r1 = fit_parameters(one, d);
+  EXPECT_NEAR(estimate(r1, "EI").value / truth.plant.EI, 1.0, 1e-6) << format_fit_report(r1);
+  SimulationConfig four = truth;
+  four.plant.EI *= 1.11;
+  four.plant.rho_A *= 1.07;
+  four.plant.tip_mass *= 1.10;
+  four.plant.hub_inertia *= 1.5;
+  const FitResult r4 = fit_parameters(four, d);
+  std::cout << format_fit_report(r4);
+  for (const auto& e : r4.parameters) {
+    const double t = plant_parameter(const_cast<Parameters&>(truth.plant), e.name);
+    EXPECT_NEAR(e.value / t, 1.0, 1e-4) << e.name;
+  }
+  // and the same start with identify.init config is the old behaviour: a wrong minimum
+  four.identify.init = "config";
+  four.identify.max_iterations = 15;
+  const FitResult rc = fit_parameters(four, d);
+  EXPECT_GT(rc.rms_final, 1e3 * r4.rms_final) << format_fit_report(rc);
+}
+
+TEST(Identify, DampedArmFittedWithDampingFromAMixedStart) {
+  // Kelvin-Voigt damping in the data (zeta_1 ~ 1 %), 1 % noise; kv fitted with the rest
+  const SimulationConfig truth = experiment({"plant.kelvin_voigt=5e-5"});
+  RunData d = record(truth);
+  std::mt19937_64 gen(17);
+  add_noise(d.theta, 0.01, gen);
+  add_noise(d.w_tip, 0.01, gen);
+  SimulationConfig start = truth;
+  start.identify.fit = "EI,rho_A,tip_mass,hub_inertia,kv";
+  start.plant.EI *= 1.2;
+  start.plant.rho_A *= 0.8;
+  start.plant.tip_mass *= 1.15;
+  start.plant.hub_inertia *= 0.75;
+  start.plant.kelvin_voigt = 0;  // the frequency stage supplies the start
+  const FitResult r = fit_parameters(start, d);
+  std::cout << format_fit_report(r);
+  EXPECT_GT(estimate(r, "kelvin_voigt").start, 0.0);
+  for (const auto& e : r.parameters) {
+    const double t = plant_parameter(const_cast<Parameters&>(truth.plant), e.name);
+    EXPECT_LT(std::abs(e.value - t), 2 * e.std_dev) << e.name << " = " << e.value << " +- " << e.std_dev << " (truth " << t << ")";
+  }
+}
+
+TEST(Identify, MultiStartKeepsTheBestAndCountsTheStartsThatReachedIt) {
+  const SimulationConfig truth = experiment();
+  const RunData d = record(truth);
+  SimulationConfig start = truth;
+  start.plant.EI *= 1.2;
+  start.plant.rho_A *= 0.9;
+  start.identify.starts = 3;
+  start.identify.jobs = 2;
+  start.identify.seed = 5;
+  const FitResult r = fit_parameters(start, d);
+  std::cout << format_fit_report(r);
+  ASSERT_EQ(r.starts.size(), 3u);
+  EXPECT_EQ(r.reached_best, 3);
+  EXPECT_TRUE(r.warnings.empty());
+  for (const auto& e : r.parameters) {
+    const double t = plant_parameter(const_cast<Parameters&>(truth.plant), e.name);
+    EXPECT_NEAR(e.value / t, 1.0, 1e-6) << e.name;
+  }
+  // the extra starts differ from the config's and from each other (seeded factors)
+  EXPECT_NE(r.starts[1].start[0], r.starts[2].start[0]);
+}
+
 TEST(Identify, HubInertiaOfAnEffectivelyLockedHubIsReportedNotIdentifiable) {
   // I_h = 1000 kg m^2: the hub barely turns (theta ~ 1e-5 rad, below the 1e-3 rad encoder
   // noise), the beam responds to F_b as if clamped; I_h cannot be told from the data, EI can
@@ -210,6 +332,9 @@ TEST(Identify, BoundsAreRespectedAndAStartOutsideThemIsAnError) {
   start.identify.max_iterations = 10;
   const FitResult r = fit_parameters(start, d);
   EXPECT_NEAR(estimate(r, "EI").value, 4450, 1e-9 * 4450);
+  EXPECT_TRUE(estimate(r, "EI").at_bound);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("plant.EI"), std::string::npos) << r.warnings[0];
   start.plant.EI = 5000;
   EXPECT_THROW(fit_parameters(start, d), std::invalid_argument);
 }

@@ -196,7 +196,7 @@ int report(const char* what, int code) {
 constexpr int kExitNotIdentifiable = 4;
 
 struct IdentifyOptions {
-  std::string config, data, output, fit, loss, loss_scale;
+  std::string config, data, output, fit, loss, loss_scale, init, starts, jobs;
   bool use_w3 = false;
   std::vector<std::string> overrides;
 };
@@ -208,6 +208,9 @@ int cmd_identify(const IdentifyOptions& o) {
   if (!o.loss.empty()) ov.push_back("identify.loss=" + o.loss);
   if (!o.loss_scale.empty()) ov.push_back("identify.loss_scale=" + o.loss_scale);
   if (o.use_w3) ov.push_back("identify.use_w3=true");
+  if (!o.init.empty()) ov.push_back("identify.init=" + o.init);
+  if (!o.starts.empty()) ov.push_back("identify.starts=" + o.starts);
+  if (!o.jobs.empty()) ov.push_back("identify.jobs=" + o.jobs);
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, ov);
   flexarm::RunData data;
   try {
@@ -230,13 +233,11 @@ int cmd_identify(const IdentifyOptions& o) {
   std::cout << r.brief_report << "\n" << flexarm::format_fit_report(r);
   flexarm::write_text_atomically(o.output, flexarm::fitted_config_yaml(cfg, r, o.data));
   std::cout << "flexarm-sim: wrote " << o.output << "\n";
-  if (!r.all_identifiable) {
-    for (const auto& e : r.parameters)
-      if (!e.identifiable)
-        std::cerr << "flexarm-sim: warning: plant." << e.name << " is not identifiable from this data: " << e.note << "\n";
-    return kExitNotIdentifiable;
-  }
-  return 0;
+  for (const auto& e : r.parameters)
+    if (!e.identifiable)
+      std::cerr << "flexarm-sim: warning: plant." << e.name << " is not identifiable from this data: " << e.note << "\n";
+  for (const auto& w : r.warnings) std::cerr << "flexarm-sim: warning: " << w << "\n";
+  return r.all_identifiable && r.warnings.empty() ? 0 : kExitNotIdentifiable;
 }
 
 CLI::App* add_identify_command(CLI::App& app, IdentifyOptions& io) {
@@ -245,7 +246,12 @@ CLI::App* add_identify_command(CLI::App& app, IdentifyOptions& io) {
   c->add_option("config", io.config, "YAML configuration file (start values, identify.* settings)")->required();
   c->add_option("--data", io.data, "recorded run: CSV with t,tau,F_b,theta,w_tip (the output of flexarm-sim run)")->required();
   c->add_option("-o,--output", io.output, "fitted configuration (YAML; the input config with plant.* replaced)")->required();
-  c->add_option("--fit", io.fit, "parameters to fit, comma-separated subset of EI,rho_A,tip_mass,hub_inertia (identify.fit)");
+  c->add_option("--fit", io.fit,
+                "parameters to fit, comma-separated subset of EI,rho_A,tip_mass,hub_inertia,kv (kelvin_voigt),air (air_damping) "
+                "(identify.fit)");
+  c->add_option("--init", io.init, "start: frequency (from the measured modal frequencies) | config (identify.init)");
+  c->add_option("--starts", io.starts, "number of starts, the best minimum is kept (identify.starts)");
+  c->add_option("-j,--jobs", io.jobs, "starts fitted in parallel threads (identify.jobs)");
   c->add_flag("--use-w3", io.use_w3, "also fit the w3_tip column (identify.use_w3)");
   c->add_option("--loss", io.loss, "robust loss: none | huber | cauchy (identify.loss)");
   c->add_option("--loss-scale", io.loss_scale, "scale of the robust loss, normalised residual units (identify.loss_scale)");
@@ -254,7 +260,8 @@ CLI::App* add_identify_command(CLI::App& app, IdentifyOptions& io) {
       ->allow_extra_args(false)
       ->take_all();
   c->footer("Exit codes: 0 ok, 1 command line error, 2 configuration or data-file error (no output), 3 run-time error,\n"
-            "4 fitted and written, but a parameter is not identifiable from the data. See docs/identification.md.");
+            "4 fitted and written, but a parameter is not identifiable from the data, another start ended in a different\n"
+            "minimum of similar cost, or an estimate is at a bound. See docs/identification.md.");
   return c;
 }
 

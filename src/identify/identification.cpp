@@ -11,8 +11,11 @@
 #include <limits>
 #include <memory>
 #include <sstream>
+#include <random>
 #include <stdexcept>
+#include <thread>
 
+#include "flexarm/identify/frequency_start.hpp"
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -24,6 +27,9 @@ namespace {
 constexpr double kOffset = 10.0;            // x = kOffset + ln(p / p0): |x| ~ 10, see the header
 constexpr double kRankThreshold = 1e-7;     // sigma_min / sigma_max of J below this: rank-deficient
 constexpr double kNullVectorWeight = 0.3;   // |v_i| above this in a null-space vector: parameter i involved
+constexpr double kAtBound = 1e-6;           // |ln(p / bound)| below this: the estimate is at the bound
+constexpr double kSameMinimum = 1e-3;       // starts ending within this in ln p (every parameter) reached the same minimum
+constexpr double kSimilarCost = 1.5;        // another minimum with cost below this times the best is "similar"
 
 std::string g(double v, int digits = 6) {
   char b[48];
@@ -42,6 +48,8 @@ const std::vector<double>& bounds_of(const IdentifyBounds& b, const std::string&
   if (name == "rho_A") return b.rho_A;
   if (name == "tip_mass") return b.tip_mass;
   if (name == "hub_inertia") return b.hub_inertia;
+  if (name == "kelvin_voigt") return b.kelvin_voigt;
+  if (name == "air_damping") return b.air_damping;
   throw std::invalid_argument("unknown parameter '" + name + "'");
 }
 
@@ -161,6 +169,8 @@ double& plant_parameter(Parameters& p, const std::string& name) {
   if (name == "rho_A") return p.rho_A;
   if (name == "tip_mass") return p.tip_mass;
   if (name == "hub_inertia") return p.hub_inertia;
+  if (name == "kelvin_voigt") return p.kelvin_voigt;
+  if (name == "air_damping") return p.air_damping;
   throw std::invalid_argument("unknown plant parameter '" + name + "'");
 }
 
@@ -199,6 +209,186 @@ ReplayOutputs replay_inputs(const SimulationConfig& cfg, const std::vector<doubl
   return y;
 }
 
+namespace {
+
+/// One local time-domain fit (Levenberg-Marquardt) from p0; x lives here (the problem points at it).
+struct LocalFit {
+  std::vector<double> p0, x;
+  std::unique_ptr<ceres::Problem> problem;
+  ceres::Solver::Summary summary;
+  FrequencyStart freq;
+  std::string error;
+  double cost = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> values() const {
+    std::vector<double> v(p0.size());
+    for (std::size_t i = 0; i < p0.size(); ++i) v[i] = p0[i] * std::exp(x[i] - kOffset);
+    return v;
+  }
+};
+
+struct FitSetup {
+  const SimulationConfig& cfg;
+  const RunData& data;
+  std::vector<std::string> names;
+  std::vector<Channel> channels;
+  std::atomic<long>* sims;
+};
+
+ceres::Solver::Options solver_options(const IdentifyConfig& id) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = id.max_iterations;
+  so.function_tolerance = id.function_tolerance;
+  so.parameter_tolerance = id.parameter_tolerance;
+  so.gradient_tolerance = id.gradient_tolerance;
+  so.initial_trust_region_radius = id.initial_trust_region;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  return so;
+}
+
+/// the Ceres problem on the whole record, unknowns x relative to f.p0 (the functor is owned by the problem)
+void make_problem(const FitSetup& s, LocalFit& f) {
+  const IdentifyConfig& id = s.cfg.identify;
+  const std::size_t P = s.names.size();
+  ceres::NumericDiffOptions nd;
+  nd.relative_step_size = id.diff_step / kOffset;  // absolute step ~ diff_step in x = ln p
+  auto* functor = new ReplayCost(s.cfg, s.data, s.names, f.p0, s.channels, s.sims);
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<ReplayCost, ceres::CENTRAL>(functor, ceres::TAKE_OWNERSHIP, nd);
+  cost->AddParameterBlock(static_cast<int>(P));
+  cost->SetNumResiduals(static_cast<int>(functor->num_residuals()));
+  ceres::LossFunction* loss = nullptr;
+  if (id.loss == "huber") loss = new ceres::HuberLoss(id.loss_scale);
+  else if (id.loss == "cauchy") loss = new ceres::CauchyLoss(id.loss_scale);
+  else if (id.loss != "none") throw std::invalid_argument("identify.loss must be 'none', 'huber' or 'cauchy'");
+  f.x.assign(P, kOffset);
+  f.problem = std::make_unique<ceres::Problem>();
+  f.problem->AddResidualBlock(cost, loss, f.x.data());
+  for (std::size_t i = 0; i < P; ++i) {
+    const auto& b = bounds_of(id.bounds, s.names[i]);
+    if (b.empty()) continue;
+    f.problem->SetParameterLowerBound(f.x.data(), static_cast<int>(i), kOffset + std::log(b[0] / f.p0[i]));
+    f.problem->SetParameterUpperBound(f.x.data(), static_cast<int>(i), kOffset + std::log(b[1] / f.p0[i]));
+  }
+}
+
+/// start k: the config's values (k = 0) or each fitted one times U(1 - spread, 1 + spread), in the bounds
+Parameters start_values(const SimulationConfig& cfg, const std::vector<std::string>& names, int k) {
+  Parameters p = cfg.plant;
+  if (k == 0) return p;
+  const IdentifyConfig& id = cfg.identify;
+  std::mt19937_64 gen(static_cast<std::uint64_t>(id.seed) * 1000003u + static_cast<std::uint64_t>(k));
+  for (const auto& n : names) {
+    const double u = (static_cast<double>(gen() >> 11) + 0.5) * 0x1.0p-53;
+    double& v = plant_parameter(p, n);
+    v *= 1.0 - id.start_spread + 2.0 * id.start_spread * u;
+    const auto& b = bounds_of(id.bounds, n);
+    if (!b.empty()) v = std::min(std::max(v, b[0]), b[1]);
+  }
+  return p;
+}
+
+/// frequency stage (identify.init frequency) and the local fit of start k; errors are kept in f.error
+void run_start(const FitSetup& s, int k, LocalFit& f) {
+  try {
+    SimulationConfig c = s.cfg;
+    c.plant = start_values(s.cfg, s.names, k);
+    if (s.cfg.identify.init == "frequency") {
+      f.freq = frequency_start(c, s.data, s.names);
+      c.plant = f.freq.start;
+    }
+    for (const auto& n : s.names) {
+      f.p0.push_back(plant_parameter(c.plant, n));
+      if (!(f.p0.back() > 0))
+        throw std::invalid_argument("plant." + n + ": the start value must be > 0" +
+                                    (s.cfg.identify.init == "config" ? "" : " (the frequency stage found no value)"));
+    }
+    make_problem(s, f);
+    ceres::Solve(solver_options(s.cfg.identify), f.problem.get(), &f.summary);
+    if (!f.summary.IsSolutionUsable()) throw std::runtime_error("Ceres failed: " + f.summary.message);
+    f.cost = f.summary.final_cost;
+  } catch (const std::exception& e) {
+    f.error = e.what();
+  }
+}
+
+/// runs every start on `jobs` threads
+std::vector<std::unique_ptr<LocalFit>> run_starts(const FitSetup& s) {
+  const int K = s.cfg.identify.starts;
+  std::vector<std::unique_ptr<LocalFit>> fits;
+  for (int k = 0; k < K; ++k) fits.push_back(std::make_unique<LocalFit>());
+  std::atomic<int> next{0};
+  auto worker = [&]() {
+    for (int k = next++; k < K; k = next++) run_start(s, k, *fits[static_cast<std::size_t>(k)]);
+  };
+  std::vector<std::thread> pool;
+  for (int j = 1; j < std::min(s.cfg.identify.jobs, K); ++j) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  return fits;
+}
+
+FrequencyStartReport frequency_report(const SimulationConfig& cfg, const FrequencyStart& fs, const Parameters& fitted) {
+  FrequencyStartReport r;
+  r.used = fs.used;
+  r.note = fs.note;
+  r.mode = fs.mode_index;
+  r.given_hz = fs.model_hz_given;
+  r.start_hz = fs.model_hz_start;
+  r.scale = fs.scale;
+  for (const auto& m : fs.measured) {
+    r.measured_hz.push_back(m.freq_hz);
+    r.measured_damping.push_back(m.damping);
+  }
+  if (fs.mode_index.empty()) return r;
+  const std::vector<double> f = free_hub_frequencies_hz(cfg, fitted, fs.mode_index.back());
+  const double g = 1.0 / (fitted.rho_A * (1.0 + fitted.tip_mass / (fitted.rho_A * fitted.length)));
+  for (int k : fs.mode_index) {
+    const double w = 6.283185307179586 * f[static_cast<std::size_t>(k - 1)];
+    r.fitted_hz.push_back(f[static_cast<std::size_t>(k - 1)]);
+    r.fitted_damping.push_back(fitted.kelvin_voigt * w / 2 + fitted.air_damping * g / (2 * w));
+  }
+  return r;
+}
+
+/// res.starts, reached_best and the warnings (another minimum of similar cost, a bound)
+void summarise_starts(const std::vector<std::unique_ptr<LocalFit>>& fits, FitResult& res) {
+  const LocalFit& best = *fits[static_cast<std::size_t>(res.best_start)];
+  const std::vector<double> pb = best.values();
+  for (std::size_t k = 0; k < fits.size(); ++k) {
+    const LocalFit& f = *fits[k];
+    StartSummary s;
+    s.error = f.error;
+    if (f.error.empty()) {
+      s.start = f.p0;
+      s.estimate = f.values();
+      s.cost = f.cost;
+      s.iterations = static_cast<int>(f.summary.iterations.size()) - 1;
+      s.converged = f.summary.termination_type == ceres::CONVERGENCE;
+      double dmax = 0, dsig = 0;  // largest distance in ln p, and in units of the std
+      for (std::size_t i = 0; i < pb.size(); ++i) {
+        const double d = std::abs(std::log(s.estimate[i] / pb[i]));
+        dmax = std::max(dmax, d);
+        const double rs = res.parameters[i].relative_std;
+        dsig = std::max(dsig, std::isfinite(rs) && rs > 0 ? d / rs : std::numeric_limits<double>::infinity());
+      }
+      s.reached_best = dmax < kSameMinimum;
+      res.reached_best += s.reached_best;
+      if (!s.reached_best && dsig > 3 && f.cost <= kSimilarCost * best.cost + 1e-12 * res.residuals)
+        res.warnings.push_back("start " + std::to_string(k + 1) + " ends in another minimum of similar cost (" + g(f.cost, 4) +
+                               " vs " + g(best.cost, 4) + ", parameters up to " + g(dsig, 3) +
+                               " std apart): the estimate is not unique in this data");
+    }
+    res.starts.push_back(s);
+  }
+  for (const auto& e : res.parameters)
+    if (e.at_bound)
+      res.warnings.push_back("plant." + e.name + " = " + g(e.value, 9) + " ends at a bound of identify.bounds." + e.name +
+                             " [" + g(e.lower, 9) + ", " + g(e.upper, 9) + "]: the minimum may lie outside");
+}
+
+}  // namespace
+
 FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
   const auto wall0 = std::chrono::steady_clock::now();
   const IdentifyConfig& id = cfg.identify;
@@ -217,74 +407,48 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
   const std::size_t m = channels.size() * (n - 1);
   if (m <= P) throw std::invalid_argument(data.path + ": too few samples for " + std::to_string(P) + " parameters");
 
-  Parameters start = cfg.plant;
-  std::vector<double> p0(P), x(P, kOffset);
+  std::vector<double> pc(P);  // the config's values
   FitResult res;
   for (std::size_t i = 0; i < P; ++i) {
-    p0[i] = plant_parameter(start, names[i]);
-    if (!(p0[i] > 0)) throw std::invalid_argument("plant." + names[i] + ": the start value must be > 0");
+    pc[i] = plant_parameter(const_cast<Parameters&>(cfg.plant), names[i]);
+    if (!(pc[i] > 0) && !(id.init == "frequency" && (names[i] == "kelvin_voigt" || names[i] == "air_damping")))
+      throw std::invalid_argument("plant." + names[i] + ": the start value must be > 0");
     const auto& b = bounds_of(id.bounds, names[i]);
-    if (!b.empty() && (p0[i] < b[0] || p0[i] > b[1]))
-      throw std::invalid_argument("plant." + names[i] + " = " + g(p0[i], 17) + " (the start value) is outside identify.bounds." +
+    if (!b.empty() && (pc[i] < b[0] || pc[i] > b[1]))
+      throw std::invalid_argument("plant." + names[i] + " = " + g(pc[i], 17) + " (the start value) is outside identify.bounds." +
                                   names[i] + " [" + g(b[0], 17) + ", " + g(b[1], 17) + "]");
   }
 
   std::atomic<long> sims{0};
-  ceres::NumericDiffOptions nd;
-  nd.relative_step_size = id.diff_step / kOffset;  // absolute step ~ diff_step in x = ln p
-  // the Ceres problem on the first `rows` samples (the functor is owned by the problem)
-  struct Stage {
-    std::unique_ptr<ceres::Problem> problem;
-    ReplayCost* functor = nullptr;
-  };
-  auto make_stage = [&](std::size_t rows) {
-    Stage st;
-    st.functor = new ReplayCost(cfg, head(data, rows), names, p0, channels, &sims);
-    auto* cost = new ceres::DynamicNumericDiffCostFunction<ReplayCost, ceres::CENTRAL>(st.functor, ceres::TAKE_OWNERSHIP, nd);
-    cost->AddParameterBlock(static_cast<int>(P));
-    cost->SetNumResiduals(static_cast<int>(st.functor->num_residuals()));
-    ceres::LossFunction* loss = nullptr;
-    if (id.loss == "huber") loss = new ceres::HuberLoss(id.loss_scale);
-    else if (id.loss == "cauchy") loss = new ceres::CauchyLoss(id.loss_scale);
-    else if (id.loss != "none") throw std::invalid_argument("identify.loss must be 'none', 'huber' or 'cauchy'");
-    st.problem = std::make_unique<ceres::Problem>();
-    st.problem->AddResidualBlock(cost, loss, x.data());
-    for (std::size_t i = 0; i < P; ++i) {
-      const auto& b = bounds_of(id.bounds, names[i]);
-      if (b.empty()) continue;
-      st.problem->SetParameterLowerBound(x.data(), static_cast<int>(i), kOffset + std::log(b[0] / p0[i]));
-      st.problem->SetParameterUpperBound(x.data(), static_cast<int>(i), kOffset + std::log(b[1] / p0[i]));
-    }
-    return st;
-  };
-
-  // initial residuals on the whole record (plain, without the loss)
+  // initial residuals on the whole record at the config's values (plain, without the loss)
   std::vector<double> r0(m);
   {
+    std::vector<double> p0 = pc;
+    for (double& v : p0) v = v > 0 ? v : 1.0;  // a damping coefficient 0: evaluated at 0 below
     const ReplayCost whole(cfg, data, names, p0, channels, &sims);
-    if (!whole.evaluate(x.data(), r0.data()))
+    std::vector<double> x0(P, kOffset);
+    for (std::size_t i = 0; i < P; ++i)
+      if (!(pc[i] > 0)) x0[i] = -std::numeric_limits<double>::infinity();
+    if (!whole.evaluate(x0.data(), r0.data()))
       throw std::runtime_error("identify: the simulation with the start parameters failed (check the config against " + data.path + ")");
   }
 
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = id.max_iterations;
-  so.function_tolerance = id.function_tolerance;
-  so.parameter_tolerance = id.parameter_tolerance;
-  so.gradient_tolerance = id.gradient_tolerance;
-  so.initial_trust_region_radius = id.initial_trust_region;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-
-  Stage st = make_stage(n);
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, st.problem.get(), &summary);
+  const FitSetup setup{cfg, data, names, channels, &sims};
+  std::vector<std::unique_ptr<LocalFit>> fits = run_starts(setup);
+  int best = -1;
+  for (int k = 0; k < static_cast<int>(fits.size()); ++k)
+    if (fits[k]->error.empty() && (best < 0 || fits[k]->cost < fits[best]->cost)) best = k;
+  if (best < 0) throw std::runtime_error("identify: every start failed; start 1: " + fits[0]->error);
+  LocalFit& bf = *fits[static_cast<std::size_t>(best)];
+  res.best_start = best;
+  const ceres::Solver::Summary& summary = bf.summary;
+  std::vector<double>& x = bf.x;
   res.iterations = static_cast<int>(summary.iterations.size()) - 1;  // iteration 0 is the start
-  if (!summary.IsSolutionUsable()) throw std::runtime_error("identify: Ceres failed: " + summary.message);
-  ceres::Problem& problem = *st.problem;
+  ceres::Problem& problem = *bf.problem;
   res.brief_report = summary.BriefReport();
   res.full_report = summary.FullReport();
   res.converged = summary.termination_type == ceres::CONVERGENCE;
+  const std::vector<double>& p0 = bf.p0;
 
   // plain residuals and Jacobian (in x) at the estimate
   ceres::Problem::EvaluateOptions eo;
@@ -342,13 +506,15 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
   for (std::size_t i = 0; i < P; ++i) {
     ParameterEstimate e;
     e.name = names[i];
-    e.initial = p0[i];
+    e.initial = pc[i];
+    e.start = p0[i];
     e.value = p0[i] * std::exp(x[i] - kOffset);
     plant_parameter(res.fitted, names[i]) = e.value;
     const auto& b = bounds_of(id.bounds, names[i]);
     if (!b.empty()) {
       e.lower = b[0];
       e.upper = b[1];
+      e.at_bound = std::abs(std::log(e.value / b[0])) < kAtBound || std::abs(std::log(e.value / b[1])) < kAtBound;
     }
     e.relative_std = std::sqrt(Cx(i, i));
     e.std_dev = e.value * e.relative_std;
@@ -367,6 +533,8 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
     if (!e.identifiable) res.all_identifiable = false;
     res.parameters.push_back(e);
   }
+  res.frequency = frequency_report(cfg, bf.freq, res.fitted);
+  summarise_starts(fits, res);
   res.simulations = sims.load();
   res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;
@@ -392,8 +560,49 @@ std::string format_fit_report(const FitResult& r) {
   o << "Jacobian condition (sigma_min / sigma_max, in ln p): " << g(r.condition, 3) << "\n";
   o << "iterations: " << r.iterations << ", simulations: " << r.simulations << ", converged: " << (r.converged ? "yes" : "no")
     << ", wall time: " << g(r.wall_seconds, 3) << " s\n";
+  o << format_frequency_report(r.frequency) << format_starts_report(r);
   for (const auto& e : r.parameters)
     if (!e.identifiable) o << "WARNING: plant." << e.name << " is not identifiable from this data: " << e.note << "\n";
+  for (const auto& w : r.warnings) o << "WARNING: " << w << "\n";
+  return o.str();
+}
+
+std::string format_frequency_report(const FrequencyStartReport& f) {
+  std::ostringstream o;
+  if (f.mode.empty()) {
+    if (!f.note.empty()) o << "frequency start: " << f.note << "\n";
+    return o.str();
+  }
+  char line[200];
+  o << "frequency start: " << f.note << "; common mass/stiffness factor " << g(f.scale, 6) << "\n";
+  std::snprintf(line, sizeof line, "%5s %14s %12s %14s %14s %14s %12s\n", "mode", "measured [Hz]", "meas. zeta", "given [Hz]",
+                "start [Hz]", "fitted [Hz]", "fitted zeta");
+  o << line;
+  for (std::size_t k = 0; k < f.mode.size(); ++k) {
+    std::snprintf(line, sizeof line, "%5d %14.6f %12.4g %14.6f %14.6f %14.6f %12.4g\n", f.mode[k], f.measured_hz[k],
+                  f.measured_damping[k], f.given_hz[k], f.start_hz[k], f.fitted_hz[k], f.fitted_damping[k]);
+    o << line;
+  }
+  return o.str();
+}
+
+std::string format_starts_report(const FitResult& r) {
+  if (r.starts.size() < 2) return "";
+  std::ostringstream o;
+  o << "starts: " << r.starts.size() << ", kept start " << r.best_start + 1 << ", " << r.reached_best << " of "
+    << r.starts.size() << " reached its minimum (within " << g(kSameMinimum, 2) << " in ln p)\n";
+  for (std::size_t k = 0; k < r.starts.size(); ++k) {
+    const StartSummary& s = r.starts[k];
+    o << "  start " << k + 1 << ": ";
+    if (!s.error.empty()) {
+      o << "failed: " << s.error << "\n";
+      continue;
+    }
+    o << "cost " << g(s.cost, 4) << ", " << s.iterations << " iterations" << (s.converged ? "" : " (not converged)")
+      << (s.reached_best ? ", at the kept minimum" : ", elsewhere") << ":";
+    for (std::size_t i = 0; i < s.estimate.size(); ++i) o << " " << r.parameters[i].name << " " << g(s.start[i], 5) << " -> " << g(s.estimate[i], 7);
+    o << "\n";
+  }
   return o.str();
 }
 
@@ -407,6 +616,7 @@ std::string fitted_config_yaml(const SimulationConfig& cfg, const FitResult& r, 
   for (const auto& e : r.parameters)
     o << "#   plant." << e.name << " = " << g(e.value, 17) << " +- " << g(e.std_dev, 4) << " (start " << g(e.initial, 17) << ")"
       << (e.identifiable ? "" : "  NOT IDENTIFIABLE: " + e.note) << "\n";
+  for (const auto& w : r.warnings) o << "# WARNING: " << w << "\n";
   o << dump_config(out);
   return o.str();
 }

@@ -47,12 +47,14 @@ struct ReplayOutputs {
 ReplayOutputs replay_inputs(const SimulationConfig& cfg, const std::vector<double>& t, const std::vector<double>& tau,
                             const std::vector<double>& F_b, bool with_w3);
 
-/// Reads/writes the plant parameter called name (EI, rho_A, tip_mass, hub_inertia).
+/// Reads/writes the plant parameter called name (EI, rho_A, tip_mass, hub_inertia,
+/// kelvin_voigt, air_damping); throws std::invalid_argument for another name. Not RT.
 double& plant_parameter(Parameters& p, const std::string& name);
 
 struct ParameterEstimate {
-  std::string name;          ///< EI, rho_A, tip_mass, hub_inertia (key plant.<name>)
+  std::string name;          ///< EI, rho_A, tip_mass, hub_inertia, kelvin_voigt, air_damping (key plant.<name>)
   double initial = 0;        ///< start value (the config's)
+  double start = 0;          ///< where the best start's time-domain fit began (after the frequency stage)
   double value = 0;          ///< estimate
   double std_dev = 0;        ///< standard deviation of the estimate (NaN if the covariance failed)
   double relative_std = 0;   ///< std_dev / value (= std of ln p)
@@ -60,6 +62,27 @@ struct ParameterEstimate {
   double lower = 0, upper = 0;  ///< bounds (0 if none)
   bool identifiable = true;
   std::string note;          ///< why it is not identifiable ("" if it is)
+  bool at_bound = false;     ///< the estimate is on (within 1e-6 in ln p of) one of its bounds
+};
+
+/// One start of a multi-start fit (identify.starts).
+struct StartSummary {
+  std::vector<double> start, estimate;  ///< fitted parameters (order of FitResult::parameters)
+  double cost = 0;                      ///< Ceres final cost (NaN if the start failed)
+  int iterations = 0;
+  bool converged = false;
+  bool reached_best = false;            ///< ends within 1e-3 in ln p of the best estimate in every parameter
+  std::string error;                    ///< why the start failed ("" if it did not)
+};
+
+/// Measured and model frequencies (filled from the frequency stage, see frequency_start.hpp).
+struct FrequencyStartReport {
+  bool used = false;
+  std::string note;
+  std::vector<int> mode;                 ///< free-hub mode number (1 = first flexible)
+  std::vector<double> measured_hz, measured_damping, given_hz, start_hz, fitted_hz;
+  std::vector<double> fitted_damping;    ///< damping ratio of the fitted model (c_kv w / 2 + air, approximate)
+  double scale = 1;                      ///< common mass/stiffness factor applied at the start
 };
 
 struct ChannelFit {
@@ -84,6 +107,11 @@ struct FitResult {
   std::string brief_report, full_report;  ///< Ceres summary
   long simulations = 0;          ///< plant simulations (cost function evaluations)
   double wall_seconds = 0;
+  FrequencyStartReport frequency;      ///< the frequency stage of the best start (identify.init frequency)
+  std::vector<StartSummary> starts;    ///< every start (identify.starts), the config's first
+  int best_start = 0;                  ///< index of the kept start
+  int reached_best = 0;                ///< starts that ended at the kept minimum
+  std::vector<std::string> warnings;   ///< another minimum of similar cost, an estimate at a bound (exit code 4)
 };
 
 /// Fits the parameters named by cfg.identify.fit (settings cfg.identify) to data. Throws
@@ -95,7 +123,12 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data);
 /// comment lines with the estimates, their standard deviations and identifiability flags.
 std::string fitted_config_yaml(const SimulationConfig& cfg, const FitResult& r, const std::string& data_path);
 
-/// Human-readable table of the estimates (the stdout report of flexarm-sim identify).
+/// Human-readable table of the estimates (the stdout report of flexarm-sim identify), with the
+/// frequency table, the starts and the warnings. Not RT (none of this header is).
 std::string format_fit_report(const FitResult& r);
+/// Measured vs model frequencies side by side ("" when the frequency stage did not run).
+std::string format_frequency_report(const FrequencyStartReport& f);
+/// One line per start ("" for a single start).
+std::string format_starts_report(const FitResult& r);
 
 }  // namespace flexarm

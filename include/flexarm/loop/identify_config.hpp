@@ -11,8 +11,9 @@
 namespace flexarm {
 
 /// identify.bounds.<name>: [lower, upper] (empty: unbounded), 0 < lower < upper.
+/// <name> one of EI, rho_A, tip_mass, hub_inertia, kelvin_voigt, air_damping.
 struct IdentifyBounds {
-  std::vector<double> EI, rho_A, tip_mass, hub_inertia;
+  std::vector<double> EI, rho_A, tip_mass, hub_inertia, kelvin_voigt, air_damping;
 };
 
 struct IdentifyConfig {
@@ -29,15 +30,23 @@ struct IdentifyConfig {
   double max_relative_std = 0.25;                      ///< identify.max_relative_std: larger std/value -> not identifiable
   double min_sensitivity = 1e-6;                       ///< identify.min_sensitivity: smaller RMS output change per unit ln(p) -> not identifiable
   double initial_trust_region = 1e4;                   ///< identify.initial_trust_region (Ceres initial_trust_region_radius)
+  // issue 17: frequency-domain start, multi-start
+  std::string init = "frequency";  ///< identify.init: frequency (start from the measured modal frequencies) | config (plant.* as given)
+  int init_modes = 2;              ///< identify.init_modes: at most this many flexible modes are measured and matched
+  double init_f_min = 0;           ///< identify.init_f_min [Hz]: spectral peaks below are ignored; 0 = half the start model's first free-hub mode
+  int starts = 1;                  ///< identify.starts: number of starts (1 = only the config / frequency start)
+  int seed = 1;                    ///< identify.seed: seed of the extra starts' random factors
+  double start_spread = 0.3;       ///< identify.start_spread: extra start k multiplies each fitted parameter by U(1 - s, 1 + s)
+  int jobs = 1;                    ///< identify.jobs (--jobs): starts fitted in parallel
 };
 
 /// The parameters `identify` can fit (keys under plant.).
 inline const std::vector<std::string>& identifiable_parameter_names() {
-  static const std::vector<std::string> n = {"EI", "rho_A", "tip_mass", "hub_inertia"};
+  static const std::vector<std::string> n = {"EI", "rho_A", "tip_mass", "hub_inertia", "kelvin_voigt", "air_damping"};
   return n;
 }
 
-/// Splits "EI, rho_A" into names; throws std::invalid_argument (naming `what`) on an unknown
+/// Splits "EI, rho_A" into names (aliases: kv = kelvin_voigt, air = air_damping); throws std::invalid_argument (naming `what`) on an unknown
 /// name, a duplicate or an empty list.
 inline std::vector<std::string> parse_parameter_list(const std::string& list, const std::string& what) {
   std::vector<std::string> out;
@@ -48,11 +57,13 @@ inline std::vector<std::string> parse_parameter_list(const std::string& list, co
       if (!std::isspace(static_cast<unsigned char>(c))) s += c;
     cur.clear();
     if (s.rfind("plant.", 0) == 0) s = s.substr(6);
+    if (s == "kv") s = "kelvin_voigt";
+    if (s == "air") s = "air_damping";
     if (s.empty()) throw std::invalid_argument(what + ": empty parameter name in '" + list + "'");
     bool known = false;
     for (const auto& n : identifiable_parameter_names()) known = known || n == s;
     if (!known)
-      throw std::invalid_argument(what + ": unknown parameter '" + s + "' (expected a comma-separated subset of EI,rho_A,tip_mass,hub_inertia)");
+      throw std::invalid_argument(what + ": unknown parameter '" + s + "' (expected a comma-separated subset of EI,rho_A,tip_mass,hub_inertia,kelvin_voigt (kv),air_damping (air))");
     for (const auto& o : out)
       if (o == s) throw std::invalid_argument(what + ": parameter '" + s + "' given twice");
     out.push_back(s);
