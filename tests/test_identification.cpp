@@ -209,8 +209,11 @@ TEST(FrequencyStart, SyntheticRunGivesTheModelFrequenciesAndMapsBackToEI) {
     std::cout << "mode " << fs.mode_index[k] << ": measured " << fs.measured[k].freq_hz << " Hz, model " << f << " Hz\n";
     EXPECT_LT(std::abs(fs.measured[k].freq_hz - f), resolution) << "mode " << fs.mode_index[k];
   }
-  // f ~ sqrt(EI): the EI error is twice the relative error of the matched frequency (mode 1)
-  const double rel_f = std::abs(fs.measured[0].freq_hz / f_true[0] - 1);
+  // f ~ sqrt(EI): the EI error (a least-squares match of ln f) is at most about twice the
+  // largest relative error of the matched frequencies
+  double rel_f = 0;
+  for (std::size_t k = 0; k < fs.measured.size(); ++k)
+    rel_f = std::max(rel_f, std::abs(fs.measured[k].freq_hz / f_true[static_cast<std::size_t>(fs.mode_index[k] - 1)] - 1));
   std::cout << "EI from the frequencies: " << fs.start.EI << " (truth " << truth.plant.EI << ")\n";
   EXPECT_LT(std::abs(fs.start.EI / truth.plant.EI - 1), 2.5 * rel_f + 1e-9);
   EXPECT_LT(std::abs(fs.start.EI / truth.plant.EI - 1), 2 * resolution / f_true[0]);
@@ -287,6 +290,28 @@ TEST(Identify, MultiStartKeepsTheBestAndCountsTheStartsThatReachedIt) {
   }
   // the extra starts differ from the config's and from each other (seeded factors)
   EXPECT_NE(r.starts[1].start[0], r.starts[2].start[0]);
+}
+
+// The target study of issue 17 on the test experiment (label long: 21 fits): 20 random starts,
+// every parameter independently x U(0.7, 1.3), noise-free data; >= 19 within 0.1 %.
+TEST(LongIdentify, TwentyRandomStartsNoiseFree) {
+  const SimulationConfig truth = experiment();
+  const RunData d = record(truth);
+  SimulationConfig start = truth;
+  start.identify.starts = 21;  // start 1 is the truth itself
+  start.identify.start_spread = 0.3;
+  start.identify.jobs = 2;
+  const FitResult r = fit_parameters(start, d);
+  std::cout << format_fit_report(r);
+  int good = 0;
+  for (std::size_t k = 1; k < r.starts.size(); ++k) {
+    bool ok = r.starts[k].error.empty();
+    for (std::size_t i = 0; ok && i < r.parameters.size(); ++i)
+      ok = std::abs(r.starts[k].estimate[i] / plant_parameter(const_cast<Parameters&>(truth.plant), r.parameters[i].name) - 1) < 1e-3;
+    good += ok;
+  }
+  std::cout << good << " of 20 random starts within 0.1 % of the truth\n";
+  EXPECT_GE(good, 19);
 }
 
 TEST(Identify, HubInertiaOfAnEffectivelyLockedHubIsReportedNotIdentifiable) {

@@ -3,8 +3,10 @@
 # Same experiment as record.yaml (discretisation, integrator, sampling, initial state and
 # disturbances must match the recording); plant.* are the start values of the fit, here
 # all 30 % above the values used in record.yaml. The output error of this undamped arm has
-# local minima: a start that detunes the flexible modes (e.g. EI -11 %, or EI +11 %,
-# rho_A +7 %, tip_mass +10 %, hub_inertia +50 %) can end in one (docs/identification.md).
+# local minima: with identify.init config a start that detunes the flexible modes (e.g.
+# EI +11 %, rho_A +7 %, tip_mass +10 %, hub_inertia +50 %) ends in one; the frequency start
+# (identify.init frequency, the default) first matches the measured modal frequencies
+# (docs/identification.md). Damped example: fit_damped.yaml.
 plant:
   rho_A: 3.042
   EI: 5850

@@ -62,22 +62,6 @@ const std::vector<double>& column(const RunData& d, const std::string& name) {
   return name == "theta" ? d.theta : name == "w_tip" ? d.w_tip : d.w3_tip;
 }
 
-/// the first `rows` rows of d
-RunData head(const RunData& d, std::size_t rows) {
-  auto cut = [rows](const std::vector<double>& v) {
-    return v.size() > rows ? std::vector<double>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(rows)) : v;
-  };
-  RunData h;
-  h.path = d.path;
-  h.t = cut(d.t);
-  h.tau = cut(d.tau);
-  h.F_b = cut(d.F_b);
-  h.theta = cut(d.theta);
-  h.w_tip = cut(d.w_tip);
-  h.w3_tip = cut(d.w3_tip);
-  return h;
-}
-
 /// Cost functor: one full replay per evaluation.
 class ReplayCost {
  public:
@@ -137,6 +121,47 @@ class ReplayCost {
   std::vector<Channel> channels_;
   std::atomic<long>* sims_;
   bool trace_ = std::getenv("FLEXARM_IDENTIFY_TRACE") != nullptr;  // one stderr line per simulation
+};
+
+/// Central differences of a ReplayCost, the 2P perturbed simulations of one Jacobian on
+/// `threads` threads (step h = identify.diff_step in x = ln p).
+class ParallelDiffCost : public ceres::CostFunction {
+ public:
+  ParallelDiffCost(std::unique_ptr<ReplayCost> f, int P, double h, int threads) : f_(std::move(f)), P_(P), h_(h), threads_(threads) {
+    mutable_parameter_block_sizes()->push_back(P);
+    set_num_residuals(static_cast<int>(f_->num_residuals()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double* x = parameters[0];
+    if (!f_->evaluate(x, residuals)) return false;
+    if (jacobians == nullptr || jacobians[0] == nullptr) return true;
+    const std::size_t m = static_cast<std::size_t>(num_residuals());
+    std::vector<std::vector<double>> plus(P_, std::vector<double>(m)), minus(P_, std::vector<double>(m));
+    std::atomic<int> next{0};
+    std::atomic<bool> ok{true};
+    auto worker = [&]() {
+      for (int j = next++; j < 2 * P_; j = next++) {
+        std::vector<double> xp(x, x + P_);
+        const int i = j / 2;
+        xp[i] += j % 2 == 0 ? h_ : -h_;
+        if (!f_->evaluate(xp.data(), (j % 2 == 0 ? plus : minus)[i].data())) ok = false;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < std::min(threads_, 2 * P_); ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& t : pool) t.join();
+    if (!ok) return false;
+    for (std::size_t r = 0; r < m; ++r)  // row-major m x P
+      for (int i = 0; i < P_; ++i) jacobians[0][r * P_ + i] = (plus[i][r] - minus[i][r]) / (2 * h_);
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ReplayCost> f_;
+  int P_;
+  double h_;
+  int threads_;
 };
 
 Eigen::MatrixXd dense(const ceres::CRSMatrix& m) {
@@ -251,12 +276,10 @@ ceres::Solver::Options solver_options(const IdentifyConfig& id) {
 void make_problem(const FitSetup& s, LocalFit& f) {
   const IdentifyConfig& id = s.cfg.identify;
   const std::size_t P = s.names.size();
-  ceres::NumericDiffOptions nd;
-  nd.relative_step_size = id.diff_step / kOffset;  // absolute step ~ diff_step in x = ln p
-  auto* functor = new ReplayCost(s.cfg, s.data, s.names, f.p0, s.channels, s.sims);
-  auto* cost = new ceres::DynamicNumericDiffCostFunction<ReplayCost, ceres::CENTRAL>(functor, ceres::TAKE_OWNERSHIP, nd);
-  cost->AddParameterBlock(static_cast<int>(P));
-  cost->SetNumResiduals(static_cast<int>(functor->num_residuals()));
+  // the starts' threads first; a single start's Jacobian uses the jobs itself
+  const int threads = id.starts >= id.jobs ? 1 : id.jobs / id.starts;
+  auto* cost = new ParallelDiffCost(std::make_unique<ReplayCost>(s.cfg, s.data, s.names, f.p0, s.channels, s.sims),
+                                    static_cast<int>(P), id.diff_step, threads);
   ceres::LossFunction* loss = nullptr;
   if (id.loss == "huber") loss = new ceres::HuberLoss(id.loss_scale);
   else if (id.loss == "cauchy") loss = new ceres::CauchyLoss(id.loss_scale);
@@ -411,10 +434,10 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
   FitResult res;
   for (std::size_t i = 0; i < P; ++i) {
     pc[i] = plant_parameter(const_cast<Parameters&>(cfg.plant), names[i]);
-    if (!(pc[i] > 0) && !(id.init == "frequency" && (names[i] == "kelvin_voigt" || names[i] == "air_damping")))
-      throw std::invalid_argument("plant." + names[i] + ": the start value must be > 0");
+    const bool from_frequency = id.init == "frequency" && (names[i] == "kelvin_voigt" || names[i] == "air_damping");
+    if (!(pc[i] > 0) && !from_frequency) throw std::invalid_argument("plant." + names[i] + ": the start value must be > 0");
     const auto& b = bounds_of(id.bounds, names[i]);
-    if (!b.empty() && (pc[i] < b[0] || pc[i] > b[1]))
+    if (!b.empty() && (pc[i] < b[0] || pc[i] > b[1]) && !(from_frequency && pc[i] == 0))
       throw std::invalid_argument("plant." + names[i] + " = " + g(pc[i], 17) + " (the start value) is outside identify.bounds." +
                                   names[i] + " [" + g(b[0], 17) + ", " + g(b[1], 17) + "]");
   }
