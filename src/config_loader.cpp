@@ -213,6 +213,9 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("identify.bounds.rho_A", RealList, identify.bounds.rho_A),
       FLEXARM_FIELD("identify.bounds.tip_mass", RealList, identify.bounds.tip_mass),
       FLEXARM_FIELD("identify.bounds.hub_inertia", RealList, identify.bounds.hub_inertia),
+      // issue 17: the damping bounds (next to the other bounds: dump_config writes one identify.bounds map)
+      FLEXARM_FIELD("identify.bounds.kelvin_voigt", RealList, identify.bounds.kelvin_voigt),
+      FLEXARM_FIELD("identify.bounds.air_damping", RealList, identify.bounds.air_damping),
       FLEXARM_FIELD("identify.loss", String, identify.loss),
       FLEXARM_FIELD("identify.loss_scale", Real, identify.loss_scale),
       FLEXARM_FIELD("identify.use_w3", Bool, identify.use_w3),
@@ -225,8 +228,6 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("identify.min_sensitivity", Real, identify.min_sensitivity),
       FLEXARM_FIELD("identify.initial_trust_region", Real, identify.initial_trust_region),
       // issue 17 (identification from any start): one block
-      FLEXARM_FIELD("identify.bounds.kelvin_voigt", RealList, identify.bounds.kelvin_voigt),
-      FLEXARM_FIELD("identify.bounds.air_damping", RealList, identify.bounds.air_damping),
       FLEXARM_FIELD("identify.init", String, identify.init),
       FLEXARM_FIELD("identify.init_modes", Int, identify.init_modes),
       FLEXARM_FIELD("identify.init_f_min", Real, identify.init_f_min),

@@ -19,7 +19,7 @@ constexpr double kPeakFloor = 1e-3;     // peaks below this fraction of the larg
 constexpr double kMinDamping = 1e-4;    // damping ratio used when the peak width is not resolved
 constexpr double kMaxMatchLog = 0.6931; // a peak matches a model mode within a factor 2
 constexpr double kPrior = 1e-4;         // weight of |ln p - ln p_given|^2 in the frequency match
-constexpr double kMaxModeFraction = 0.95; // modes the given model puts above this fraction of Nyquist are not matched
+constexpr double kMaxModeFraction = 1.5;  // modes the given model puts above this many times Nyquist are not matched
 
 const char* const kMassStiffness[] = {"EI", "rho_A", "tip_mass", "hub_inertia"};
 
