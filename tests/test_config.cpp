@@ -372,6 +372,7 @@ TEST(ConfigOptions, EveryWordRoundTripsAndUnknownWordsNameTheChoices) {
       {"loop.mode", {"sampled", "continuous"}},
       {"inputs.type", {"auto", "constant", "file", "chirp", "multisine"}},
       {"identify.loss", {"none", "huber", "cauchy"}},
+      {"identify.init", {"frequency", "config"}},
   };
   for (const auto& [key, words] : options) {
     std::vector<std::string> dumps;

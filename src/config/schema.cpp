@@ -207,6 +207,8 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("identify.bounds.rho_A", RealList, identify.bounds.rho_A),
       FLEXARM_FIELD("identify.bounds.tip_mass", RealList, identify.bounds.tip_mass),
       FLEXARM_FIELD("identify.bounds.hub_inertia", RealList, identify.bounds.hub_inertia),
+      FLEXARM_FIELD("identify.bounds.kelvin_voigt", RealList, identify.bounds.kelvin_voigt),
+      FLEXARM_FIELD("identify.bounds.air_damping", RealList, identify.bounds.air_damping),
       FLEXARM_CHOICE("identify.loss", identify.loss, {{"none", v(IdentifyLoss::None)}, {"huber", v(IdentifyLoss::Huber)}, {"cauchy", v(IdentifyLoss::Cauchy)}}),
       FLEXARM_FIELD("identify.loss_scale", Real, identify.loss_scale),
       FLEXARM_FIELD("identify.use_w3", Bool, identify.use_w3),
@@ -218,6 +220,13 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("identify.max_relative_std", Real, identify.max_relative_std),
       FLEXARM_FIELD("identify.min_sensitivity", Real, identify.min_sensitivity),
       FLEXARM_FIELD("identify.initial_trust_region", Real, identify.initial_trust_region),
+      FLEXARM_CHOICE("identify.init", identify.init, {{"frequency", v(IdentifyInit::Frequency)}, {"config", v(IdentifyInit::Config)}}),
+      FLEXARM_FIELD("identify.init_modes", Int, identify.init_modes),
+      FLEXARM_FIELD("identify.init_f_min", Real, identify.init_f_min),
+      FLEXARM_FIELD("identify.starts", Int, identify.starts),
+      FLEXARM_FIELD("identify.seed", Int, identify.seed),
+      FLEXARM_FIELD("identify.start_spread", Real, identify.start_spread),
+      FLEXARM_FIELD("identify.jobs", Int, identify.jobs),
   };
   return f;
 }
