@@ -264,6 +264,14 @@ if(FLEXARM_BUILD_TESTS)
         -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_rt_demo.cmake)
     set_tests_properties(flexarm_rt_smoke PROPERTIES LABELS unit TIMEOUT 60)
   endif()
+  # Stored-value test: the shipped configurations' outputs stay byte-identical to the recorded
+  # digests (tests/data/output_digests.txt; a change meant to change outputs re-records them).
+  if(TARGET flexarm-sim)
+    add_test(NAME output_digests
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/tools/output_digests.sh $<TARGET_FILE:flexarm-sim>
+        ${CMAKE_CURRENT_SOURCE_DIR})
+    set_tests_properties(output_digests PROPERTIES LABELS unit TIMEOUT 300)
+  endif()
   # The plot scripts (tools/plot_run.py, tools/plot_sweep.py) on small runs and sweeps: every
   # figure layout writes a non-empty PNG (Debian python3-matplotlib, installed by `make deps`).
   find_program(FLEXARM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -291,7 +291,9 @@ class Validator {
     const std::pair<const char*, const std::vector<double>*> bounds[] = {{"identify.bounds.EI", &id.bounds.EI},
                                                                          {"identify.bounds.rho_A", &id.bounds.rho_A},
                                                                          {"identify.bounds.tip_mass", &id.bounds.tip_mass},
-                                                                         {"identify.bounds.hub_inertia", &id.bounds.hub_inertia}};
+                                                                         {"identify.bounds.hub_inertia", &id.bounds.hub_inertia},
+                                                                         {"identify.bounds.kelvin_voigt", &id.bounds.kelvin_voigt},
+                                                                         {"identify.bounds.air_damping", &id.bounds.air_damping}};
     for (const auto& [key, b] : bounds)
       require(b->empty() || (b->size() == 2 && (*b)[0] > 0 && (*b)[0] < (*b)[1]), key,
               "must be [] (unbounded) or [lower, upper] with 0 < lower < upper");
@@ -307,10 +309,6 @@ class Validator {
     require(id.initial_trust_region > 0, "identify.initial_trust_region",
             "must be > 0 (got " + format_number(id.initial_trust_region) + ")");
     // the frequency start and the multi-start (docs/identification.md)
-    for (const auto& [key, bd] : {std::pair<const char*, const std::vector<double>*>{"identify.bounds.kelvin_voigt", &id.bounds.kelvin_voigt},
-                                  {"identify.bounds.air_damping", &id.bounds.air_damping}})
-      require(bd->empty() || (bd->size() == 2 && (*bd)[0] > 0 && (*bd)[0] < (*bd)[1]), key,
-              "must be [] (unbounded) or [lower, upper] with 0 < lower < upper");
     require(id.init_modes >= 1 && id.init_modes <= 6, "identify.init_modes", "must be in [1, 6] (got " + std::to_string(id.init_modes) + ")");
     require(id.init_f_min >= 0 && id.init_f_min < nyquist, "identify.init_f_min",
             "must be >= 0 and below the Nyquist frequency " + format_number(nyquist) + " Hz (got " + format_number(id.init_f_min) + ")");
