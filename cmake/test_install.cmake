@@ -1,12 +1,30 @@
-# ctest `install_and_consume`: install the current build into a temporary prefix, then
-# configure, build and run the consumer project examples/embed against it via
-# find_package(flexarm).
+# Install checks: install the current build into a temporary prefix, then use it as a user would.
 #
-#   cmake -DFLEXARM_BUILD_DIR=... -DFLEXARM_SOURCE_DIR=... -DFLEXARM_WORK_DIR=...
-#         [-DFLEXARM_CONFIG=Release] [-DCMAKE_CXX_COMPILER=...] -P cmake/test_install.cmake
-foreach(var FLEXARM_BUILD_DIR FLEXARM_SOURCE_DIR FLEXARM_WORK_DIR)
+#   ctest `install_and_consume` (FLEXARM_INSTALL_CHECK=consumer, the default): configure, build
+#   and run the consumer project examples/embed against the prefix via find_package(flexarm).
+#   ctest `python_install` (FLEXARM_INSTALL_CHECK=python): import the flexarm Python module from
+#   <prefix>/FLEXARM_PYTHON_INSTALL_DIR with Debian's python3 and run a configuration (docs/python.md).
+#
+#   cmake -DFLEXARM_BUILD_DIR=... -DFLEXARM_WORK_DIR=... [-DFLEXARM_CONFIG=Release]
+#         consumer: -DFLEXARM_SOURCE_DIR=... [-DCMAKE_CXX_COMPILER=...]
+#         python:   -DFLEXARM_INSTALL_CHECK=python -DFLEXARM_PYTHON=/usr/bin/python3
+#                   -DFLEXARM_PYTHON_INSTALL_DIR=lib/python3/dist-packages
+#         -P cmake/test_install.cmake
+if(NOT FLEXARM_INSTALL_CHECK)
+  set(FLEXARM_INSTALL_CHECK consumer)
+endif()
+if(FLEXARM_INSTALL_CHECK STREQUAL "consumer")
+  set(check_name install_and_consume)
+  set(required FLEXARM_BUILD_DIR FLEXARM_SOURCE_DIR FLEXARM_WORK_DIR)
+elseif(FLEXARM_INSTALL_CHECK STREQUAL "python")
+  set(check_name python_install)
+  set(required FLEXARM_BUILD_DIR FLEXARM_WORK_DIR FLEXARM_PYTHON FLEXARM_PYTHON_INSTALL_DIR)
+else()
+  message(FATAL_ERROR "test_install.cmake: FLEXARM_INSTALL_CHECK must be consumer or python, not '${FLEXARM_INSTALL_CHECK}'")
+endif()
+foreach(var ${required})
   if(NOT DEFINED ${var})
-    message(FATAL_ERROR "test_install.cmake: -D${var}=... is required")
+    message(FATAL_ERROR "test_install.cmake (${FLEXARM_INSTALL_CHECK}): -D${var}=... is required")
   endif()
 endforeach()
 if(NOT FLEXARM_CONFIG)
@@ -14,21 +32,35 @@ if(NOT FLEXARM_CONFIG)
 endif()
 
 set(prefix "${FLEXARM_WORK_DIR}/prefix")
-set(consumer_build "${FLEXARM_WORK_DIR}/consumer")
 file(REMOVE_RECURSE "${FLEXARM_WORK_DIR}")
 file(MAKE_DIRECTORY "${FLEXARM_WORK_DIR}")
 
 function(run_step name)
-  message(STATUS "[install_and_consume] ${name}: ${ARGN}")
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc)
+  message(STATUS "[${check_name}] ${name}: ${ARGN}")
+  execute_process(COMMAND ${ARGN} WORKING_DIRECTORY "${FLEXARM_WORK_DIR}" RESULT_VARIABLE rc)
   if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "[install_and_consume] step '${name}' failed (${rc})")
+    message(FATAL_ERROR "[${check_name}] step '${name}' failed (${rc})")
   endif()
 endfunction()
 
 run_step(install
   "${CMAKE_COMMAND}" --install "${FLEXARM_BUILD_DIR}" --prefix "${prefix}" --config "${FLEXARM_CONFIG}")
 
+if(FLEXARM_INSTALL_CHECK STREQUAL "python")
+  set(site "${prefix}/${FLEXARM_PYTHON_INSTALL_DIR}")
+  file(GLOB modules "${site}/flexarm*.so")
+  if(NOT modules)
+    message(FATAL_ERROR "[${check_name}] no flexarm*.so in ${site}")
+  endif()
+  # the module's file must be the installed one, and it must run a configuration
+  run_step(import "${CMAKE_COMMAND}" -E env "PYTHONPATH=${site}" "${FLEXARM_PYTHON}" -c
+    "import flexarm, sys; p = flexarm.__file__; assert p.startswith(sys.argv[1]), p; c = flexarm.load_config({'simulation': {'t_end': 0.01}}); r = flexarm.run(c); assert len(r['t']) == 11, len(r['t']); print('imported', p)"
+    "${site}")
+  message(STATUS "[${check_name}] OK")
+  return()
+endif()
+
+set(consumer_build "${FLEXARM_WORK_DIR}/consumer")
 set(configure_args
   -S "${FLEXARM_SOURCE_DIR}/examples/embed" -B "${consumer_build}"
   "-DCMAKE_PREFIX_PATH=${prefix}" "-DCMAKE_BUILD_TYPE=${FLEXARM_CONFIG}")
@@ -41,7 +73,7 @@ run_step(build "${CMAKE_COMMAND}" --build "${consumer_build}" --config "${FLEXAR
 find_program(consumer_exe NAMES flexarm-embed
   PATHS "${consumer_build}" "${consumer_build}/${FLEXARM_CONFIG}" NO_DEFAULT_PATH)
 if(NOT consumer_exe)
-  message(FATAL_ERROR "[install_and_consume] consumer executable flexarm-embed not found")
+  message(FATAL_ERROR "[${check_name}] consumer executable flexarm-embed not found")
 endif()
 run_step(run "${consumer_exe}")
-message(STATUS "[install_and_consume] OK")
+message(STATUS "[${check_name}] OK")

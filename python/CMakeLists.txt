@@ -37,8 +37,8 @@ if(FLEXARM_BUILD_TESTS AND TARGET flexarm-sim)
   add_test(NAME python_install
     COMMAND ${CMAKE_COMMAND} -DFLEXARM_BUILD_DIR=${CMAKE_BINARY_DIR} -DFLEXARM_CONFIG=$<CONFIG>
       -DFLEXARM_WORK_DIR=${CMAKE_BINARY_DIR}/python_install -DFLEXARM_PYTHON=${Python3_EXECUTABLE}
-      -DFLEXARM_PYTHON_INSTALL_DIR=${FLEXARM_PYTHON_INSTALL_DIR}
-      -P ${CMAKE_SOURCE_DIR}/cmake/test_python_install.cmake)
+      -DFLEXARM_PYTHON_INSTALL_DIR=${FLEXARM_PYTHON_INSTALL_DIR} -DFLEXARM_INSTALL_CHECK=python
+      -P ${CMAKE_SOURCE_DIR}/cmake/test_install.cmake)
   set_tests_properties(python_bindings python_example_nominal python_example_tune python_install PROPERTIES
     LABELS unit TIMEOUT 300 ENVIRONMENT "${_py_env}")
   set_tests_properties(python_install PROPERTIES ENVIRONMENT "FLEXARM_SOURCE_DIR=${CMAKE_SOURCE_DIR}")

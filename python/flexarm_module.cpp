@@ -366,6 +366,32 @@ struct PyPath {
   }
 };
 
+/// One block of a config's real-time path on its own (python: flexarm.Observer and
+/// flexarm.Controller). The block is the one RealTimePath builds and configures (loop/assembly),
+/// so a block driven from Python is the block the simulation runs; only one half is used.
+struct PyBlock {
+  PyPath p;
+  explicit PyBlock(const SimulationConfig& c) : p(c) {}
+  void reset() { p.reset(std::nullopt, std::nullopt); }
+};
+
+/// The config's controller alone: the caller supplies the estimate (python: flexarm.Controller).
+struct PyController : PyBlock {
+  using PyBlock::PyBlock;
+  RealTimePath<>::Command step(double t, const Measurement& m, const VecRef& w_hat, const VecRef& v_hat,
+                               const py::object& r, double u_ob) {
+    check_size(w_hat, p.op.dofs(), "w_hat");
+    check_size(v_hat, p.op.dofs(), "v_hat");
+    const ReferenceSample ref = as_reference(r, p.ref, t);
+    return p.path.controller_step(ControllerInput<double>{t, m, ref, w_hat, v_hat, u_ob});
+  }
+};
+
+/// The config's observer alone (python: flexarm.Observer).
+struct PyObserver : PyBlock {
+  using PyBlock::PyBlock;
+};
+
 /// The simulated arm of a config (python: flexarm.Plant).
 struct PyPlant {
   SimulationConfig cfg;
@@ -442,6 +468,19 @@ void bind_runs(py::module_& m) {
 #endif
 }
 
+// The estimate read-outs RealTimePath and Observer share; path_of(x) gives x's RealTimePath.
+template <typename Cls, typename PathOf>
+void bind_estimate(Cls& cls, PathOf path_of) {
+  using C = typename Cls::type;
+  cls.def_property_readonly("w_hat", [path_of](const C& x) { return Vec(path_of(x).path.w_hat()); })
+      .def_property_readonly("v_hat", [path_of](const C& x) { return Vec(path_of(x).path.v_hat()); })
+      .def_property_readonly("w_tip_hat", [path_of](const C& x) { return path_of(x).path.w_tip_hat(); })
+      .def_property_readonly("u_ob", [path_of](const C& x) { return path_of(x).path.u_ob(); })
+      .def_property_readonly("dofs", [path_of](const C& x) { return path_of(x).op.dofs(); })
+      .def_property_readonly("xi", [path_of](const C& x) { return Vec(path_of(x).op.xi); }, "the unknown nodes (w, v)")
+      .def_property_readonly("period", [path_of](const C& x) { return path_of(x).cfg.sampling_period; });
+}
+
 void bind_blocks(py::module_& m) {
   py::class_<Measurement>(m, "Measurement", "A processed measurement (sensors/measurement.hpp).")
       .def(py::init<>())
@@ -461,11 +500,11 @@ void bind_blocks(py::module_& m) {
       .def_readonly("m", &Path::Output::m)
       .def_readonly("u", &Path::Output::u)
       .def_property_readonly("observer", [](const Path::Output& o) { return int(o.observer); });
-  py::class_<PyPath>(m, "RealTimePath",
+  py::class_<PyPath> rt(m, "RealTimePath",
                      "The real-time path of a config (sensor -> controller -> actuator limits -> observer), assembled "
                      "as the simulation assembles it. The C++ step is real-time safe; a call from Python is not "
-                     "(it converts arguments and allocates the result).")
-      .def(py::init([](const py::object& c) { return new PyPath(as_config(c)); }), py::arg("config"))
+                     "(it converts arguments and allocates the result).");
+  rt.def(py::init([](const py::object& c) { return new PyPath(as_config(c)); }), py::arg("config"))
       .def("step", &PyPath::step, py::arg("t"), py::arg("theta"), py::arg("theta_d"), py::arg("w"), py::arg("v"),
            py::arg("ref") = py::none(), "One sample: measure, command, advance the observer. ref (r, rd, rdd) defaults "
                                         "to the config's reference at t.")
@@ -483,14 +522,48 @@ void bind_blocks(py::module_& m) {
              const ReferenceSample s = p.ref.evaluate(t);
              return py::make_tuple(s.r, s.rd, s.rdd);
            }, py::arg("t"), "The config's reference (r, rd, rdd) at t.")
-      .def_property_readonly("w_hat", [](const PyPath& p) { return Vec(p.path.w_hat()); })
-      .def_property_readonly("v_hat", [](const PyPath& p) { return Vec(p.path.v_hat()); })
-      .def_property_readonly("w_tip_hat", [](const PyPath& p) { return p.path.w_tip_hat(); })
-      .def_property_readonly("u_ob", [](const PyPath& p) { return p.path.u_ob(); })
-      .def_property_readonly("has_observer", [](const PyPath& p) { return p.path.has_observer(); })
-      .def_property_readonly("dofs", [](const PyPath& p) { return p.op.dofs(); })
-      .def_property_readonly("xi", [](const PyPath& p) { return Vec(p.op.xi); }, "the unknown nodes (w, v)")
-      .def_property_readonly("period", [](const PyPath& p) { return p.cfg.sampling_period; });
+      .def_property_readonly("has_observer", [](const PyPath& p) { return p.path.has_observer(); });
+  bind_estimate(rt, [](const PyPath& p) -> const PyPath& { return p; });
+}
+
+std::string observer_word(const PyBlock& b) { return config_value(b.p.cfg, "observer.type"); }
+std::string controller_word(const PyBlock& b) { return config_value(b.p.cfg, "controller.type"); }
+
+void bind_single_blocks(py::module_& m) {
+  py::class_<PyBlock>(m, "_Block");
+  py::class_<PyController, PyBlock>(
+      m, "Controller",
+      "The config's sampled controller (controller.type: mpoc, pds, lqg, none) alone, configured for sampling.period "
+      "as the simulation configures it; the caller supplies the measurement and the beam estimate (its own observer, "
+      "or logged data). step returns the block's own command: no NaN guard and no actuator limits (RealTimePath adds "
+      "them). The C++ step is real-time safe; a call from Python is not.")
+      .def(py::init([](const py::object& c) { return new PyController(as_config(c)); }), py::arg("config"))
+      .def("step", &PyController::step, py::arg("t"), py::arg("m"), py::arg("w_hat"), py::arg("v_hat"),
+           py::arg("ref") = py::none(), py::arg("u_ob") = 0.0,
+           "One sample: the command held over [t, t + T). ref (r, rd, rdd) defaults to the config's reference at t; "
+           "u_ob is the observer's boundary injection the law sees (Observer.injection(m)).")
+      .def("reset", &PyController::reset, "Back to the configured initial state.")
+      .def_property_readonly("kind", &controller_word)
+      .def_property_readonly("dofs", [](const PyController& c) { return c.p.op.dofs(); })
+      .def_property_readonly("period", [](const PyController& c) { return c.p.cfg.sampling_period; });
+  py::class_<PyObserver, PyBlock> obs(
+      m, "Observer",
+      "The config's observer (observer.type: pde, modal, none) alone, configured for sampling.period and at the "
+      "config's initial estimate. With type none it holds no estimate of its own (w_hat stays zero). The C++ step is "
+      "real-time safe; a call from Python is not.");
+  obs.def(py::init([](const py::object& c) { return new PyObserver(as_config(c)); }), py::arg("config"))
+      .def("step", [](PyObserver& o, const Measurement& mm, double tau, double F_b) {
+             return int(o.p.path.advance_observer(mm, tau, F_b));
+           }, py::arg("m"), py::arg("tau"), py::arg("F_b"),
+           "Advance over one period with measurement m and the applied inputs; 0 = ok, 1 = measurement rejected, "
+           "2 = diverged (ObserverStatus).")
+      .def("injection", [](const PyObserver& o, const Measurement& mm) { return o.p.path.injection(mm); }, py::arg("m"),
+           "The boundary injection u_ob the controller sees for measurement m.")
+      .def("reset", [](PyObserver& o, const std::optional<Vec>& w, const std::optional<Vec>& v) { o.p.reset(w, v); },
+           py::arg("w_hat") = py::none(), py::arg("v_hat") = py::none(),
+           "Without arguments: the config's initial estimate; else the given one.")
+      .def_property_readonly("kind", &observer_word);
+  bind_estimate(obs, [](const PyObserver& o) -> const PyPath& { return o.p; });
 }
 
 void bind_plant(py::module_& m) {
@@ -526,5 +599,6 @@ PYBIND11_MODULE(flexarm, m) {
   bind_config(m);
   bind_runs(m);
   bind_blocks(m);
+  bind_single_blocks(m);
   bind_plant(m);
 }

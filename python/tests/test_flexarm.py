@@ -227,6 +227,48 @@ def test_observer_on_logged_data_reproduces_the_simulations_estimate():
     assert est[0] == c["initial.w_tip_hat"] and abs(est[-1]) < 0.5 * abs(est[0])  # the estimate moved
 
 
+def logged_measurement(log, k):
+    m = flexarm.Measurement()
+    m.theta, m.theta_d, m.w_tip, m.w_tip_d, m.w3_tip = (log[n][k] for n in ("theta", "theta_d", "w_tip", "w_tip_d",
+                                                                            "w3_tip"))
+    return m
+
+
+@pytest.mark.parametrize("controller,observer,extra", [("mpoc", "pde", {}),
+                                                       ("pds", "modal", {"controller.pds.continuous": False}),
+                                                       ("lqg", "none", {"controller.lqg.modes": 6})])
+def test_controller_and_observer_blocks_alone_reproduce_the_loop(controller, observer, extra):
+    """flexarm.Controller and flexarm.Observer driven separately (the user's own wiring, here
+    fed a run's logged measurements) give the simulation's commands bit for bit; the controller
+    reads the estimate it is given."""
+    c = flexarm.load_config({"plant.hub_inertia": 1.0, "discretization.nodes": 10, "controller.type": controller,
+                             "observer.type": observer, "loop.mode": "sampled", "simulation.t_end": 0.1, **extra})
+    log = flexarm.run(c)
+    ctrl, obs = flexarm.Controller(c), flexarm.Observer(c)
+    assert (ctrl.kind, obs.kind, ctrl.dofs, obs.dofs) == (controller, observer, 10, 10)
+    tau, F = [], []
+    for k in range(len(log["t"])):
+        m = logged_measurement(log, k)
+        u = ctrl.step(log["t"][k], m, obs.w_hat, obs.v_hat, u_ob=obs.injection(m))
+        assert u.fault == 0 and u.saturated == 0
+        tau.append(u.tau)
+        F.append(u.F_b)
+        if observer != "none":
+            assert obs.step(m, log["tau"][k], log["F_b"][k]) == 0
+    assert_same(tau, log["tau"], "tau")
+    assert_same(F, log["F_b"], "F_b")
+    assert np.max(np.abs(log["tau"])) > 1e-3  # the loop did something
+    if controller == "mpoc":  # the law uses the estimate it is given: two fresh controllers, two estimates
+        k = len(log["t"]) - 1
+        m, zero = logged_measurement(log, k), np.zeros(ctrl.dofs)
+        assert np.max(np.abs(obs.w_hat)) > 0
+        a = flexarm.Controller(c).step(log["t"][k], m, obs.w_hat, obs.v_hat)
+        b = flexarm.Controller(c).step(log["t"][k], m, zero, zero)
+        assert a.tau != b.tau
+    with pytest.raises(ValueError, match="expected 10 values"):
+        ctrl.step(0.0, logged_measurement(log, 0), np.zeros(9), np.zeros(10))
+
+
 def test_realtime_path_split_calls_equal_step():
     c = flexarm.load_config({"controller.type": "pds", "discretization.nodes": 8, "simulation.t_end": 0.02})
     a, b = flexarm.RealTimePath(c), flexarm.RealTimePath(c)

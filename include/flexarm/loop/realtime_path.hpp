@@ -171,6 +171,10 @@ class RealTimePath {
   Command command(double t, const Measurement& m, const ReferenceSample& ref) noexcept;
   /// The same at t = 0. RT-safe.
   Command command(const Measurement& m, const ReferenceSample& ref) noexcept { return command(0.0, m, ref); }
+  /// The controller block alone on a given input (an estimate of the caller's own, logged data):
+  /// its own output, without the NaN guard and the actuator limits that command() adds
+  /// (saturated = 0). With ControllerKind::External: a zero command. RT-safe.
+  Command controller_step(const ControllerInput<double, N>& in) noexcept;
 
   /// The second half: advance the observer over the period with the applied inputs. RT-safe.
   ObserverStatus advance_observer(const Measurement& m, double tau, double F_b) noexcept;

@@ -55,14 +55,12 @@ void RealTimePath<N>::configure(const RealTimePathSettings& s, double T) {
 }
 
 template <int N>
-typename RealTimePath<N>::Command RealTimePath<N>::command(double t, const Measurement& m,
-                                                         const ReferenceSample& ref) noexcept {
+typename RealTimePath<N>::Command RealTimePath<N>::controller_step(const ControllerInput<double, N>& in) noexcept {
   Command out;
   std::visit(
       [&](auto& c) {
         using C = std::decay_t<decltype(c)>;
         if constexpr (!std::is_same_v<C, std::monostate>) {
-          const ControllerInput<double, N> in{t, m, ref, w_hat(), v_hat(), injection(m)};
           const auto r = c.step(in);
           out.tau = r.tau;
           out.F_b = r.F_b;
@@ -71,6 +69,13 @@ typename RealTimePath<N>::Command RealTimePath<N>::command(double t, const Measu
         }
       },
       controller_);
+  return out;
+}
+
+template <int N>
+typename RealTimePath<N>::Command RealTimePath<N>::command(double t, const Measurement& m,
+                                                         const ReferenceSample& ref) noexcept {
+  Command out = controller_step(ControllerInput<double, N>{t, m, ref, w_hat(), v_hat(), injection(m)});
   if (!std::isfinite(out.tau) || !std::isfinite(out.F_b)) {  // never NaN to an actuator
     out.tau = 0;
     out.F_b = 0;
