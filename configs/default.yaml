@@ -170,6 +170,11 @@ loop:
 
 uncertainty:
   percent: 0                # controller's and observer's rho_A, EI, tip_mass, hub_inertia = plant's x (1 + percent/100)
+  arm:                      # the simulated arm's rho_A, EI, tip_mass, hub_inertia = plant's x these factors
+    rho_A: 1.0
+    EI: 1.0
+    tip_mass: 1.0
+    hub_inertia: 1.0
 
 actuators:                  # saturation (0 = unlimited); CSV column `saturated`
   tau_max: 0                # [N m]

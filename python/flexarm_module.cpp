@@ -399,7 +399,7 @@ struct PyPlant {
   InputDisturbance disturbance;
   Plant plant;
   explicit PyPlant(const SimulationConfig& c)
-      : cfg(c), op(make_operator(c)), disturbance(input_disturbance(c)), plant(Model(c.plant), op, c.integrator) {
+      : cfg(c), op(make_operator(c)), disturbance(input_disturbance(c)), plant(Model(arm_parameters(c)), op, c.integrator) {
     plant.set_state(0.0, c.theta0, c.theta_d0);
   }
   void set_inputs(double tau, double F_b, bool with_disturbance) {

@@ -29,6 +29,15 @@ Reference make_reference(const ReferenceConfig& r) {
   return Reference::cosine(r.amplitude, r.omega, r.offset);
 }
 
+Parameters arm_parameters(const SimulationConfig& cfg) {
+  Parameters p = cfg.plant;
+  p.rho_A *= cfg.uncertainty.arm_rho_A;
+  p.EI *= cfg.uncertainty.arm_EI;
+  p.tip_mass *= cfg.uncertainty.arm_tip_mass;
+  p.hub_inertia *= cfg.uncertainty.arm_hub_inertia;
+  return p;
+}
+
 Parameters nominal_parameters(const SimulationConfig& cfg) {
   Parameters p = cfg.plant;
   const double f = 1.0 + cfg.uncertainty.percent / 100.0;

@@ -91,7 +91,7 @@ class ClosedLoopRun {
       : cfg_(cfg),
         op_(make_operator(cfg)),
         ref_(make_reference(cfg.reference)),
-        plant_(Model(cfg.plant), op_, cfg.integrator),
+        plant_(Model(arm_parameters(cfg)), op_, cfg.integrator),
         path_(make_realtime_path(cfg, op_)),
         disturbance_(input_disturbance(cfg)),
         actuators_(actuator_path(cfg)),
@@ -267,7 +267,7 @@ void run_closed_loop(const SimulationConfig& cfg, const std::function<void(const
 }
 
 std::vector<ModeFrequency> compute_modes(const SimulationConfig& cfg, int count) {
-  const Model model(cfg.plant, /*allow_zero_tip_mass=*/true);
+  const Model model(arm_parameters(cfg), /*allow_zero_tip_mass=*/true);
   const SpatialOperator<double> op = make_operator(cfg);
   const int n = op.dofs();
   if (count < 1 || count > n) throw std::invalid_argument("modes --count must be in [1, " + std::to_string(n) + "]");

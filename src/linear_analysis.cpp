@@ -184,7 +184,8 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   const LinearController c = controller_of(cfg, nominal, op, &a.design_modes);
   const int ds = cfg.sensors.delay;
   auto plant_of = [&](const Parameters& p) { return linearize_at_rest(Model(p), op); };
-  const LinearArm lin = plant_of(cfg.plant);
+  const Parameters arm = arm_parameters(cfg);  // the simulated arm (uncertainty.arm.*)
+  const LinearArm lin = plant_of(arm);
   a.plant_modes = op.dofs() + 1;
   a.growth_tolerance_s = growth_tolerance_s;
   const double rho_max = growth_tolerance_s > 0 ? std::exp(T / growth_tolerance_s) : 1.0;
@@ -240,7 +241,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
     r.scan_low = 0.1;
     r.scan_high = 10;
     auto stable_at = [&](double f) {
-      Parameters p = cfg.plant;
+      Parameters p = arm;
       p.*member *= f;
       return rho(plant_of(p), 0.0) < 1;
     };

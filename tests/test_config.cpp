@@ -194,6 +194,7 @@ INSTANTIATE_TEST_SUITE_P(
         MalformedCase{"LoopModeNeedsMpoc", "loop:\n  mode: continuous\n", {}, {"loop.mode", "mpoc"}, 2},
         MalformedCase{"LoopModeUnknown", "loop:\n  mode: fast\n", {}, {"loop.mode", "'sampled' or 'continuous'"}, 2},
         MalformedCase{"UncertaintyRange", "uncertainty:\n  percent: -95\n", {}, {"uncertainty.percent", "(-90, 900)"}, 2},
+        MalformedCase{"ArmFactorRange", "uncertainty:\n  arm:\n    EI: 0\n", {}, {"uncertainty.arm.EI", "(0.1, 10)"}, 3},
         MalformedCase{"ActuatorNegative", "actuators:\n  tau_max: -1\n", {}, {"actuators.tau_max", ">= 0"}, 2},
         MalformedCase{"DuplicateKey", "plant:\n  EI: 1\n  EI: 2\n", {}, {"plant.EI", "duplicate"}, 3},
         MalformedCase{"SyntaxError", "plant:\n  EI: [1, 2\nsampling: {}\n", {}, {"invalid YAML"}, 3},

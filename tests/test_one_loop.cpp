@@ -103,3 +103,32 @@ TEST(OneLoop, RealTimePathAppliesTheRateLimits) {
   }
   EXPECT_NE(b.saturated & 4, 0);  // the torque rate limit acted
 }
+
+// uncertainty.arm.* scale the simulated arm only: factors 2 on the arm equal an arm of twice the
+// plant's rho_A, EI, tip_mass and hub_inertia whose controller and observer are told
+// uncertainty.percent = -50 (the same design model, exactly: powers of two), sample by sample.
+TEST(OneLoop, ArmFactorsScaleOnlyTheSimulatedArm) {
+  const SimulationConfig base = load_config_string(kScenario);
+  SimulationConfig a = base;
+  a.uncertainty.arm_rho_A = a.uncertainty.arm_EI = a.uncertainty.arm_tip_mass = a.uncertainty.arm_hub_inertia = 2.0;
+  validate_config(a);
+  SimulationConfig b = base;
+  b.plant.rho_A *= 2;
+  b.plant.EI *= 2;
+  b.plant.tip_mass *= 2;
+  b.plant.hub_inertia *= 2;
+  b.uncertainty.percent = -50;
+  validate_config(b);
+  const Trace ta = simulate(a), tb = simulate(b), t0 = simulate(base);
+  ASSERT_EQ(ta.tau.size(), tb.tau.size());
+  for (std::size_t k = 0; k < ta.tau.size(); ++k) {
+    ASSERT_EQ(ta.tau[k], tb.tau[k]) << "sample " << k;
+    ASSERT_EQ(ta.F[k], tb.F[k]) << "sample " << k;
+  }
+  double diff = 0;  // and the arm did change
+  for (std::size_t k = 0; k < ta.tau.size(); ++k) diff = std::max(diff, std::abs(ta.tau[k] - t0.tau[k]));
+  EXPECT_GT(diff, 1e-3);
+  const SimulationConfig arm = a;
+  EXPECT_EQ(arm_parameters(arm).EI, 2 * base.plant.EI);
+  EXPECT_EQ(nominal_parameters(arm).EI, base.plant.EI);
+}

@@ -142,7 +142,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
   const Reference ref = make_reference(cfg.reference);
   const double T = cfg.sampling_period;
   RealTimePath<N> path = make_realtime_path(cfg, op);
-  Plant plant(Model(cfg.plant), op_dyn, cfg.integrator);
+  Plant plant(Model(arm_parameters(cfg)), op_dyn, cfg.integrator);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
   const InputDisturbance disturbance = input_disturbance(cfg);
   ArmInputs<double> u;

@@ -181,6 +181,12 @@ class Validator {
             "use sensors.w3 'exact'");
     require(std::isfinite(c_.uncertainty.percent) && c_.uncertainty.percent > -90 && c_.uncertainty.percent < 900,
             "uncertainty.percent", "must be in (-90, 900) (got " + format_number(c_.uncertainty.percent) + ")");
+    const std::pair<const char*, double> arm[] = {{"uncertainty.arm.rho_A", c_.uncertainty.arm_rho_A},
+                                                  {"uncertainty.arm.EI", c_.uncertainty.arm_EI},
+                                                  {"uncertainty.arm.tip_mass", c_.uncertainty.arm_tip_mass},
+                                                  {"uncertainty.arm.hub_inertia", c_.uncertainty.arm_hub_inertia}};
+    for (const auto& [key, f] : arm)
+      require(std::isfinite(f) && f > 0.1 && f < 10, key, "must be in (0.1, 10) (got " + format_number(f) + ")");
     require(std::isfinite(c_.actuators.tau_max) && c_.actuators.tau_max >= 0, "actuators.tau_max",
             "must be >= 0 (0: unlimited) (got " + format_number(c_.actuators.tau_max) + ")");
     require(std::isfinite(c_.actuators.F_max) && c_.actuators.F_max >= 0, "actuators.F_max",

@@ -19,6 +19,9 @@ namespace flexarm {
 SpatialOperator<double> make_operator(const SimulationConfig& cfg, bool allow_zero_tip_mass = false);
 /// Build the reference of the config.
 Reference make_reference(const ReferenceConfig& cfg);
+/// The simulated arm's parameters: the plant's with rho_A, EI, tip_mass and hub_inertia scaled
+/// by uncertainty.arm.* (1 by default: the plant's).
+Parameters arm_parameters(const SimulationConfig& cfg);
 /// The controller's and observer's nominal parameters: the plant's with rho_A, EI, tip_mass and
 /// hub_inertia scaled by (1 + uncertainty.percent / 100).
 Parameters nominal_parameters(const SimulationConfig& cfg);

@@ -90,8 +90,12 @@ struct MpocConfig {
 
 /// Parametric uncertainty: the controller's and observer's nominal model is the plant's with
 /// rho_A, EI, tip_mass and hub_inertia scaled by (1 + percent / 100) (uncertainty.percent).
+/// The simulated arm is the plant's with those four scaled by the uncertainty.arm.* factors
+/// (loop/assembly.hpp arm_parameters): a Monte-Carlo study draws them to vary the arm while the
+/// controller and observer keep their design model (docs/sweeps.md).
 struct UncertaintyConfig {
   double percent = 0.0;
+  double arm_rho_A = 1.0, arm_EI = 1.0, arm_tip_mass = 1.0, arm_hub_inertia = 1.0;
 };
 
 
