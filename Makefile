@@ -1,6 +1,7 @@
 # flexarm -- convenience targets for a Debian 12 machine.
 #
-#   make demo       install missing packages, build flexarm-sim only, run configs/paper/nominal.yaml (+ Figures 3-5 as PNG)
+#   make demo       install missing packages, build flexarm-sim only, run the paper's arm at 1 kHz
+#                   (configs/sampled/smooth_1khz.yaml: implicit MPOC, PDE observer, sensor noise; + plots as PNG)
 #   make test       install missing packages, build, run the unit tests (ctest label `unit`)
 #   make test-long  build, run the long tests (ctest label `long`)
 #   make test-slurm build flexarm-sim, install slurm-wlm + munge if missing, run the Slurm test
@@ -18,7 +19,8 @@ BUILD_DIR  ?= build
 BUILD_TYPE ?= Release
 JOBS       ?= 2
 PYTHON     ?= /usr/bin/python3
-DEMO_CONFIG ?= configs/paper/nominal.yaml
+DEMO_CONFIG ?= configs/sampled/smooth_1khz.yaml
+DEMO_NAME   ?= $(basename $(notdir $(DEMO_CONFIG)))
 
 DEB_PACKAGES := libeigen3-dev libsundials-dev libceres-dev libcli11-dev libyaml-cpp-dev \
                 libgtest-dev libbenchmark-dev cmake g++ make python3-numpy python3-matplotlib \
@@ -113,18 +115,18 @@ demo: build-cli
 	@test -x $(BUILD_DIR)/flexarm-sim || { echo "demo: $(BUILD_DIR)/flexarm-sim was not built (apps/flexarm-sim missing?)"; exit 1; }
 	@test -f $(DEMO_CONFIG) || { echo "demo: $(DEMO_CONFIG) not found"; exit 1; }
 	mkdir -p out
-	./$(BUILD_DIR)/flexarm-sim run $(DEMO_CONFIG) -o out/nominal.csv --profile out/nominal_profile.csv
+	./$(BUILD_DIR)/flexarm-sim run $(DEMO_CONFIG) -o out/$(DEMO_NAME).csv --profile out/$(DEMO_NAME)_profile.csv
 	@if [ ! -f tools/plot_run.py ]; then \
 	  echo "demo: tools/plot_run.py not found, skipping the plot"; \
 	elif [ -x $(PYTHON) ] && $(PYTHON) -c 'import numpy, matplotlib' >/dev/null 2>&1; then \
-	  echo "$(PYTHON) tools/plot_run.py out/nominal.csv --profile out/nominal_profile.csv -o out/nominal.png"; \
-	  $(PYTHON) tools/plot_run.py out/nominal.csv --profile out/nominal_profile.csv -o out/nominal.png && \
-	  echo "$(PYTHON) tools/plot_run.py out/nominal.csv --figure all --profile out/nominal_profile.csv -o out/nominal" && \
-	  $(PYTHON) tools/plot_run.py out/nominal.csv --figure all --profile out/nominal_profile.csv -o out/nominal; \
+	  echo "$(PYTHON) tools/plot_run.py out/$(DEMO_NAME).csv --profile out/$(DEMO_NAME)_profile.csv -o out/$(DEMO_NAME).png"; \
+	  $(PYTHON) tools/plot_run.py out/$(DEMO_NAME).csv --profile out/$(DEMO_NAME)_profile.csv -o out/$(DEMO_NAME).png && \
+	  echo "$(PYTHON) tools/plot_run.py out/$(DEMO_NAME).csv --figure all --profile out/$(DEMO_NAME)_profile.csv -o out/$(DEMO_NAME)" && \
+	  $(PYTHON) tools/plot_run.py out/$(DEMO_NAME).csv --figure all --profile out/$(DEMO_NAME)_profile.csv -o out/$(DEMO_NAME); \
 	else \
 	  echo "demo: $(PYTHON) with numpy + matplotlib not available, skipping the plot"; \
 	fi
-	@echo "==> make demo: wrote out/nominal.csv, out/nominal_profile.csv$$( [ -f out/nominal.png ] && echo ', out/nominal.png, out/nominal_fig3.png, out/nominal_fig4.png, out/nominal_fig5.png (the paper'"'"'s Figures 3-5)')"
+	@echo "==> make demo: wrote out/$(DEMO_NAME).csv, out/$(DEMO_NAME)_profile.csv$$( [ -f out/$(DEMO_NAME).png ] && echo ', out/$(DEMO_NAME).png, out/$(DEMO_NAME)_fig3.png ... _fig5.png (the panels of the paper'"'"'s Figures 3-5)')"
 
 paper: build
 	bash tools/reproduce_paper.sh -j $(JOBS) -b $(BUILD_DIR) out/paper

@@ -126,6 +126,7 @@ controller:
     equivalent_bandwidth: 5 # implicit: low-pass corner of the elastic terms of the equivalent control [Hz] (0 = off)
     drift_bandwidth: 5      # implicit: one-step drift correction corner [Hz] (0 = off)
     root_damping: 0         # implicit: k_b [rad/(s N m)], hub-rate target thd_r + k_b EI (l w'''(l) + w''(0))
+    layer_gain_max: 0.5     # implicit: bound g_max on the per-sample layer gain T K / zeta (layer widened to T K / g_max; 0 = unbounded)
     adaptation:             # online estimate of s = [M, s1, s2, m] (16) with the projection (18)
       enabled: false
       gain_M: 0.0001        # adaptation gains Gamma (s_hat' = Gamma e1 d thdd/d s): ~0.5 relative change

@@ -79,6 +79,7 @@ TEST(ImplicitLaw, TendsToTheContinuousLawAsTheSamplePeriodVanishes) {
   MpocSettings s;
   s.discretization = MpocDiscretization::Implicit;
   s.reach_min1 = s.reach_min2 = s.reach_max1 = s.reach_max2 = 0;
+  s.layer_gain_max = 0;
   s.equivalent_bandwidth = 0;
   s.root_damping = 0;
   MpocController<double> ctl(model, op);
@@ -116,4 +117,47 @@ TEST(ImplicitLaw, TendsToTheContinuousLawAsTheSamplePeriodVanishes) {
     }
   }
   EXPECT_GE(checked, 2);
+}
+
+// The sampled layer (controller.mpoc.layer_gain_max, docs/mpoc-implicit.md "The sampled layer
+// gain"): for random reaching steps T K and errors, the widened map still solves its backward-Euler
+// equation with width max(zeta, T K / g_max), never grows, and inside the layer contracts by
+// exactly 1 / (1 + g) with g = T K / width <= g_max; a step below g_max zeta keeps the Table 2
+// layer (x = e / (1 + T K / zeta)); g_max = 0 is the unbounded map.
+TEST(ImplicitLaw, SampledLayerBoundsThePerSampleGain) {
+  const Model model;
+  const SpatialOperator<double> op = ChebyshevOperator<double>(1.0, 8);
+  MpocSettings s;
+  s.discretization = MpocDiscretization::Implicit;
+  s.layer_gain_max = 0.5;
+  MpocController<double> ctl(model, op);
+  ctl.configure(s, 1e-3);
+  std::mt19937_64 rng(16);
+  std::uniform_real_distribution<double> lg(-4.0, 3.0), ue(-1.0, 1.0);
+  const double zeta = 0.05, gmax = 0.5;
+  int inside = 0, widened = 0;
+  for (int n = 0; n < 5000; ++n) {
+    const double step = std::pow(10.0, lg(rng)), e = ue(rng) * (n % 2 ? 1.0 : 1e-2);
+    const double width = ctl.sampled_layer(zeta, step);
+    ASSERT_DOUBLE_EQ(width, std::max(zeta, step / gmax));
+    const double x = implicit_layer(e, step, width);
+    ASSERT_LE(std::abs(x), std::abs(e));
+    const double sat = std::abs(x) > width ? (x > 0 ? 1.0 : -1.0) : x / width;
+    ASSERT_NEAR(x + step * sat, e, 1e-12 * (std::abs(e) + step));
+    if (std::abs(x) < width) {
+      const double g = step / width;
+      ASSERT_LE(g, gmax * (1 + 1e-12));
+      ASSERT_NEAR(x, e / (1 + g), 1e-14);
+      ++inside;
+      if (width > zeta) ++widened;
+    }
+  }
+  EXPECT_GT(inside, 500);
+  EXPECT_GT(widened, 200);
+  // a deadbeat-like Table 2 gain (g = 15 at T = 1 ms, K = 750, zeta = 0.05) is limited to g_max
+  EXPECT_NEAR(implicit_layer(0.01, 0.75, ctl.sampled_layer(zeta, 0.75)), 0.01 / 1.5, 1e-15);
+  EXPECT_NEAR(implicit_layer(0.01, 0.75, zeta), 0.01 / 16, 1e-15);
+  s.layer_gain_max = 0;
+  ctl.configure(s, 1e-3);
+  EXPECT_EQ(ctl.sampled_layer(zeta, 0.75), zeta);
 }

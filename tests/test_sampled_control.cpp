@@ -79,21 +79,26 @@ void check(const Peaks& p, const Bounds& b, double t_end) {
   }
 }
 
-// Measured (1 s): smooth start after 0.5 s max|th - th_r| 1.26e-4 rad, max|w(l)| = max_xi|w| 9.3e-5 m,
-// max|tau| 11.4 N m, max|F_b| 70.9 N; nominal after 0.5 s 0.045 rad, 0.0114 m, 164 N m, max|F_b|
-// 3.58e3 N (the first sample, against the faulty estimate).
+// Measured (1 s, layer_gain_max 0.5): smooth start after 0.5 s max|th - th_r| 1.4e-4 rad,
+// max|w(l)| = max_xi|w| 1.0e-4 m, max|tau| 10.5 N m, max|F_b| 43.6 N; nominal after 0.5 s 0.060 rad,
+// 0.0129 m, 179 N m, max|F_b| 2.12e3 N (the first samples, against the faulty estimate).
 TEST(SampledMpoc, SmoothStartAt1kHzStaysBoundedWithNoise) {
   check(run("smooth_1khz.yaml", 1.0), {3e-4, 2e-4, 2e-4, 25, 150, 0, 0}, 1.0);
 }
 TEST(SampledMpoc, NominalScenarioAt1kHzStaysBoundedWithNoise) {
   check(run("nominal_1khz.yaml", 1.0), {0.1, 0.025, 0.025, 350, 7200, 0, 0}, 1.0);
 }
-// 5 s (Table 4's interval [3, 5] s). Measured: smooth 2.6e-4 rad, 1.8e-4 m, 1.8e-4 m, 14.2 N m,
-// 70.9 N; on [3, 5] s mean|th - th_r| 8.4e-5 rad, mean|w(l)| 6.9e-5 m. Nominal: on [3, 5] s
-// 2.2e-4 rad and 2.1e-4 m. NOT over 20 s: both runs diverge later (smooth from ~10 s, |w(l)|
-// 0.29 m at 18 s; nominal from ~8 s), with the observer error growing from the start
-// (docs/sampled-control.md); a 20-s regression test would assert a known failure.
-TEST(LongSampledMpoc, SmoothStartAt1kHz5s) { check(run("smooth_1khz.yaml", 5.0), {5e-4, 4e-4, 4e-4, 30, 150, 2e-4, 1.5e-4}, 5.0); }
-TEST(LongSampledMpoc, NominalScenarioAt1kHz5s) {
-  check(run("nominal_1khz.yaml", 5.0), {0.1, 0.025, 0.025, 350, 7200, 5e-4, 5e-4}, 5.0);
+// 20 s, the issue's horizon (issue 15): before controller.mpoc.layer_gain_max both runs diverged
+// after 8-10 s (docs/mpoc-implicit.md, "The sampled layer gain"). Measured values: the comment of
+// each test; the bounds are those with a margin of about 1.5-2x.
+TEST(LongSampledMpoc, SmoothStartAt1kHzStaysBoundedFor20s) {
+  // measured: after 0.5 s max|th - th_r| 2.9e-4 rad, max|w(l)| = max_xi|w| 2.2e-4 m, max|tau| 12.5 N m,
+  // max|F_b| 45.7 N; on [3, 5] s mean|th - th_r| 8.9e-5 rad, mean|w(l)| 7.4e-5 m
+  check(run("smooth_1khz.yaml", 20.0), {5e-4, 4e-4, 4e-4, 20, 80, 1.5e-4, 1.2e-4}, 20.0);
+}
+TEST(LongSampledMpoc, SmoothStartAt2kHzStaysBoundedFor20s) {
+  // layer_gain_max 0.2 (the same rate gain as 0.5 at 1 ms; with 0.5 this run diverged from ~2 s).
+  // Measured: after 0.5 s 1.75e-4 rad, 1.37e-4 m, 1.37e-4 m, 12.3 N m; max|F_b| 45.4 N; on [3, 5] s
+  // mean|th - th_r| 7.0e-5 rad, mean|w(l)| 5.5e-5 m
+  check(run("smooth_2khz.yaml", 20.0), {3.5e-4, 2.5e-4, 2.5e-4, 20, 80, 1.2e-4, 1e-4}, 20.0);
 }

@@ -60,6 +60,7 @@ controller:
     equivalent_bandwidth: 5
     drift_bandwidth: 20       # faster removal of the start transient than the 5 Hz default (docs/sampled-control.md)
     root_damping: 0
+    layer_gain_max: 0.2     # per-sample layer gain bound: g/(1+g) = 333 1/s x T (docs/mpoc-implicit.md, "The sampled layer gain")
     lambda_theta: 5
     lambda_omega: 5
     c_f: 0.05

@@ -151,6 +151,7 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.mpoc.reach_min1", Real, mpoc.settings.reach_min1),
       FLEXARM_FIELD("controller.mpoc.reach_min2", Real, mpoc.settings.reach_min2),
       FLEXARM_FIELD("controller.mpoc.reach_max1", Real, mpoc.settings.reach_max1),
+      FLEXARM_FIELD("controller.mpoc.layer_gain_max", Real, mpoc.settings.layer_gain_max),
       FLEXARM_FIELD("controller.mpoc.reach_max2", Real, mpoc.settings.reach_max2),
       FLEXARM_FIELD("controller.mpoc.equivalent_bandwidth", Real, mpoc.settings.equivalent_bandwidth),
       FLEXARM_FIELD("controller.mpoc.drift_bandwidth", Real, mpoc.settings.drift_bandwidth),

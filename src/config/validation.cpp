@@ -159,6 +159,8 @@ class Validator {
             "must be >= 0 (0: unfiltered) (got " + format_number(ms.equivalent_bandwidth) + ")");
     require(std::isfinite(ms.drift_bandwidth) && ms.drift_bandwidth >= 0, "controller.mpoc.drift_bandwidth",
             "must be >= 0 (0: no drift correction) (got " + format_number(ms.drift_bandwidth) + ")");
+    require(std::isfinite(ms.layer_gain_max) && ms.layer_gain_max >= 0, "controller.mpoc.layer_gain_max",
+            "must be >= 0 (0: unbounded) (got " + format_number(ms.layer_gain_max) + ")");
     require(std::isfinite(ms.root_damping), "controller.mpoc.root_damping",
             "must be finite (got " + format_number(ms.root_damping) + ")");
     const char* gain_keys[4] = {"controller.mpoc.adaptation.gain_M", "controller.mpoc.adaptation.gain_s1",

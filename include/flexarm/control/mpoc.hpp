@@ -106,6 +106,10 @@ struct MpocSettings {
   double equivalent_bandwidth = 5.0;  ///< low-pass corner of the elastic terms in v [Hz] (0 = unfiltered)
   double drift_bandwidth = 5.0;       ///< corner of the one-step drift correction d [Hz] (0 = off)
   double root_damping = 0.0;          ///< k_b [rad/(s N m)]: e1 tracks thd_r + k_b EI (l w'''(l) + w''(0)) (0 = off)
+  /// g_max: bound on the per-sample layer gain g_i = T K_i / zeta_i of the implicit map; the
+  /// layer of row i is widened to max(zeta_i, T K_i / g_max), so that e_i^+ = e_i / (1 + g) with
+  /// g <= g_max inside it (docs/mpoc-implicit.md, "The sampled layer gain"); 0 = unbounded
+  double layer_gain_max = 0.5;
 };
 
 /// Throws std::invalid_argument naming the config key.
@@ -145,6 +149,7 @@ inline void validate_mpoc_settings(const MpocSettings& s) {
       throw std::invalid_argument("controller.mpoc.equivalent_bandwidth must be finite and >= 0");
     if (!finite_nonneg(s.drift_bandwidth)) throw std::invalid_argument("controller.mpoc.drift_bandwidth must be finite and >= 0");
     if (!std::isfinite(s.root_damping)) throw std::invalid_argument("controller.mpoc.root_damping must be finite");
+    if (!finite_nonneg(s.layer_gain_max)) throw std::invalid_argument("controller.mpoc.layer_gain_max must be finite and >= 0");
   }
 }
 
@@ -446,13 +451,13 @@ class MpocController {
     };
     const Scalar K1 =
         bounded(cd1 * cd1 * abs(v1) + abs(gamma(0, 0)) * Dt + abs(gamma(0, 1)) * DF, s_.reach_min1, s_.reach_max1);
-    const Scalar x1 = implicit_layer(e1, T * K1, z1);
+    const Scalar x1 = implicit_layer(e1, T * K1, sampled_layer(z1, T * K1));
     const Scalar rho1 = (x1 - e1) / T - v1;
     const Scalar m21 = e2 * gamma(1, 0) - cf * gamma(0, 0) * Ixi, m22 = e2 * gamma(1, 1) - cf * gamma(0, 1) * Ixi;
     const Scalar num = delta2 * delta2 + abs(m21) * Dt + abs(m22) * DF + cf * (X - Ixi * rho1);
     const Scalar den = abs(e2) > z2 ? abs(e2) : z2;
     const Scalar K2 = bounded(num > Scalar(0) && den > Scalar(0) ? num / den : Scalar(0), s_.reach_min2, s_.reach_max2);
-    const Scalar x2 = implicit_layer(e2, T * K2, z2);
+    const Scalar x2 = implicit_layer(e2, T * K2, sampled_layer(z2, T * K2));
     const Scalar rho2 = (x2 - e2) / T - v2;
     const Eigen::Matrix<Scalar, 2, 1> u = gamma.inverse() * Eigen::Matrix<Scalar, 2, 1>(rho1, rho2);
     MpocOutput o;
@@ -470,6 +475,15 @@ class MpocController {
     o.e2_next = double(x2);
     for (int i = 0; i < 4; ++i) o.s_hat[i] = double(p.get(i));
     return o;
+  }
+
+  /// The layer width of the implicit map for a reaching step T K: max(zeta, T K / g_max), so that
+  /// the per-sample gain T K / width inside the layer is at most g_max (layer_gain_max; 0: zeta
+  /// unchanged). Pure, RT-safe.
+  Scalar sampled_layer(Scalar zeta, Scalar step) const noexcept {
+    if (!(s_.layer_gain_max > 0)) return zeta;
+    const Scalar w = step / Scalar(s_.layer_gain_max);
+    return w > zeta ? w : zeta;
   }
 
   /// The elastic hub term l w'''(l) + w''(0) of a nodal deflection (as BeamKinematics::hub). RT-safe.
