@@ -272,6 +272,9 @@ py::dict analyze(const py::object& config, double growth_tolerance) {
   d["disk_gain_high"] = a.disk_gain_high;
   d["disk_phase_deg"] = a.disk_phase_deg;
   d["delay_margin_s"] = a.delay_margin;
+  d["multiloop_disk_margin"] = a.multiloop_disk_margin;
+  d["disk_margin_tau"] = a.loop_disk_margin[0];
+  d["disk_margin_F"] = a.loop_disk_margin[1];
   d["delay_cap_s"] = a.delay_cap;
   d["e_fold_s"] = a.e_fold_s;
   d["plant_modes"] = a.plant_modes;

@@ -131,9 +131,41 @@ Eigen::MatrixXd sampled_closed_loop(const LinearArm& plant, const LinearControll
 namespace {
 using cd = std::complex<double>;
 
-// input disk margin: alpha = 2 / max_w sigma_max((I - L)(I + L)^{-1}), L = -K(z) P(z) broken at
-// the plant input, on a logarithmic grid of 4000 frequencies up to Nyquist
-double input_disk_margin(const LinearArm& plant, const LinearController& c, double T, int ds) {
+// input disk margins (Seiler, Packard and Gahinet, "An introduction to disk margins", IEEE
+// Control Systems 40(5), 2020; balanced sigma = 0): with L = -K(z) P(z) broken at the plant input
+// and M = (I - L)(I + L)^{-1} = S - T, the simultaneous full-block margin is 2 / max_w sigma_max(M)
+// (a lower bound of the diagonal, independent-channel one) and the loop-at-a-time margin of input
+// i is 2 / max_w |M_ii| (the other loop closed). The multiloop margin of Seiler et al. (independent
+// complex perturbations of both channels at once, Delta = diag(d1, d2)) is 2 / max_w mu(M), with
+// mu for two scalar blocks equal to its D-scaled upper bound min_d sigma_max(D M D^-1),
+// D = diag(d, 1) (exact for up to three blocks), found by golden section on log d.
+// Logarithmic grid of 4000 frequencies up to Nyquist.
+double mu_diag2(const Eigen::Matrix2cd& M) {
+  auto sig = [&](double ld) {
+    const double dd = std::exp(ld);
+    Eigen::Matrix2cd X = M;
+    X(0, 1) *= dd;
+    X(1, 0) /= dd;
+    return Eigen::JacobiSVD<Eigen::Matrix2cd>(X).singularValues()(0);
+  };
+  double a = -20, b = 20;
+  const double gr = 0.5 * (std::sqrt(5.0) - 1);
+  double x1 = b - gr * (b - a), x2 = a + gr * (b - a), f1 = sig(x1), f2 = sig(x2);
+  for (int it = 0; it < 80; ++it) {
+    if (f1 < f2) {
+      b = x2, x2 = x1, f2 = f1, x1 = b - gr * (b - a), f1 = sig(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2, x2 = a + gr * (b - a), f2 = sig(x2);
+    }
+  }
+  return std::min(f1, f2);
+}
+struct DiskMargins {
+  double multi = 0, multi_hz = 0;
+  double diag = 0, diag_hz = 0;
+  double loop[2] = {0, 0}, loop_hz[2] = {0, 0};
+};
+DiskMargins input_disk_margins(const LinearArm& plant, const LinearController& c, double T, int ds) {
   Eigen::MatrixXd Phi, Gam;
   zoh_discretize(plant.A, plant.B, T, Phi, Gam);
   const int np = static_cast<int>(Phi.rows()), nc = static_cast<int>(c.Ac.rows());
@@ -141,7 +173,8 @@ double input_disk_margin(const LinearArm& plant, const LinearController& c, doub
   const Eigen::MatrixXcd Ac = c.Ac.cast<cd>(), Bc = c.Bc.cast<cd>(), Cc = c.Cc.cast<cd>(), Dc = c.Dc.cast<cd>();
   const int nw = 4000;
   const double wmin = 0.05, wmax = 3.14159265358979 / T;
-  double worst = 0;
+  double worst = 0, worst_i[2] = {0, 0}, worst_d = 0;
+  DiskMargins dm;
   for (int k = 0; k < nw; ++k) {
     const double w = wmin * std::pow(wmax / wmin, k / double(nw - 1));
     const cd z = std::exp(cd(0, w * T));
@@ -152,9 +185,27 @@ double input_disk_margin(const LinearArm& plant, const LinearController& c, doub
     const Eigen::MatrixXcd L = -K * P, I = Eigen::MatrixXcd::Identity(2, 2);
     const Eigen::MatrixXcd Mm = (I - L) * (I + L).inverse();
     const double s = Eigen::JacobiSVD<Eigen::MatrixXcd>(Mm).singularValues()(0);
-    if (std::isfinite(s)) worst = std::max(worst, s);
+    if (std::isfinite(s) && s > worst) {
+      worst = s;
+      dm.multi_hz = w / (2 * 3.14159265358979);
+    }
+    const double sd = mu_diag2(Mm);
+    if (std::isfinite(sd) && sd > worst_d) {
+      worst_d = sd;
+      dm.diag_hz = w / (2 * 3.14159265358979);
+    }
+    for (int i = 0; i < 2; ++i) {
+      const double si = std::abs(Mm(i, i));
+      if (std::isfinite(si) && si > worst_i[i]) {
+        worst_i[i] = si;
+        dm.loop_hz[i] = w / (2 * 3.14159265358979);
+      }
+    }
   }
-  return worst > 0 ? 2.0 / worst : 0.0;
+  dm.multi = worst > 0 ? 2.0 / worst : 0.0;
+  dm.diag = worst_d > 0 ? 2.0 / worst_d : 0.0;
+  for (int i = 0; i < 2; ++i) dm.loop[i] = worst_i[i] > 0 ? 2.0 / worst_i[i] : 0.0;
+  return dm;
 }
 
 LinearController controller_of(const SimulationConfig& cfg, const Model& nominal, const SpatialOperator<double>& op,
@@ -206,7 +257,17 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   std::sort(a.modes.begin(), a.modes.end(), [](const ClosedLoopMode& x, const ClosedLoopMode& y) { return x.freq_hz < y.freq_hz; });
   a.e_fold_s = a.spectral_radius > 1 ? T / std::log(a.spectral_radius) : INFINITY;
   const bool stable = a.spectral_radius < 1;
-  a.disk_margin = stable ? input_disk_margin(lin, c, T, ds) : 0.0;
+  if (stable) {
+    const DiskMargins dm = input_disk_margins(lin, c, T, ds);
+    a.disk_margin = dm.multi;
+    a.disk_freq_hz = dm.multi_hz;
+    a.multiloop_disk_margin = dm.diag;
+    a.multiloop_disk_freq_hz = dm.diag_hz;
+    for (int i = 0; i < 2; ++i) {
+      a.loop_disk_margin[i] = dm.loop[i];
+      a.loop_disk_freq_hz[i] = dm.loop_hz[i];
+    }
+  }
   const double h = a.disk_margin / 2;
   a.disk_gain_low = h < 1 ? (1 - h) / (1 + h) : 0.0;
   a.disk_gain_high = h < 1 ? (1 + h) / (1 - h) : INFINITY;

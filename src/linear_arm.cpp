@@ -22,6 +22,10 @@ LinearArm linearize_at_rest(const Model& model, const SpatialOperator<double>& o
   Mm.block(1, 1, n, n) = mu.asDiagonal();
   Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + 1, n + 1);
   K.block(1, 1, n, n) = model.EI() * op.stiffness;
+  // structural damping on the node velocities (beam_dynamics.hpp: C = c_kv EI S + c_a diag(q))
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  D.block(1, 1, n, n) = model.kelvin_voigt() * model.EI() * op.stiffness;
+  D.diagonal().tail(n) += model.air_damping() * op.mass_weights;
   Eigen::MatrixXd Bq = Eigen::MatrixXd::Zero(n + 1, 2);
   Bq(0, 0) = 1;
   Bq(0, 1) = model.length();
@@ -29,12 +33,14 @@ LinearArm linearize_at_rest(const Model& model, const SpatialOperator<double>& o
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(Mm);
   LinearArm lin;
   lin.Mm = Mm;
+  lin.D = D;
   lin.K = K;
   lin.Bq = Bq;
   const int s = 2 * n + 2;
   lin.A = Eigen::MatrixXd::Zero(s, s);
   lin.A.block(0, n + 1, n + 1, n + 1).setIdentity();
   lin.A.block(n + 1, 0, n + 1, n + 1) = -lu.solve(K);
+  lin.A.block(n + 1, n + 1, n + 1, n + 1) = -lu.solve(D);
   lin.B = Eigen::MatrixXd::Zero(s, 2);
   lin.B.block(n + 1, 0, n + 1, 2) = lu.solve(Bq);
   lin.C = Eigen::MatrixXd::Zero(5, s);

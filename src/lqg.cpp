@@ -74,6 +74,7 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
   Eigen::MatrixXd Ac = Eigen::MatrixXd::Zero(nz, nz), Bc = Eigen::MatrixXd::Zero(nz, 3);
   Ac.topRightCorner(r, r).setIdentity();
   Ac.bottomLeftCorner(r, r) = -(d.Tq_inv * Mlu.solve(lin.K) * d.Tq);  // = -diag(omega^2) up to round-off
+  Ac.bottomRightCorner(r, r) = -(d.Tq_inv * Mlu.solve(lin.D) * d.Tq);  // modelled structural damping (0 by default)
   Bc.block(r, 0, r, 2) = d.Tq_inv * Mlu.solve(lin.Bq);
   Bc.block(r, 2, r, 1) = -(d.Tq_inv * Mlu.solve(G));
   Eigen::MatrixXd Phi, Gam;

@@ -130,9 +130,12 @@ int cmd_analyze(const AnalyzeOptions& o) {
   const flexarm::LoopAnalysis a = flexarm::analyze_sampled_loop(cfg, o.growth_tolerance);
   // one CSV row: the headline numbers, the parameter ranges and the first six closed-loop modes
   std::vector<std::string> head = {"T", "spectral_radius", "disk_margin", "disk_gain_low", "disk_gain_high", "disk_phase_deg",
-                                   "delay_margin_s"};
+                                   "delay_margin_s", "disk_freq_hz", "disk_margin_tau", "disk_freq_tau_hz",
+                                   "disk_margin_F", "disk_freq_F_hz", "multiloop_disk_margin", "multiloop_disk_freq_hz"};
   std::vector<double> vals = {cfg.sampling_period, a.spectral_radius, a.disk_margin, a.disk_gain_low, a.disk_gain_high,
-                              a.disk_phase_deg, a.delay_margin};
+                              a.disk_phase_deg, a.delay_margin, a.disk_freq_hz, a.loop_disk_margin[0],
+                              a.loop_disk_freq_hz[0], a.loop_disk_margin[1], a.loop_disk_freq_hz[1],
+                              a.multiloop_disk_margin, a.multiloop_disk_freq_hz};
   const char* short_names[4] = {"tip_mass", "EI", "rho_A", "hub_inertia"};
   for (std::size_t k = 0; k < a.ranges.size() && k < 4; ++k) {
     head.push_back(std::string(short_names[k]) + "_low");
@@ -160,8 +163,12 @@ int cmd_analyze(const AnalyzeOptions& o) {
   const std::size_t nm = std::min<std::size_t>(a.modes.size(), 12);
   for (std::size_t k = 0; k < nm; ++k)
     std::printf("%4zu %14.6g %12.5g %12.9f\n", k + 1, a.modes[k].freq_hz, a.modes[k].damping, a.modes[k].abs_z);
-  std::printf("input disk margin alpha      %.4g  (gain x[%.3g, %.3g], phase +-%.3g deg, both inputs at once)\n", a.disk_margin,
-              a.disk_gain_low, a.disk_gain_high, a.disk_phase_deg);
+  std::printf("input disk margin alpha      %.4g  (gain x[%.3g, %.3g], phase +-%.3g deg, both inputs at once, full block; worst at %.4g Hz)\n",
+              a.disk_margin, a.disk_gain_low, a.disk_gain_high, a.disk_phase_deg, a.disk_freq_hz);
+  std::printf("multiloop disk margin        %.4g  (both inputs at once, independent perturbations (mu); worst at %.4g Hz)\n",
+              a.multiloop_disk_margin, a.multiloop_disk_freq_hz);
+  std::printf("loop-at-a-time disk margin   tau %.4g (at %.4g Hz), F_b %.4g (at %.4g Hz)\n", a.loop_disk_margin[0],
+              a.loop_disk_freq_hz[0], a.loop_disk_margin[1], a.loop_disk_freq_hz[1]);
   std::printf("extra input delay tolerated  %.4g s%s\n", a.delay_margin,
               a.delay_margin >= a.delay_cap ? " (at least; the scan stops at 20 T)" : "");
   std::printf("stable ranges (plant parameter x factor, the design unchanged; scan x%.2g..x%.2g):\n",

@@ -11,10 +11,12 @@
 namespace flexarm {
 
 /// x' = A x + B u, y = C x with x = [theta, w(N), thd, v(N)], u = [tau, F_b],
-/// y = [theta, thd, w(l), w_t(l), w'''(l)]. Second-order form: Mm qdd + K q = Bq u, q = [theta, w].
+/// y = [theta, thd, w(l), w_t(l), w'''(l)]. Second-order form: Mm qdd + D qd + K q = Bq u,
+/// q = [theta, w]. D is the structural damping of the plant's extensions (plant.kelvin_voigt,
+/// plant.air_damping: the node block c_kv EI S + c_a diag(q), as beam_dynamics.hpp); zero without.
 struct LinearArm {
   Eigen::MatrixXd A, B, C;
-  Eigen::MatrixXd Mm, K, Bq;  ///< mass, stiffness and input matrices of the second-order form
+  Eigen::MatrixXd Mm, D, K, Bq;  ///< mass, damping, stiffness and input matrices of the second-order form
 };
 
 LinearArm linearize_at_rest(const Model& model, const SpatialOperator<double>& op);

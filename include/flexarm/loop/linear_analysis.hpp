@@ -58,8 +58,13 @@ struct ClosedLoopMode {
 struct LoopAnalysis {
   double spectral_radius = 0;
   std::vector<ClosedLoopMode> modes;  ///< the slowest-decaying modes (lowest damping first among the lowest frequencies)
-  double disk_margin = 0;             ///< multi-loop input disk margin alpha (symmetric; 0 if unstable)
+  double disk_margin = 0;             ///< full-block input disk margin alpha (symmetric; 0 if unstable; a lower bound of the multiloop one)
   double disk_gain_low = 0, disk_gain_high = 0, disk_phase_deg = 0;  ///< the gain / phase variations alpha covers
+  double disk_freq_hz = 0;            ///< the frequency of the worst (smallest) simultaneous margin
+  double multiloop_disk_margin = 0;    ///< both inputs at once, independent (diagonal) perturbations: 2 / max mu
+  double multiloop_disk_freq_hz = 0;
+  double loop_disk_margin[2] = {0, 0};   ///< loop-at-a-time input disk margins of tau and F_b (the other loop closed)
+  double loop_disk_freq_hz[2] = {0, 0};  ///< their worst frequencies
   double delay_margin = 0;            ///< extra input delay tolerated [s] (capped at delay_cap)
   double delay_cap = 0;
   struct Range {
