@@ -155,8 +155,8 @@ controller:
     process_tau: 0.5        # Kalman filter input disturbance std [N m]
     process_F: 2.0          # [N]
     feedforward: true       # reference rdd + gravity feed-forward
-    tau_max: 0              # the LQG's own command limits [N m], [N] (0 = none; no wind-up)
-    F_max: 0
+    tau_max: 100            # the LQG's own command limits [N m], [N] (0 = none; no wind-up)
+    F_max: 400
 
 faults:                     # plausibility limits of the real-time path, 0 = unchecked (docs/hardening.md)
   theta_max: 100            # |theta| [rad] beyond: measurement out of range (MPOC fault 4, observer rejects)

@@ -128,6 +128,25 @@ TEST(LinearArm, FreeHubModesDiagonaliseTheArm) {
   EXPECT_NEAR(md.omega(3) / (2 * M_PI), 433, 10);
 }
 
+TEST(LinearArm, KelvinVoigtDampingIsStiffnessProportional) {
+  // D = c_kv K on the nodes: each free-hub mode of the linearisation gets the damping ratio
+  // zeta_i = c_kv omega_i / 2 (Rayleigh damping, analytic), with omega_i the undamped frequency.
+  Parameters p = paper_arm();
+  p.kelvin_voigt = 2.2e-5;
+  const ChebyshevOperator<double> op(1.0, 20);
+  const LinearArm lin = linearize_at_rest(Model(p), op);
+  const ArmModes md = free_hub_modes(linearize_at_rest(Model(paper_arm()), op));
+  const Eigen::VectorXcd ev = eigenvalues(lin.A);
+  for (int j = 1; j <= 4; ++j) {
+    const double w = md.omega(j), zeta = p.kelvin_voigt * w / 2;
+    // the eigenvalue closest to -zeta w + i w sqrt(1 - zeta^2)
+    const std::complex<double> s0(-zeta * w, w * std::sqrt(1 - zeta * zeta));
+    double best = 1e300;
+    for (int k = 0; k < ev.size(); ++k) best = std::min(best, std::abs(ev(k) - s0));
+    EXPECT_LT(best, 1e-6 * w) << "mode " << j << " zeta " << zeta;
+  }
+}
+
 TEST(LqgDesign, GainsStabiliseTheDesignModelAndSolveTheirRiccatiEquations) {
   const Model model(paper_arm());
   const ChebyshevOperator<double> op(1.0, 20);
@@ -319,4 +338,32 @@ TEST(LqgClosedLoop, PaperNominalScenarioWithCommandLimitsStaysBounded) {
   // (docs/lqg.md) max|e| on [3, 5] s 1.0e-4 rad, beam 1.4e-5 m
   EXPECT_LT(s.max_e_late, 0.05);
   EXPECT_LT(s.max_beam_late, 2e-3);
+}
+
+TEST(LqgClosedLoop, MarginsOnTheDampedArmMeetTheTargets) {
+  // analyze on the Table 3 arm with 0.5 % Kelvin-Voigt damping of mode 1 (plant.kelvin_voigt =
+  // 2.2e-5 s, modelled by the design): the issue-15 margin targets (docs/lqg.md, "Margins").
+  // The disk margins are ordered: full block <= multiloop (mu) <= each loop at a time.
+  SimulationConfig c = smooth_start_lqg(1e-3, 1.0);
+  c.plant.kelvin_voigt = 2.2e-5;
+  const LoopAnalysis a = analyze_sampled_loop(c);
+  EXPECT_LT(a.spectral_radius, 1.0);
+  EXPECT_LE(a.disk_margin, a.multiloop_disk_margin * (1 + 1e-9));
+  EXPECT_LE(a.multiloop_disk_margin, std::min(a.loop_disk_margin[0], a.loop_disk_margin[1]) * (1 + 1e-9));
+  // measured: multiloop 0.585, loop-at-a-time 0.60 / 0.72, full block 0.28, delay 961 us,
+  // M x0.10..9.9, EI x0.88..1.61, rho_A x0.66..1.21, I_h x0.10..4.4
+  EXPECT_GE(a.multiloop_disk_margin, 0.5);
+  EXPECT_GE(a.delay_margin, 5e-4);
+  ASSERT_EQ(a.ranges.size(), 4u);
+  const double want_low[4] = {0.8, 0.9, 0.9, 0.7}, want_high[4] = {1.2, 1.1, 1.1, 3.0};
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_LE(a.ranges[k].low, want_low[k]) << a.ranges[k].parameter;
+    EXPECT_GE(a.ranges[k].high, want_high[k]) << a.ranges[k].parameter;
+  }
+  // the undamped paper beam with the same weights: the aliased, nearly undamped modes leave the
+  // tau loop (worst near 334 Hz) at a multiloop margin below 0.3 and microseconds of delay
+  const LoopAnalysis u = analyze_sampled_loop(smooth_start_lqg(1e-3, 1.0));
+  EXPECT_LT(u.spectral_radius, 1.0);
+  EXPECT_LT(u.multiloop_disk_margin, 0.3);
+  EXPECT_LT(u.delay_margin, 1e-4);
 }

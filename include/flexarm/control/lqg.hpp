@@ -44,8 +44,9 @@ struct LqgSettings {
   double process_tau = 0.5, process_F = 2.0;  ///< controller.lqg.process_tau [N m], process_F [N]
   bool feedforward = true;       ///< controller.lqg.feedforward: reference rdd + gravity feed-forward
   /// controller.lqg.tau_max, F_max: the LQG clamps its own command (0 = no limit); the filter
-  /// and the increment state see the clamped command (no wind-up of u_a)
-  double tau_max = 0, F_max = 0;
+  /// and the increment state see the clamped command (no wind-up of u_a) and the integrators
+  /// are held while a limit is active (conditional integration)
+  double tau_max = 100, F_max = 400;  ///< the issue-15 actuator bounds (docs/lqg.md)
 };
 
 /// The designed LQG (plain matrices; built by design_lqg, not RT). Estimator state z = [eta, eta']
@@ -172,13 +173,17 @@ class LqgController {
         d_.delay == 1 ? Eigen::Vector2d((ff_ ? rdd_next : 0.0) * d_.uff_acc + (ff_ ? d_.g * std::cos(r_next) : 0.0) * d_.uff_grav)
                       : uff_now;
     Eigen::Vector2d u_new = uff_next + (ua_ - uff_now) + du_;
+    const Eigen::Vector2d u_raw = u_new;
     if (tau_max_ > 0) u_new(0) = std::min(std::max(u_new(0), -tau_max_), tau_max_);
     if (F_max_ > 0) u_new(1) = std::min(std::max(u_new(1), -F_max_), F_max_);
     if (!u_new.allFinite() || !zf_.allFinite()) return safe(ControllerFault::NonFiniteCommand);
     const Eigen::Vector2d u_out = d_.delay == 1 ? ua_ : u_new;
-    // integrators of the measured errors (after the gain: i_{k+1} = i_k + T e_k)
-    iz_[0] += d_.T * (m.theta - ref.r);
-    iz_[1] += d_.T * m.w_tip;
+    // integrators of the measured errors (after the gain: i_{k+1} = i_k + T e_k); held while a
+    // command limit is active (conditional integration: no integrator wind-up)
+    if (u_new == u_raw) {
+      iz_[0] += d_.T * (m.theta - ref.r);
+      iz_[1] += d_.T * m.w_tip;
+    }
     // prediction with the command applied over [t, t + T) and gravity at the measured angle
     zp_.noalias() = d_.Ad * zf_;
     zp_.noalias() += d_.Bd * u_out;
