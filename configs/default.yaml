@@ -142,15 +142,15 @@ controller:
     q_w_tip: 1.0e8
     q_w_tip_d: 1000
     q_energy: 1.0e6         # energy of the kept flexible modes (the beam's interior)
-    q_int_theta: 1.0e7      # integral of theta - theta_r (0: no integrator)
+    q_int_theta: 1.0e8      # integral of theta - theta_r (0: no integrator)
     q_int_w_tip: 1.0e9      # integral of w(l) (0: no integrator)
     r_tau: 1.0e-4           # penalty on the hub torque rate
     r_F: 1.0e-4             # penalty on the tip force rate
     outputs: theta,theta_d,w_tip,w_tip_d  # Kalman filter outputs (subset of theta,theta_d,w_tip,w_tip_d,w3_tip)
-    sigma_theta: 1.0e-5     # Kalman filter measurement noise std [rad]
-    sigma_theta_d: 1.0e-3   # [rad/s]
-    sigma_w_tip: 1.0e-5     # [m]
-    sigma_w_tip_d: 1.0e-3   # [m/s]
+    sigma_theta: 1.0e-4     # Kalman filter measurement noise std [rad] (5-10x the sensor sigmas, docs/lqg.md)
+    sigma_theta_d: 4.0e-2   # [rad/s]
+    sigma_w_tip: 1.0e-4     # [m]
+    sigma_w_tip_d: 2.0e-2   # [m/s]
     sigma_w3_tip: 0.1       # [1/m^2]
     process_tau: 0.5        # Kalman filter input disturbance std [N m]
     process_F: 2.0          # [N]

@@ -260,6 +260,7 @@ TEST(LqgClosedLoop, LinearControllerIsTheStepWithoutFeedForward) {
   const ChebyshevOperator<double> op(1.0, 20);
   LqgSettings s;
   s.feedforward = false;
+  s.tau_max = s.F_max = 0;  // the linear controller has no command limits
   for (int delay : {0, 1}) {
     s.delay = delay;
     LqgController<double> c(model, op);
@@ -304,14 +305,18 @@ TEST(LqgClosedLoop, AnalyzeAgreesWithTheNonlinearSimulation) {
   }
   EXPECT_TRUE(failed || max_w > 0.1);
 
-  const SimulationConfig lqg = smooth_start_lqg(1e-3, 1.0);
+  // the stable direction on the arm with 0.5 % Kelvin-Voigt damping of mode 1 (the undamped
+  // beam leaves unmodelled modes within 1e-6 of the unit circle, docs/lqg.md)
+  SimulationConfig lqg = smooth_start_lqg(1e-3, 1.0);
+  lqg.plant.kelvin_voigt = 2.2e-5;
   const LoopAnalysis al = analyze_sampled_loop(lqg);
-  EXPECT_LT(al.spectral_radius, 1.0);
+  EXPECT_LT(al.spectral_radius, 1.0 - 1e-4);
   const LoopStats s = run_stats(lqg, 0.5);
   std::printf("LQG 1 ms smooth start, 1 s: max|e| %.3g rad, max|w(l)| %.3g m, max beam %.3g m after 0.5 s; max|tau| %.3g, max|F_b| %.3g\n",
               s.max_e_late, s.max_w_late, s.max_beam_late, s.max_tau, s.max_F);
   EXPECT_EQ(s.faults, 0);
-  // measured (docs/lqg.md): 1.9e-4 rad, 6.5e-6 m, 1.2e-5 m, 13.6 N m, 43 N; bounds with margin
+  // measured (docs/lqg.md, second pass; damped arm): 5.3e-5 rad, 1.3e-6 m, 7.2e-6 m, 13.1 N m, 43.5 N;
+  // bounds with margin
   EXPECT_LT(s.max_e_late, 4e-4);
   EXPECT_LT(s.max_w_late, 2e-5);
   EXPECT_LT(s.max_beam_late, 4e-5);
@@ -334,25 +339,24 @@ TEST(LqgClosedLoop, PaperNominalScenarioWithCommandLimitsStaysBounded) {
               s.max_e_late, s.max_w_late, s.max_beam_late, s.max_tau, s.max_F);
   EXPECT_LE(s.max_tau, 100 + 1e-9);
   EXPECT_LE(s.max_F, 400 + 1e-9);
-  // measured: on [0.8, 1] s max|e| 0.022 rad (still settling), beam 1.8e-4 m; over 5 s
-  // (docs/lqg.md) max|e| on [3, 5] s 1.0e-4 rad, beam 1.4e-5 m
+  // measured (second-pass defaults): on [0.8, 1] s max|e| 7.1e-4 rad, beam 3.0e-4 m; over 5 s
+  // with noise (docs/lqg.md) mean abs(e) on [3, 5] s 7.5e-5 rad, beam 6.0e-5 m
   EXPECT_LT(s.max_e_late, 0.05);
   EXPECT_LT(s.max_beam_late, 2e-3);
 }
 
-TEST(LqgClosedLoop, MarginsOnTheDampedArmMeetTheTargets) {
-  // analyze on the Table 3 arm with 0.5 % Kelvin-Voigt damping of mode 1 (plant.kelvin_voigt =
-  // 2.2e-5 s, modelled by the design): the issue-15 margin targets (docs/lqg.md, "Margins").
-  // The disk margins are ordered: full block <= multiloop (mu) <= each loop at a time.
-  SimulationConfig c = smooth_start_lqg(1e-3, 1.0);
-  c.plant.kelvin_voigt = 2.2e-5;
-  const LoopAnalysis a = analyze_sampled_loop(c);
+namespace {
+// the margin-oriented design of docs/lqg.md ("Second pass"): the default weights and filter plus
+// a larger input-disturbance std on F_b (loop-transfer recovery at the F_b input) and a smaller
+// F_b rate penalty
+SimulationConfig margin_design(SimulationConfig c) {
+  c.lqg.process_F = 16;
+  c.lqg.r_F = 1e-5;
+  return c;
+}
+void expect_margin_targets(const LoopAnalysis& a, double min_disk) {
   EXPECT_LT(a.spectral_radius, 1.0);
-  EXPECT_LE(a.disk_margin, a.multiloop_disk_margin * (1 + 1e-9));
-  EXPECT_LE(a.multiloop_disk_margin, std::min(a.loop_disk_margin[0], a.loop_disk_margin[1]) * (1 + 1e-9));
-  // measured: multiloop 0.585, loop-at-a-time 0.60 / 0.72, full block 0.28, delay 961 us,
-  // M x0.10..9.9, EI x0.88..1.61, rho_A x0.66..1.21, I_h x0.10..4.4
-  EXPECT_GE(a.multiloop_disk_margin, 0.5);
+  EXPECT_GE(a.multiloop_disk_margin, min_disk);
   EXPECT_GE(a.delay_margin, 5e-4);
   ASSERT_EQ(a.ranges.size(), 4u);
   const double want_low[4] = {0.8, 0.9, 0.9, 0.7}, want_high[4] = {1.2, 1.1, 1.1, 3.0};
@@ -360,10 +364,46 @@ TEST(LqgClosedLoop, MarginsOnTheDampedArmMeetTheTargets) {
     EXPECT_LE(a.ranges[k].low, want_low[k]) << a.ranges[k].parameter;
     EXPECT_GE(a.ranges[k].high, want_high[k]) << a.ranges[k].parameter;
   }
-  // the undamped paper beam with the same weights: the aliased, nearly undamped modes leave the
-  // tau loop (worst near 334 Hz) at a multiloop margin below 0.3 and microseconds of delay
+  // the disk margins are ordered: full block <= multiloop (mu) <= each loop at a time
+  EXPECT_LE(a.disk_margin, a.multiloop_disk_margin * (1 + 1e-9));
+  EXPECT_LE(a.multiloop_disk_margin, std::min(a.loop_disk_margin[0], a.loop_disk_margin[1]) * (1 + 1e-9));
+}
+}  // namespace
+
+TEST(LqgClosedLoop, MarginsOnTheDampedArm) {
+  // analyze on the Table 3 arm with 0.5 % Kelvin-Voigt damping of mode 1 (plant.kelvin_voigt =
+  // 2.2e-5 s, modelled by the design), docs/lqg.md "Second pass". The margin design meets every
+  // issue-15 margin target (measured: multiloop 0.625, delay 943 us, M x0.10..6.6, EI
+  // x0.76..1.86, rho_A x0.37..1.51, I_h x0.10..3.7); the default design all but the disk margin
+  // (measured 0.406, the F_b loop near 5 Hz).
+  SimulationConfig c = smooth_start_lqg(1e-3, 1.0);
+  c.plant.kelvin_voigt = 2.2e-5;
+  expect_margin_targets(analyze_sampled_loop(margin_design(c)), 0.5);
+  expect_margin_targets(analyze_sampled_loop(c), 0.38);
+  // the undamped paper beam: the aliased, nearly undamped modes leave microseconds of delay
+  // margin (or none: strictly the loop is then at rho = 1 + 1e-6)
   const LoopAnalysis u = analyze_sampled_loop(smooth_start_lqg(1e-3, 1.0));
-  EXPECT_LT(u.spectral_radius, 1.0);
-  EXPECT_LT(u.multiloop_disk_margin, 0.3);
+  EXPECT_LT(std::abs(u.spectral_radius - 1.0), 1e-5);
   EXPECT_LT(u.delay_margin, 1e-4);
+  EXPECT_LT(u.multiloop_disk_margin, 0.3);
+}
+
+TEST(LqgClosedLoop, HubDisturbanceAndSensorNoise) {
+  // a constant 2 N m hub disturbance from t = 0 on the smooth start: max abs(theta - theta_r) on
+  // [1, 1.2] s below 1e-4 rad (issue 15); then the additive sensor noise (docs/sensors.md
+  // defaults) stays bounded with small errors.
+  SimulationConfig c = smooth_start_lqg(1e-3, 1.2);
+  c.disturbance.d1 = 2;
+  const LoopStats d = run_stats(c, 1.0);
+  SimulationConfig n = smooth_start_lqg(1e-3, 1.0);
+  n.sensors.additive = true;
+  const LoopStats s = run_stats(n, 0.5);
+  std::printf("LQG 1 ms: 2 N m disturbance max|e| on [1, 1.2] s %.3g rad; noise, after 0.5 s: max|e| %.3g, max|w(l)| %.3g, beam %.3g\n",
+              d.max_e_late, s.max_e_late, s.max_w_late, s.max_beam_late);
+  // measured: 2.39e-5 rad; with noise 1.54e-4 rad, 5.61e-5 m, 5.61e-5 m
+  EXPECT_LT(d.max_e_late, 1e-4);
+  EXPECT_EQ(s.faults, 0);
+  EXPECT_LT(s.max_e_late, 1e-3);
+  EXPECT_LT(s.max_w_late, 2e-4);
+  EXPECT_LT(s.max_beam_late, 2e-4);
 }

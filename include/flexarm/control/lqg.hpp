@@ -36,11 +36,13 @@ struct LqgSettings {
   int modes = 15;                ///< controller.lqg.modes: flexible modes in the design (plus the rigid mode)
   int delay = 1;                 ///< controller.lqg.delay: computation delay in samples (0 | 1)
   double q_theta = 1e6, q_theta_d = 1e2, q_w_tip = 1e8, q_w_tip_d = 1e3, q_energy = 1e6;
-  double q_int_theta = 1e7, q_int_w_tip = 1e9;
+  double q_int_theta = 1e8, q_int_w_tip = 1e9;
   double r_tau = 1e-4, r_F = 1e-4;  ///< command-rate penalty: r (du / T)^2 per unit time [1/(N m / s)^2], [1/(N / s)^2]
   unsigned outputs = LqgTheta | LqgThetaD | LqgWTip | LqgWTipD;  ///< controller.lqg.outputs
-  /// Kalman filter: measurement noise std per output, input-disturbance std held over a sample
-  double sigma_theta = 1e-5, sigma_theta_d = 1e-3, sigma_w_tip = 1e-5, sigma_w_tip_d = 1e-3, sigma_w3_tip = 1e-1;
+  /// Kalman filter: measurement noise std per output, input-disturbance std held over a sample.
+  /// The defaults are 5-10x the additive sensor sigmas of docs/sensors.md (a low-bandwidth filter
+  /// that keeps the sensor noise out of the command; docs/lqg.md, "Second pass")
+  double sigma_theta = 1e-4, sigma_theta_d = 4e-2, sigma_w_tip = 1e-4, sigma_w_tip_d = 2e-2, sigma_w3_tip = 1e-1;
   double process_tau = 0.5, process_F = 2.0;  ///< controller.lqg.process_tau [N m], process_F [N]
   bool feedforward = true;       ///< controller.lqg.feedforward: reference rdd + gravity feed-forward
   /// controller.lqg.tau_max, F_max: the LQG clamps its own command (0 = no limit); the filter
