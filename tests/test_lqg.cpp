@@ -370,7 +370,7 @@ void expect_margin_targets(const LoopAnalysis& a, double min_disk) {
 }
 }  // namespace
 
-TEST(LqgClosedLoop, MarginsOnTheDampedArm) {
+TEST(LqgClosedLoop, LongMarginsOnTheDampedArm) {
   // analyze on the Table 3 arm with 0.5 % Kelvin-Voigt damping of mode 1 (plant.kelvin_voigt =
   // 2.2e-5 s, modelled by the design), docs/lqg.md "Second pass". The margin design meets every
   // issue-15 margin target (measured: multiloop 0.625, delay 943 us, M x0.10..6.6, EI
@@ -388,7 +388,7 @@ TEST(LqgClosedLoop, MarginsOnTheDampedArm) {
   EXPECT_LT(u.multiloop_disk_margin, 0.3);
 }
 
-TEST(LqgClosedLoop, HubDisturbanceAndSensorNoise) {
+TEST(LqgClosedLoop, LongHubDisturbanceAndSensorNoise) {
   // a constant 2 N m hub disturbance from t = 0 on the smooth start: max abs(theta - theta_r) on
   // [1, 1.2] s below 1e-4 rad (issue 15); then the additive sensor noise (docs/sensors.md
   // defaults) stays bounded with small errors.
