@@ -6,7 +6,10 @@
 Per CSV, on the samples present (the metrics interval is [3, 5] s as Table 4):
   mean|th-th_r| [3,5], mean|e1| [3,5], mean|w(l)| [3,5], max|w(l)| after 0.5 s,
   max_xi|w| on [3,5] (column w_beam_max) and its xi, max|tau| [3,5] and after 0.5 s,
-  max|tau - tau_g| after 0.5 s with tau_g = (m/2 + M) g l cos(theta) (the static gravity torque),
+  max|tau - tau_g| after 0.5 s with tau_g = (m/2) g l cos(theta): the hub's static share of gravity
+  when F_b carries the tip's weight M g cos(theta), as the sampled controllers' gravity feed-forward
+  does (docs/lqg.md, docs/sampled-control.md); pass --gravity-torque 31.1 ((m/2 + M) g l) for an
+  arm whose hub alone holds the payload,
   max|F_b| [3,5] and over the whole run, t_end reached.
 """
 import argparse
@@ -55,8 +58,9 @@ def metrics(c, tau_g_coef):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("csv", nargs="+")
-    ap.add_argument("--gravity-torque", type=float, default=(2.34 / 2 + 2.0) * 9.81 * 1.0,
-                    help="(m/2 + M) g l [N m] (Table 3: 31.1)")
+    ap.add_argument("--gravity-torque", type=float, default=2.34 / 2 * 9.81 * 1.0,
+                    help="the hub's static gravity torque at theta = 0 [N m]; default (m/2) g l = 11.48 "
+                         "(Table 3, F_b carrying M g); (m/2 + M) g l = 31.1 when the hub holds the payload")
     a = ap.parse_args()
     keys = ["t_end", "mean_th", "mean_e1", "mean_wl", "max_wl_late", "max_wbeam", "xi_wbeam", "max_tau", "max_tau_late",
             "max_tau_grav_late", "max_F", "max_F_all", "max_F_late"]
