@@ -166,7 +166,7 @@ class LqgController {
     X_.head(nz) = zf_ - ref.r * d_.z_angle - ref.rd * d_.z_rate;
     if (ff_) X_.head(r) -= acc * d_.zff_acc.head(r) + gc * d_.zff_grav.head(r);
     X_.segment(nz, 2) = ua_ - uff_now;
-    for (int k = 0; k < d_.ni; ++k) X_(nz + 2 + k) = d_.int_output[k] == 0 ? iz_[0] : iz_[1];
+    for (int k = 0; k < d_.ni; ++k) X_(nz + 2 + k) = iz_[integrator_of(k)];
     du_.noalias() = -d_.K * X_;
     // the feed-forward of the sample the new command is applied at
     const double rdd_next = started_ ? 2 * ref.rdd - rdd_prev_ : ref.rdd;
@@ -199,11 +199,32 @@ class LqgController {
     return last_;
   }
 
+  /// Analysis only, NOT real-time (allocates): the state the next step() reads,
+  /// x = [z_{k|k-1}; u_a; the integrators in use] (the order of lqg_linear_controller), for the
+  /// finite-difference linearisation of the real-time path (loop/linear_analysis.hpp).
+  Eigen::VectorXd linear_state() const {
+    Eigen::VectorXd x(d_.nz + 2 + d_.ni);
+    x << zp_, ua_, Eigen::VectorXd::Zero(d_.ni);
+    for (int k = 0; k < d_.ni; ++k) x(d_.nz + 2 + k) = iz_[integrator_of(k)];
+    return x;
+  }
+  /// Sets the state of linear_state() (a running controller). Analysis only, NOT real-time;
+  /// throws std::invalid_argument on a wrong size.
+  void set_linear_state(const Eigen::VectorXd& x) {
+    if (x.size() != d_.nz + 2 + d_.ni) throw std::invalid_argument("LqgController::set_linear_state: wrong size");
+    zp_ = x.head(d_.nz);
+    ua_ = x.segment(d_.nz, 2);
+    for (int k = 0; k < d_.ni; ++k) iz_[integrator_of(k)] = x(d_.nz + 2 + k);
+    started_ = true;
+  }
+
   const LqgDesign& design() const noexcept { return d_; }
   /// the filtered reduced state z_{k|k} of the last step
   const Eigen::VectorXd& estimate() const noexcept { return zf_; }
 
  private:
+  // integrator k of the design: iz_[0] integrates theta - theta_r, iz_[1] w(l)
+  int integrator_of(int k) const noexcept { return d_.int_output[k] == 0 ? 0 : 1; }
   LqgCommand safe(ControllerFault f) noexcept {
     LqgCommand c = last_;
     c.fault = f;

@@ -251,6 +251,42 @@ class MpocController {
     for (int i = 0; i < 4; ++i) last_.s_hat[i] = double(params_.get(i));
   }
 
+  /// Analysis only, NOT real-time (allocates): the controller's own state that the next step()
+  /// reads, for the finite-difference linearisation of the real-time path (loop/linear_analysis.hpp,
+  /// docs/mpoc-implicit.md "Linear analysis"). Only the entries that act are listed: the low-passed
+  /// elastic terms [hub_f, w3_f] (implicit form, equivalent_bandwidth > 0), the drift correction and
+  /// the last prediction [d1, d2, e1^+, e2^+] (implicit form, drift_bandwidth > 0), the parameter
+  /// estimate s_hat (adaptation on). The held command (used on a fault only) is not state here.
+  Eigen::VectorXd linear_state() const {
+    Eigen::VectorXd x(linear_state_size());
+    int k = 0;
+    if (filters_elastic()) {
+      x(k++) = double(hub_f_);
+      x(k++) = double(w3_f_);
+    }
+    if (corrects_drift())
+      for (double v : {double(d_[0]), double(d_[1]), double(pred_[0]), double(pred_[1])}) x(k++) = v;
+    if (s_.adaptation.enabled)
+      for (int i = 0; i < 4; ++i) x(k++) = double(params_.get(i));
+    return x;
+  }
+  /// Sets the state of linear_state() (a running controller: the last prediction is taken as
+  /// made). Analysis only, NOT real-time; throws std::invalid_argument on a wrong size.
+  void set_linear_state(const Eigen::VectorXd& x) {
+    if (x.size() != linear_state_size()) throw std::invalid_argument("MpocController::set_linear_state: wrong size");
+    int k = 0;
+    if (filters_elastic()) {
+      hub_f_ = Scalar(x(k++));
+      w3_f_ = Scalar(x(k++));
+    }
+    if (corrects_drift()) {
+      for (Scalar* v : {&d_[0], &d_[1], &pred_[0], &pred_[1]}) *v = Scalar(x(k++));
+      have_prediction_ = true;
+    }
+    if (s_.adaptation.enabled)
+      for (int i = 0; i < 4; ++i) params_.set(i, Scalar(x(k++)));
+  }
+
   /// Evaluate the law on a state with given parameter estimates (no state change): what the
   /// continuous loop calls inside the plant residual. May return non-finite values (zeta = 0).
   /// RT-safe (uses the controller's workspace, hence non-const).
@@ -509,6 +545,12 @@ class MpocController {
     BeamKinematics<Scalar> k = beam_kinematics(op_, theta, thd, w, v, Sw_, u_ob);
     add_extension_terms(beam_, k, w, v, Sw_);  // Sw_ is free again: reused as the workspace
     return k;
+  }
+
+  bool filters_elastic() const noexcept { return s_.discretization == MpocDiscretization::Implicit && lp_a_ > Scalar(0); }
+  bool corrects_drift() const noexcept { return s_.discretization == MpocDiscretization::Implicit && lp_b_ < Scalar(1); }
+  int linear_state_size() const noexcept {
+    return (filters_elastic() ? 2 : 0) + (corrects_drift() ? 4 : 0) + (s_.adaptation.enabled ? 4 : 0);
   }
 
   // the equivalent-control estimate of the implicit form: a first-order low-pass (corner

@@ -80,6 +80,15 @@ class PdsController {
     return step(in.m, in.ref);
   }
 
+  /// Analysis only, NOT real-time (allocates): the state the next step() reads, x = [Int e]
+  /// (loop/linear_analysis.hpp).
+  Eigen::VectorXd linear_state() const { return Eigen::VectorXd::Constant(1, integral_); }
+  /// Sets it. Analysis only, NOT real-time; throws std::invalid_argument on a wrong size.
+  void set_linear_state(const Eigen::VectorXd& x) {
+    if (x.size() != 1) throw std::invalid_argument("PdsController::set_linear_state: wrong size");
+    integral_ = x(0);
+  }
+
  private:
   PdsSettings g_;
   double T_ = 1e-3, integral_ = 0;

@@ -202,6 +202,25 @@ class RealTimePath {
   }
   bool has_observer() const noexcept { return !std::holds_alternative<NoObserver<double, N>>(observer_); }
 
+  /// Whether the controller reads the observer's estimate (MPOC); the LQG, PDS and open loop do
+  /// not, so their linear state leaves the observer out (it does not act on the command). RT-safe.
+  bool controller_reads_estimate() const noexcept {
+    return std::holds_alternative<MpocController<double, N>>(controller_);
+  }
+  /// Analysis only, NOT real-time (allocates): the state of the path that the next sample
+  /// reads, x = [observer state (when the controller reads the estimate); controller state]
+  /// (the blocks' linear_state()), for the finite-difference linearisation of the loop
+  /// (linearize_realtime_path, loop/linear_analysis.hpp; docs/lqg.md "Linearising the real-time
+  /// path"). Not part of it: the sensor (noise, quantisation, delay: modelled by the analysis),
+  /// the actuators' rate-limit memory and the held commands (used on a fault only). Throws
+  /// std::invalid_argument for a controller that reads the estimate with observer.type none (its
+  /// estimate is the plant's state, not a function of the five outputs).
+  Eigen::VectorXd linear_state() const;
+  /// Sets the state of linear_state(); the blocks continue as running ones, and the actuators'
+  /// rate-limit memory is cleared (the slew limit is inactive for a small step from rest).
+  /// Analysis only, NOT real-time; throws std::invalid_argument on a wrong size.
+  void set_linear_state(const Eigen::VectorXd& x);
+
   const Op& op() const noexcept { return op_; }
   const Observer& observer() const noexcept { return observer_; }
   const Controller& controller() const noexcept { return controller_; }

@@ -90,4 +90,54 @@ ObserverStatus RealTimePath<N>::advance_observer(const Measurement& m, double ta
   return std::visit([&](auto& o) { return o.step(m, tau, F_b); }, observer_);
 }
 
+namespace detail {
+// the blocks with no linear state (analysis only): no sampled law, open loop, observer none
+template <typename B, int N>
+constexpr bool stateless_block_v = std::is_same_v<B, std::monostate> || std::is_same_v<B, OpenLoopController> ||
+                                   std::is_same_v<B, NoObserver<double, N>>;
+template <int N, typename B>
+Eigen::VectorXd block_linear_state(const B& b) {
+  if constexpr (stateless_block_v<B, N>) {
+    (void)b;
+    return Eigen::VectorXd();
+  } else {
+    return b.linear_state();
+  }
+}
+template <int N, typename B>
+void set_block_linear_state(B& b, const Eigen::VectorXd& x) {
+  if constexpr (stateless_block_v<B, N>) {
+    (void)b;
+    if (x.size() != 0) throw std::invalid_argument("RealTimePath::set_linear_state: wrong size");
+  } else {
+    b.set_linear_state(x);
+  }
+}
+}  // namespace detail
+
+template <int N>
+Eigen::VectorXd RealTimePath<N>::linear_state() const {
+  const bool with_observer = controller_reads_estimate();
+  if (with_observer && !has_observer())
+    throw std::invalid_argument("observer.type: the linearisation of the real-time path needs an observer (pde or modal) "
+                                "for a controller that reads the estimate (got none)");
+  auto state = [](const auto& b) { return detail::block_linear_state<N>(b); };
+  const Eigen::VectorXd xo = with_observer ? std::visit(state, observer_) : Eigen::VectorXd();
+  const Eigen::VectorXd xc = std::visit(state, controller_);
+  Eigen::VectorXd x(xo.size() + xc.size());
+  x << xo, xc;
+  return x;
+}
+
+template <int N>
+void RealTimePath<N>::set_linear_state(const Eigen::VectorXd& x) {
+  auto size = [](const auto& b) { return detail::block_linear_state<N>(b).size(); };
+  const Eigen::Index no = controller_reads_estimate() ? std::visit(size, observer_) : 0;
+  const Eigen::Index nc = std::visit(size, controller_);
+  if (x.size() != no + nc) throw std::invalid_argument("RealTimePath::set_linear_state: wrong size");
+  if (no > 0) std::visit([&](auto& o) { detail::set_block_linear_state<N>(o, x.head(no)); }, observer_);
+  std::visit([&](auto& c) { detail::set_block_linear_state<N>(c, x.tail(nc)); }, controller_);
+  limits_.reset();
+}
+
 }  // namespace flexarm

@@ -215,6 +215,37 @@ class ModalObserver {
     return st;
   }
 
+  /// Analysis only, NOT real-time (allocates): the state the next step() starts from,
+  /// x = [eta; eta'; eta''; thdd; u_ob] (3 m + 2 values: the modal coordinates, the
+  /// generalised-alpha accelerations and the injection of the last step, which injection()
+  /// hands to the controller), for the finite-difference linearisation of the real-time path
+  /// (loop/linear_analysis.hpp, docs/lqg.md "Linearising the real-time path").
+  Eigen::VectorXd linear_state() const {
+    Eigen::VectorXd x(3 * m_ + 2);
+    for (int j = 0; j < m_; ++j) {
+      x(j) = double(eta_(j));
+      x(m_ + j) = double(nu_(j));
+      x(2 * m_ + j) = double(al_(j));
+    }
+    x(3 * m_) = double(thdd_);
+    x(3 * m_ + 1) = double(u_ob_);
+    return x;
+  }
+  /// Sets the state of linear_state() (and the reconstructed w_hat, v_hat); the next step() is a
+  /// running step. Analysis only, NOT real-time; throws std::invalid_argument on a wrong size.
+  void set_linear_state(const Eigen::VectorXd& x) {
+    if (x.size() != 3 * m_ + 2) throw std::invalid_argument("ModalObserver::set_linear_state: wrong size");
+    for (int j = 0; j < m_; ++j) {
+      eta_(j) = Scalar(x(j));
+      nu_(j) = Scalar(x(m_ + j));
+      al_(j) = Scalar(x(2 * m_ + j));
+    }
+    thdd_ = Scalar(x(3 * m_));
+    u_ob_ = Scalar(x(3 * m_ + 1));
+    start_ = false;
+    reconstruct();
+  }
+
   /// reconstructed nodal deflection Phi eta and rate Phi eta' (updated by reset() and step())
   const DofVector& w_hat() const noexcept { return w_; }
   const DofVector& v_hat() const noexcept { return v_; }

@@ -264,6 +264,35 @@ class PdeObserver {
     return Scalar(s_.kp) * (w_(n - 1) - Scalar(m.w_tip)) + Scalar(s_.kd) * (v_(n - 1) - Scalar(m.w_tip_d));
   }
 
+  /// Analysis only, NOT real-time (allocates): the state the next step() starts from,
+  /// x = [w_hat; v_hat; a; thdd] (3 N + 1 values; a, thdd the generalised-alpha accelerations),
+  /// for the finite-difference linearisation of the real-time path (loop/linear_analysis.hpp,
+  /// docs/lqg.md "Linearising the real-time path").
+  Eigen::VectorXd linear_state() const {
+    const int n = beam_.dofs();
+    Eigen::VectorXd x(3 * n + 1);
+    for (int j = 0; j < n; ++j) {
+      x(j) = double(w_(j));
+      x(n + j) = double(v_(j));
+      x(2 * n + j) = double(a_(j));
+    }
+    x(3 * n) = double(thdd_);
+    return x;
+  }
+  /// Sets the state of linear_state(); the next step() is a running step (no start-up solve of
+  /// the accelerations). Analysis only, NOT real-time; throws std::invalid_argument on a wrong size.
+  void set_linear_state(const Eigen::VectorXd& x) {
+    const int n = beam_.dofs();
+    if (x.size() != 3 * n + 1) throw std::invalid_argument("PdeObserver::set_linear_state: wrong size");
+    for (int j = 0; j < n; ++j) {
+      w_(j) = Scalar(x(j));
+      v_(j) = Scalar(x(n + j));
+      a_(j) = Scalar(x(2 * n + j));
+    }
+    thdd_ = Scalar(x(3 * n));
+    start_ = false;
+  }
+
   const DofVector& w_hat() const noexcept { return w_; }
   const DofVector& v_hat() const noexcept { return v_; }
   Scalar w_tip_hat() const noexcept { return w_(beam_.dofs() - 1); }
