@@ -4,10 +4,14 @@
 #include <algorithm>
 #include <complex>
 #include <functional>
+#include <stdexcept>
+#include <string>
 
 #include "flexarm/control/riccati.hpp"
 #include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/realtime_path.hpp"
 #include "flexarm/numerics/eigen_decomposition.hpp"
 
 namespace flexarm {
@@ -128,6 +132,114 @@ Eigen::MatrixXd sampled_closed_loop(const LinearArm& plant, const LinearControll
   return A;
 }
 
+// ---- finite-difference linearisation of the real-time path (docs/lqg.md) --------------------
+
+namespace {
+// one sample of the path from its linear state x and the five outputs y: the next state and the
+// command. Throws std::runtime_error when the sample is not a smooth, fault-free one.
+void path_sample(RealTimePath<Eigen::Dynamic>& path, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                 Eigen::VectorXd& x_next, Eigen::Vector2d& u) {
+  path.set_linear_state(x);
+  Measurement m;
+  m.theta = y(0);
+  m.theta_d = y(1);
+  m.w_tip = y(2);
+  m.w_tip_d = y(3);
+  m.w3_tip = y(4);
+  const auto c = path.command(0.0, m, ReferenceSample{});
+  const ObserverStatus st = path.advance_observer(m, c.tau, c.F_b);
+  if (c.fault != ControllerFault::Ok || c.saturated != 0 || st != ObserverStatus::Ok)
+    throw std::runtime_error("linearize_realtime_path: a step from rest left the smooth region (controller fault " +
+                             std::to_string(int(c.fault)) + ", saturated " + std::to_string(c.saturated) +
+                             ", observer status " + std::to_string(int(st)) + ")");
+  x_next = path.linear_state();
+  u << c.tau, c.F_b;
+}
+}  // namespace
+
+LinearController linearize_realtime_path(const SimulationConfig& cfg_in, double step) {
+  if (cfg_in.loop_mode != LoopMode::Sampled) throw std::invalid_argument("loop.mode: the linearisation needs a sampled loop");
+  if (cfg_in.controller == ControllerKind::None || (cfg_in.controller == ControllerKind::Pds && cfg_in.pds.continuous))
+    throw std::invalid_argument("controller.type: the linearisation needs a sampled feedback law (mpoc, lqg, sampled pds)");
+  if (cfg_in.controller == ControllerKind::Mpoc && cfg_in.observer.type != ObserverKind::None &&
+      !cfg_in.observer.settings.thdd_from_model)
+    throw std::invalid_argument("observer.joint_acceleration: the linearisation from the five outputs needs 'model'");
+  if (!(step > 0)) throw std::invalid_argument("linearize_realtime_path: step must be > 0");
+  SimulationConfig cfg = cfg_in;
+  cfg.plant.gravity = 0;  // rest is an equilibrium without gravity (as linearize_at_rest)
+  cfg.theta0 = cfg.theta_d0 = cfg.w_tip_hat0 = 0;
+  const SpatialOperator<double> op = make_operator(cfg);
+  RealTimePath<Eigen::Dynamic> path = make_realtime_path(cfg, op);
+  const Eigen::VectorXd x0 = path.linear_state();
+  const int nx = static_cast<int>(x0.size());
+  Eigen::VectorXd xn(nx), xp(nx), xm(nx);
+  Eigen::Vector2d u0, up, um;
+  path_sample(path, x0, Eigen::VectorXd::Zero(5), xn, u0);
+  const double drift = std::max((xn - x0).cwiseAbs().maxCoeff(), u0.cwiseAbs().maxCoeff());
+  if (!(drift <= 1e-12 * std::max(1.0, x0.cwiseAbs().maxCoeff())))
+    throw std::runtime_error("linearize_realtime_path: rest is not an equilibrium of the real-time path (drift " +
+                             std::to_string(drift) + ")");
+  // [x+; u] = [Ac Bc; Cc Dc] [x; y]: one central difference per column
+  auto jacobian = [&](double hs) {
+    Eigen::MatrixXd J(nx + 2, nx + 5);
+    for (int j = 0; j < nx + 5; ++j) {
+      Eigen::VectorXd x = x0, y = Eigen::VectorXd::Zero(5);
+      const double h = hs * (j < nx ? std::max(1.0, std::abs(x0(j))) : 1.0);
+      (j < nx ? x(j) : y(j - nx)) += h;
+      path_sample(path, x, y, xp, up);
+      (j < nx ? x(j) : y(j - nx)) -= 2 * h;
+      path_sample(path, x, y, xm, um);
+      J.col(j) << (xp - xm) / (2 * h), (up - um) / (2 * h);
+    }
+    return J;
+  };
+  const Eigen::MatrixXd J = jacobian(step);
+  // a kink within the step (a switch of the law, a command limit) shows as a step dependence
+  const double dev = (jacobian(10 * step) - J).norm() / std::max(J.norm(), 1e-300);
+  if (!(dev <= 1e-4))
+    throw std::runtime_error("linearize_realtime_path: the one-sample map is not smooth at rest on the scale of the step (" +
+                             std::to_string(dev) + " relative change with a 10x larger step)");
+  LinearController c;
+  c.Ac = J.topLeftCorner(nx, nx);
+  c.Bc = J.topRightCorner(nx, 5);
+  c.Cc = J.bottomLeftCorner(2, nx);
+  c.Dc = J.bottomRightCorner(2, 5);
+  return c;
+}
+
+namespace {
+// Diagonal balancing of Parlett and Reinsch (Numer. Math. 13, 1969; LAPACK xGEBAL without the
+// permutations): D^-1 A D with D a diagonal of powers of 2 (exact in floating point) that makes
+// the off-diagonal row and column norms of every index comparable. The eigenvalues are those of
+// A; computed on the balanced matrix they keep their accuracy when the states have very different
+// scales (the observer's accelerations against its deflections: without it the spectral radius of
+// the 0.1-ms MPOC loop moved between 1.00005 and 1.28 with the difference step, docs/lqg.md).
+Eigen::MatrixXd balanced(Eigen::MatrixXd A) {
+  const double radix = 2, sqrdx = radix * radix;
+  for (int sweep = 0; sweep < 200; ++sweep) {
+    bool done = true;
+    for (Eigen::Index i = 0; i < A.rows(); ++i) {
+      double c = A.col(i).cwiseAbs().sum() - std::abs(A(i, i)), r = A.row(i).cwiseAbs().sum() - std::abs(A(i, i));
+      if (c == 0 || r == 0) continue;
+      const double s = c + r;
+      double f = 1;
+      while (c < r / radix) f *= radix, c *= sqrdx;
+      while (c > r * radix) f /= radix, c /= sqrdx;
+      if ((c + r) / f < 0.95 * s) {
+        done = false;
+        A.row(i) /= f;
+        A.col(i) *= f;
+      }
+    }
+    if (done) break;
+  }
+  return A;
+}
+// the eigenvalues and the spectral radius of a closed loop, on its balanced form
+Eigen::VectorXcd loop_eigenvalues(const Eigen::MatrixXd& A) { return eigenvalues(balanced(A)); }
+double loop_spectral_radius(const Eigen::MatrixXd& A) { return A.size() ? loop_eigenvalues(A).cwiseAbs().maxCoeff() : 0.0; }
+}  // namespace
+
 namespace {
 using cd = std::complex<double>;
 
@@ -209,30 +321,33 @@ DiskMargins input_disk_margins(const LinearArm& plant, const LinearController& c
 }
 
 LinearController controller_of(const SimulationConfig& cfg, const Model& nominal, const SpatialOperator<double>& op,
-                               int* design_modes) {
+                               ControllerLinearization how, int* design_modes) {
+  if (design_modes) *design_modes = 0;
+  if (cfg.controller == ControllerKind::Pds && cfg.pds.continuous)
+    throw std::invalid_argument("controller.pds.continuous: analyze needs the sampled PDS (set it to false)");
+  if (how == ControllerLinearization::FiniteDifference || cfg.controller == ControllerKind::Mpoc)
+    return linearize_realtime_path(cfg);
   if (cfg.controller == ControllerKind::Lqg) {
     const LqgDesign d = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period);
     if (design_modes) *design_modes = d.nz / 2;
     return lqg_linear_controller(d);
   }
-  if (cfg.controller == ControllerKind::Pds) {
-    if (cfg.pds.continuous)
-      throw std::invalid_argument("controller.pds.continuous: analyze needs the sampled PDS (set it to false)");
-    if (design_modes) *design_modes = 0;
-    return pds_linear_controller(cfg.pds, cfg.sampling_period);
-  }
-  throw std::invalid_argument("controller.type: analyze supports 'lqg' and the sampled 'pds' (got '" + config_value(cfg, "controller.type") + "')");
+  if (cfg.controller == ControllerKind::Pds) return pds_linear_controller(cfg.pds, cfg.sampling_period);
+  throw std::invalid_argument("controller.type: analyze supports 'mpoc', 'lqg' and the sampled 'pds' (got '" +
+                              config_value(cfg, "controller.type") + "')");
 }
 }  // namespace
 
-LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tolerance_s) {
+LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tolerance_s, ControllerLinearization how) {
   if (cfg.loop_mode != LoopMode::Sampled) throw std::invalid_argument("loop.mode: analyze needs a sampled loop");
   const double T = cfg.sampling_period;
   const SpatialOperator<double> op = make_operator(cfg);
   // the controller's design model: the nominal (uncertainty.percent) with its internal-model switches
   const Model nominal(apply_internal_model(nominal_parameters(cfg), cfg, cfg.controller_internal_model));
   LoopAnalysis a;
-  const LinearController c = controller_of(cfg, nominal, op, &a.design_modes);
+  const LinearController c = controller_of(cfg, nominal, op, how, &a.design_modes);
+  a.controller_states = static_cast<int>(c.Ac.rows());
+  a.finite_difference = how == ControllerLinearization::FiniteDifference || cfg.controller == ControllerKind::Mpoc;
   const int ds = cfg.sensors.delay;
   auto plant_of = [&](const Parameters& p) { return linearize_at_rest(Model(p), op); };
   const Parameters arm = arm_parameters(cfg);  // the simulated arm (uncertainty.arm.*)
@@ -241,10 +356,9 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   a.growth_tolerance_s = growth_tolerance_s;
   const double rho_max = growth_tolerance_s > 0 ? std::exp(T / growth_tolerance_s) : 1.0;
   auto rho = [&](const LinearArm& pl, double delay) {
-    return spectral_radius(sampled_closed_loop(pl, c, T, delay, ds)) / rho_max;  // < 1: stable by the criterion
+    return loop_spectral_radius(sampled_closed_loop(pl, c, T, delay, ds)) / rho_max;  // < 1: stable by the criterion
   };
-  const Eigen::MatrixXd Acl = sampled_closed_loop(lin, c, T, 0.0, ds);
-  const Eigen::VectorXcd ev = eigenvalues(Acl);
+  const Eigen::VectorXcd ev = loop_eigenvalues(sampled_closed_loop(lin, c, T, 0.0, ds));
   a.spectral_radius = ev.cwiseAbs().maxCoeff();
   for (int k = 0; k < ev.size(); ++k) {
     if (ev(k).imag() < 0 || std::abs(ev(k)) < 1e-9) continue;
@@ -256,6 +370,8 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
     if (md.freq_hz > 0) a.modes.push_back(md);
   }
   std::sort(a.modes.begin(), a.modes.end(), [](const ClosedLoopMode& x, const ClosedLoopMode& y) { return x.freq_hz < y.freq_hz; });
+  for (const ClosedLoopMode& md : a.modes)
+    if (md.abs_z > a.worst_mode.abs_z) a.worst_mode = md;
   a.e_fold_s = a.spectral_radius > 1 ? T / std::log(a.spectral_radius) : INFINITY;
   const bool stable = a.spectral_radius < 1;
   if (stable) {

@@ -122,12 +122,15 @@ int cmd_modes(const ModesOptions& o) {
 struct AnalyzeOptions {
   std::string config, output;
   double growth_tolerance = 0;
+  bool finite_difference = false;
   std::vector<std::string> overrides;
 };
 
 int cmd_analyze(const AnalyzeOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
-  const flexarm::LoopAnalysis a = flexarm::analyze_sampled_loop(cfg, o.growth_tolerance);
+  const flexarm::LoopAnalysis a = flexarm::analyze_sampled_loop(
+      cfg, o.growth_tolerance,
+      o.finite_difference ? flexarm::ControllerLinearization::FiniteDifference : flexarm::ControllerLinearization::Auto);
   // one CSV row: the headline numbers, the parameter ranges and the first six closed-loop modes
   std::vector<std::string> head = {"T", "spectral_radius", "disk_margin", "disk_gain_low", "disk_gain_high", "disk_phase_deg",
                                    "delay_margin_s", "disk_freq_hz", "disk_margin_tau", "disk_freq_tau_hz",
@@ -154,8 +157,13 @@ int cmd_analyze(const AnalyzeOptions& o) {
   std::printf("Sampled loop: controller %s, T = %g s, design modes %d (rigid + flexible), plant modes %d (%s, N = %d)\n",
               flexarm::config_value(cfg, "controller.type").c_str(), cfg.sampling_period, a.design_modes, a.plant_modes, flexarm::config_value(cfg, "discretization.method").c_str(),
               cfg.discretization.nodes);
+  std::printf("controller: %d states, %s\n", a.controller_states,
+              a.finite_difference ? "finite-difference linearisation of the real-time path at rest (docs/lqg.md)"
+                                  : "analytic linear form");
   std::printf("closed-loop spectral radius  %.9f  (%s)\n", a.spectral_radius, a.spectral_radius < 1 ? "stable" : "UNSTABLE");
   if (a.spectral_radius >= 1) std::printf("  worst mode grows by e in %.4g s\n", a.e_fold_s);
+  std::printf("largest |z| of a mode          %.9f at %.6g Hz (damping %.4g)\n", a.worst_mode.abs_z, a.worst_mode.freq_hz,
+              a.worst_mode.damping);
   if (o.growth_tolerance > 0)
     std::printf("delay and parameter scans: stable = no mode growing by e in less than %g s (--growth-tolerance)\n",
                 o.growth_tolerance);
@@ -488,7 +496,7 @@ int main(int argc, char** argv) {
 
   AnalyzeOptions ao;
   CLI::App* analyze = app.add_subcommand(
-      "analyze", "Linear analysis of a sampled loop (lqg, sampled pds) against the full linearised arm: spectral radius, "
+      "analyze", "Linear analysis of a sampled loop (mpoc, lqg, sampled pds) against the full linearised arm: spectral radius, "
                  "damping, disk margin, delay margin, parameter ranges");
   analyze->add_option("config", ao.config, "YAML configuration file")->required();
   analyze->add_option("-o,--output", ao.output, "write the results as one CSV row (docs/config.md)");
@@ -496,6 +504,9 @@ int main(int argc, char** argv) {
                       "delay and parameter scans: call a loop stable if no mode grows by e in less than this many seconds "
                       "(default 0: spectral radius < 1)")
       ->check(CLI::NonNegativeNumber);
+  analyze->add_flag("--finite-difference", ao.finite_difference,
+                    "linearise the controller by central differences of its real-time path also for lqg and pds "
+                    "(always for mpoc; docs/lqg.md)");
   analyze->add_option("--set", ao.overrides, "override a configuration key: --set key=value (repeatable)")
       ->expected(1)
       ->allow_extra_args(false)

@@ -57,6 +57,7 @@ struct ClosedLoopMode {
 /// The results of `flexarm-sim analyze` (docs/lqg.md, "Linear analysis").
 struct LoopAnalysis {
   double spectral_radius = 0;
+  ClosedLoopMode worst_mode;           ///< the mode of largest abs(z) (among the eigenvalues with Im z >= 0)
   std::vector<ClosedLoopMode> modes;  ///< the slowest-decaying modes (lowest damping first among the lowest frequencies)
   double disk_margin = 0;             ///< full-block input disk margin alpha (symmetric; 0 if unstable; a lower bound of the multiloop one)
   double disk_gain_low = 0, disk_gain_high = 0, disk_phase_deg = 0;  ///< the gain / phase variations alpha covers
@@ -74,16 +75,40 @@ struct LoopAnalysis {
   };
   std::vector<Range> ranges;  ///< plant.tip_mass, plant.EI, plant.rho_A, plant.hub_inertia
   int plant_modes = 0, design_modes = 0;
+  int controller_states = 0;        ///< the dimension of the LinearController's state x_c
+  bool finite_difference = false;   ///< the controller was linearised by linearize_realtime_path
   double growth_tolerance_s = 0;  ///< the scans' stability threshold (0 = strict)
   double e_fold_s = 0;            ///< e-folding time of the worst mode, T / ln(rho) (inf if rho < 1)
 };
 
-/// Analyses the sampled loop of cfg's controller (lqg, or pds with controller.pds.continuous
-/// false) against the full linearisation of cfg's plant (all N + 1 modes). The delay and
+/// The controller of the sampled loop of cfg as a LinearController by central finite differences
+/// of the one-sample map of its real-time path (make_realtime_path, the code the loop runs):
+/// x_c+ = f(x_c, y), u = h(x_c, y) with x_c = RealTimePath::linear_state() and y the five outputs
+/// handed to command() and advance_observer() as the Measurement, about rest (gravity off,
+/// reference zero, initial estimate zero; the sensor model is left out, its delay is the
+/// analysis's). Each state and output is stepped by +-step max(1, |x0|). Works for any sampled
+/// controller (mpoc with a pde or modal observer, lqg, pds); for lqg and pds it reproduces
+/// lqg_linear_controller / pds_linear_controller (tests/test_realtime_linearization.cpp).
+/// What it keeps of the non-smooth terms of the MPOC (|v1| in the reaching gain, the floors and
+/// bounds of the gains, the boundary layers): docs/mpoc-implicit.md, "Linear analysis". Throws
+/// std::invalid_argument (naming the key) for a loop it cannot linearise, std::runtime_error
+/// when rest is not an equilibrium of the path or a step leaves the smooth region (a fault, an
+/// active command limit). Not RT.
+LinearController linearize_realtime_path(const SimulationConfig& cfg, double step = 1e-6);
+
+/// How analyze obtains the controller's LinearController: Auto = analytically for lqg and the
+/// sampled pds, by linearize_realtime_path for mpoc; FiniteDifference = linearize_realtime_path
+/// for every controller (flexarm-sim analyze --finite-difference).
+enum class ControllerLinearization { Auto, FiniteDifference };
+
+/// Analyses the sampled loop of cfg's controller (lqg, pds with controller.pds.continuous
+/// false, or the sampled mpoc through linearize_realtime_path) against the full linearisation of
+/// cfg's plant (all N + 1 modes). The delay and
 /// parameter scans call a loop stable when its spectral radius is below 1, or, with
 /// growth_tolerance_s > 0, below exp(T / growth_tolerance_s) (a mode growing by at most e in
 /// growth_tolerance_s seconds: the undamped unmodelled modes of the paper's beam sit on the unit
 /// circle to ~1e-7, docs/lqg.md). Not RT.
-LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tolerance_s = 0.0);
+LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tolerance_s = 0.0,
+                                  ControllerLinearization how = ControllerLinearization::Auto);
 
 }  // namespace flexarm

@@ -1,0 +1,144 @@
+// The finite-difference linearisation of the real-time path (linearize_realtime_path,
+// loop/linear_analysis.hpp; docs/lqg.md "Linearising the real-time path"). Independent truth:
+// the analytic LinearControllers of the LQG and the sampled PDS, and the nonlinear simulation of
+// the MPOC loop (growth rate and frequency of the mode analyze calls unstable).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/assembly.hpp"
+#include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/linear_analysis.hpp"
+
+#ifndef FLEXARM_SOURCE_DIR
+#define FLEXARM_SOURCE_DIR "."
+#endif
+
+using namespace flexarm;
+
+namespace {
+// the shipped 1-ms smooth start with overrides; the arm with 0.5 % Kelvin-Voigt damping of mode 1
+// (plant.kelvin_voigt = 2.2e-5, as tests/test_lqg.cpp: the undamped beam leaves unmodelled modes on
+// the unit circle to ~1e-7, where the eigenvalues are ill-conditioned)
+SimulationConfig smooth_1khz(std::vector<std::string> overrides) {
+  overrides.push_back("plant.kelvin_voigt=2.2e-5");
+  return load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/smooth_1khz.yaml", overrides);
+}
+double rel_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).norm() / std::max(b.norm(), 1e-300);
+}
+void expect_same_analysis(const SimulationConfig& cfg, const char* what) {
+  const LoopAnalysis an = analyze_sampled_loop(cfg);
+  const LoopAnalysis fd = analyze_sampled_loop(cfg, 0.0, ControllerLinearization::FiniteDifference);
+  EXPECT_FALSE(an.finite_difference);
+  EXPECT_TRUE(fd.finite_difference);
+  EXPECT_EQ(an.controller_states, fd.controller_states);
+  EXPECT_NEAR(fd.spectral_radius, an.spectral_radius, 1e-6 * an.spectral_radius) << what;
+  ASSERT_EQ(fd.modes.size(), an.modes.size()) << what;
+  for (std::size_t k = 0; k < 6 && k < an.modes.size(); ++k) {
+    EXPECT_NEAR(fd.modes[k].freq_hz, an.modes[k].freq_hz, 1e-6 * an.modes[k].freq_hz) << what << " mode " << k;
+    EXPECT_NEAR(fd.modes[k].abs_z, an.modes[k].abs_z, 1e-6) << what << " mode " << k;
+  }
+  EXPECT_NEAR(fd.disk_margin, an.disk_margin, 1e-6 * (1 + an.disk_margin)) << what;
+  EXPECT_NEAR(fd.delay_margin, an.delay_margin, 1e-3 * cfg.sampling_period) << what;
+}
+// max abs(w(l)) of the nonlinear sampled loop in windows of length win over [0, t_end)
+std::vector<double> tip_windows(SimulationConfig cfg, double t_end, double win) {
+  cfg.t_end = t_end;
+  std::vector<double> w(static_cast<std::size_t>(std::lround(t_end / win)), 0.0);
+  run_closed_loop(cfg, [&](const SampleRecord& r, const Plant&) {
+    const auto k = static_cast<std::size_t>(r.t / win);
+    if (k < w.size()) w[k] = std::max(w[k], std::abs(r.w_tip));
+  });
+  return w;
+}
+// about rest: gravity off, reference zero, exact sensors, a small initial hub angle
+const std::vector<std::string> kAtRest = {"plant.gravity=0", "reference.type=constant", "reference.value=0",
+                                          "initial.w_tip_hat=0", "sensors.noise.enabled=false",
+                                          "sensors.quantisation.theta=0"};
+std::vector<std::string> at_rest(std::vector<std::string> extra) {
+  extra.insert(extra.end(), kAtRest.begin(), kAtRest.end());
+  return extra;
+}
+}  // namespace
+
+TEST(RealTimeLinearization, LqgMatchesTheAnalyticController) {
+  for (const char* delay : {"controller.lqg.delay=0", "controller.lqg.delay=1"}) {
+    const SimulationConfig cfg = smooth_1khz({"controller.type=lqg", delay});
+    const SpatialOperator<double> op = make_operator(cfg);
+    const LinearController an = lqg_linear_controller(design_lqg(controller_model(cfg), op, lqg_settings(cfg), cfg.sampling_period));
+    const LinearController fd = linearize_realtime_path(cfg);
+    ASSERT_EQ(fd.Ac.rows(), an.Ac.rows()) << delay;
+    EXPECT_LT(rel_diff(fd.Ac, an.Ac), 1e-6) << delay;
+    EXPECT_LT(rel_diff(fd.Bc, an.Bc), 1e-6) << delay;
+    EXPECT_LT(rel_diff(fd.Cc, an.Cc), 1e-6) << delay;
+    EXPECT_LT((fd.Dc - an.Dc).norm(), 1e-6 * (1 + an.Dc.norm())) << delay;
+    expect_same_analysis(cfg, delay);
+  }
+}
+
+TEST(RealTimeLinearization, SampledPdsMatchesTheAnalyticController) {
+  // the paper's gains with an integral term (the analytic form has the rectangle-rule integral)
+  const SimulationConfig cfg = smooth_1khz({"controller.type=pds", "controller.pds.continuous=false", "controller.pds.ki=300"});
+  const LinearController an = pds_linear_controller(cfg.pds, cfg.sampling_period);
+  const LinearController fd = linearize_realtime_path(cfg);
+  EXPECT_LT(rel_diff(fd.Ac, an.Ac), 1e-9);
+  EXPECT_LT(rel_diff(fd.Bc, an.Bc), 1e-9);
+  EXPECT_LT(rel_diff(fd.Cc, an.Cc), 1e-9);
+  EXPECT_LT(rel_diff(fd.Dc, an.Dc), 1e-9);
+  const LoopAnalysis a = analyze_sampled_loop(cfg);
+  const LoopAnalysis f = analyze_sampled_loop(cfg, 0.0, ControllerLinearization::FiniteDifference);
+  EXPECT_GT(a.spectral_radius, 10.0);  // the paper's PDS at 1 ms on I_h = 0.01 (docs/pds-sampling.md)
+  EXPECT_NEAR(f.spectral_radius, a.spectral_radius, 1e-6 * a.spectral_radius);
+}
+
+TEST(RealTimeLinearization, MpocStateRoundTripsAndNeedsAnObserver) {
+  const SimulationConfig cfg = smooth_1khz({});
+  const SpatialOperator<double> op = make_operator(cfg);
+  RealTimePath<Eigen::Dynamic> path = make_realtime_path(cfg, op);
+  // PDE observer 3 N + 1 (N = 20 unknown nodes) + the MPOC's filters (2) and drift correction (4)
+  const Eigen::VectorXd x0 = path.linear_state();
+  EXPECT_EQ(x0.size(), 3 * op.dofs() + 1 + 6);
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(x0.size(), -1e-3, 2e-3);
+  path.set_linear_state(x);
+  EXPECT_EQ((path.linear_state() - x).norm(), 0.0);
+  EXPECT_THROW(path.set_linear_state(Eigen::VectorXd::Zero(x0.size() + 1)), std::invalid_argument);
+  SimulationConfig none = cfg;
+  none.observer.type = ObserverKind::None;
+  try {
+    (void)linearize_realtime_path(none);
+    ADD_FAILURE() << "no error for observer none";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("observer.type"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RealTimeLinearization, MpocAnalyzeAgreesWithTheNonlinearSimulation) {
+  // stable direction: the shipped implicit MPOC at 1 ms on the damped arm; analyze calls it
+  // stable and the nonlinear loop (about rest, gravity off) from theta(0) = 1e-3 rad decays
+  const SimulationConfig stable = smooth_1khz(at_rest({"initial.theta=1e-3"}));
+  const LoopAnalysis as = analyze_sampled_loop(stable);
+  EXPECT_TRUE(as.finite_difference);
+  EXPECT_LT(as.spectral_radius, 1.0);
+  const std::vector<double> ws = tip_windows(stable, 3.0, 1.0);
+  std::printf("stable MPOC: rho %.9f; max|w(l)| per second %.3g, %.3g, %.3g m\n", as.spectral_radius, ws[0], ws[1], ws[2]);
+  EXPECT_LT(ws[2], 0.01 * ws[0]);  // measured 4.4e-5 -> 1.8e-8 m
+
+  // unstable direction: the row-2 reaching floor raised to 100 m/s^2; analyze finds a mode near
+  // 228 Hz growing at 1 / e_fold; the nonlinear loop from theta(0) = 1e-7 rad grows at that rate and
+  // frequency until the state-dependent gains (not in the linearisation at rest) bound it
+  const SimulationConfig unstable = smooth_1khz(at_rest({"initial.theta=1e-7", "controller.mpoc.reach_min2=100"}));
+  const LoopAnalysis au = analyze_sampled_loop(unstable);
+  EXPECT_GT(au.spectral_radius, 1.05);
+  EXPECT_NEAR(au.worst_mode.freq_hz, 228, 10);
+  const double sigma = std::log(au.spectral_radius) / unstable.sampling_period;  // [1/s]
+  const std::vector<double> wu = tip_windows(unstable, 0.3, 0.05);
+  const double measured = std::log(wu[1] / wu[0]) / 0.05;
+  std::printf("unstable MPOC: rho %.6f at %.1f Hz, predicted growth %.1f 1/s, measured %.1f 1/s on [0, 0.1] s; "
+              "max|w(l)| %.3g -> %.3g m\n", au.spectral_radius, au.worst_mode.freq_hz, sigma, measured, wu[0], wu.back());
+  EXPECT_NEAR(measured, sigma, 0.25 * sigma);  // measured 80 against 87 1/s
+  EXPECT_GT(wu.back(), 1e3 * wu[0]);
+}
