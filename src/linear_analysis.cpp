@@ -155,6 +155,26 @@ void path_sample(RealTimePath<Eigen::Dynamic>& path, const Eigen::VectorXd& x, c
   x_next = path.linear_state();
   u << c.tau, c.F_b;
 }
+
+// [x+; u] = [Ac Bc; Cc Dc] [x; y] about (x0, y = 0): one central difference per column, the step
+// hs max(1, abs(x0_j)) for a state, hs for an output
+Eigen::MatrixXd central_jacobian(RealTimePath<Eigen::Dynamic>& path, const Eigen::VectorXd& x0, double hs) {
+  const int nx = static_cast<int>(x0.size());
+  Eigen::MatrixXd J(nx + 2, nx + 5);
+  Eigen::VectorXd xp(nx), xm(nx);
+  Eigen::Vector2d up, um;
+  for (int j = 0; j < nx + 5; ++j) {
+    Eigen::VectorXd x = x0, y = Eigen::VectorXd::Zero(5);
+    double& z = j < nx ? x(j) : y(j - nx);
+    const double h = hs * (j < nx ? std::max(1.0, std::abs(x0(j))) : 1.0);
+    z += h;
+    path_sample(path, x, y, xp, up);
+    z -= 2 * h;
+    path_sample(path, x, y, xm, um);
+    J.col(j) << (xp - xm) / (2 * h), (up - um) / (2 * h);
+  }
+  return J;
+}
 }  // namespace
 
 LinearController linearize_realtime_path(const SimulationConfig& cfg_in, double step) {
@@ -172,30 +192,16 @@ LinearController linearize_realtime_path(const SimulationConfig& cfg_in, double 
   RealTimePath<Eigen::Dynamic> path = make_realtime_path(cfg, op);
   const Eigen::VectorXd x0 = path.linear_state();
   const int nx = static_cast<int>(x0.size());
-  Eigen::VectorXd xn(nx), xp(nx), xm(nx);
-  Eigen::Vector2d u0, up, um;
+  Eigen::VectorXd xn(nx);
+  Eigen::Vector2d u0;
   path_sample(path, x0, Eigen::VectorXd::Zero(5), xn, u0);
-  const double drift = std::max((xn - x0).cwiseAbs().maxCoeff(), u0.cwiseAbs().maxCoeff());
-  if (!(drift <= 1e-12 * std::max(1.0, x0.cwiseAbs().maxCoeff())))
+  const double drift = std::max(nx ? (xn - x0).cwiseAbs().maxCoeff() : 0.0, u0.cwiseAbs().maxCoeff());
+  if (!(drift <= 1e-12 * std::max(1.0, nx ? x0.cwiseAbs().maxCoeff() : 0.0)))
     throw std::runtime_error("linearize_realtime_path: rest is not an equilibrium of the real-time path (drift " +
                              std::to_string(drift) + ")");
-  // [x+; u] = [Ac Bc; Cc Dc] [x; y]: one central difference per column
-  auto jacobian = [&](double hs) {
-    Eigen::MatrixXd J(nx + 2, nx + 5);
-    for (int j = 0; j < nx + 5; ++j) {
-      Eigen::VectorXd x = x0, y = Eigen::VectorXd::Zero(5);
-      const double h = hs * (j < nx ? std::max(1.0, std::abs(x0(j))) : 1.0);
-      (j < nx ? x(j) : y(j - nx)) += h;
-      path_sample(path, x, y, xp, up);
-      (j < nx ? x(j) : y(j - nx)) -= 2 * h;
-      path_sample(path, x, y, xm, um);
-      J.col(j) << (xp - xm) / (2 * h), (up - um) / (2 * h);
-    }
-    return J;
-  };
-  const Eigen::MatrixXd J = jacobian(step);
+  const Eigen::MatrixXd J = central_jacobian(path, x0, step);
   // a kink within the step (a switch of the law, a command limit) shows as a step dependence
-  const double dev = (jacobian(10 * step) - J).norm() / std::max(J.norm(), 1e-300);
+  const double dev = (central_jacobian(path, x0, 10 * step) - J).norm() / std::max(J.norm(), 1e-300);
   if (!(dev <= 1e-4))
     throw std::runtime_error("linearize_realtime_path: the one-sample map is not smooth at rest on the scale of the step (" +
                              std::to_string(dev) + " relative change with a 10x larger step)");

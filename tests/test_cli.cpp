@@ -354,4 +354,19 @@ TEST_F(Cli, IdentifyDataErrorsExitWithCode2NameTheLineAndWriteNothing) {
   EXPECT_FALSE(fs::exists(dir_ / "fitted.yaml"));
   EXPECT_EQ(sim("identify exp.yaml -o fitted.yaml").code, 1);  // --data missing
 }
+
+TEST_F(Cli, AnalyzeLinearisesTheSampledMpocAndNamesTheKeyItCannot) {
+  // the MPOC by finite differences of its real-time path (docs/lqg.md); -o writes one CSV row
+  const std::string cfg = shell_quote(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/smooth_1khz.yaml");
+  const Result r = sim("analyze " + cfg + " -o a.csv");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("finite-difference linearisation of the real-time path"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("closed-loop spectral radius  1.0031"), std::string::npos) << r.out;  // 435.7 Hz, docs/mpoc-implicit.md
+  EXPECT_TRUE(fs::exists(dir_ / "a.csv"));
+  // an MPOC without an observer has no linearisation from the five outputs: exit 2, the key named
+  const Result bad = sim("analyze " + cfg + " -o b.csv --set observer.type=none");
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("observer.type"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "b.csv"));
+}
 #endif
