@@ -106,6 +106,14 @@ TEST(RealTimeLinearization, MpocStateRoundTripsAndNeedsAnObserver) {
   path.set_linear_state(x);
   EXPECT_EQ((path.linear_state() - x).norm(), 0.0);
   EXPECT_THROW(path.set_linear_state(Eigen::VectorXd::Zero(x0.size() + 1)), std::invalid_argument);
+  // the modal observer: 3 m + 2 (modal coordinates, rates, accelerations, thdd, the injection)
+  const SimulationConfig modal = smooth_1khz({"observer.type=modal", "observer.internal_model=paper"});
+  RealTimePath<Eigen::Dynamic> mp = make_realtime_path(modal, op);
+  const Eigen::VectorXd xm = Eigen::VectorXd::LinSpaced(mp.linear_state().size(), -1e-4, 3e-4);
+  EXPECT_EQ(xm.size(), 3 * modal.observer.settings.modes + 2 + 6);
+  mp.set_linear_state(xm);
+  EXPECT_EQ((mp.linear_state() - xm).norm(), 0.0);
+  EXPECT_LT(analyze_sampled_loop(modal).spectral_radius, 1.0);  // damped arm: measured 0.999749 (PDE observer 0.999766)
   SimulationConfig none = cfg;
   none.observer.type = ObserverKind::None;
   try {
