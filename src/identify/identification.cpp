@@ -267,6 +267,11 @@ ceres::Solver::Options solver_options(const IdentifyConfig& id) {
   so.parameter_tolerance = id.parameter_tolerance;
   so.gradient_tolerance = id.gradient_tolerance;
   so.initial_trust_region_radius = id.initial_trust_region;
+  // With bounds, Ceres 2.1's trust-region minimizer runs a projected Armijo line search on every
+  // step (cubic interpolation: each trial evaluates the gradient, i.e. a Jacobian, 2P + 1
+  // simulations with central differences). 0 disables it; the bounds stay enforced by the
+  // projection of every step onto the box (docs/identification.md, "Where the time goes").
+  so.max_num_line_search_step_size_iterations = 0;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   return so;
