@@ -27,7 +27,7 @@ option(FLEXARM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 # Dependencies (Debian 12 packages, see Makefile `deps`)
 # ---------------------------------------------------------------------------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS REQUIRED)                 # SUNDIALS::ida_shared, ...
+find_package(SUNDIALS REQUIRED)                 # SUNDIALS::idas_shared, ...
 find_package(yaml-cpp REQUIRED)                 # target yaml-cpp
 find_package(CLI11 CONFIG QUIET PATHS /usr/share/cmake/CLI11)   # CLI11::CLI11
 # Ceres: parameter identification (flexarm_identify, `flexarm-sim identify`); its config prints
@@ -82,7 +82,7 @@ find_package(Threads REQUIRED)  # std::thread in the sweep runner
 target_link_libraries(flexarm
   PUBLIC
     Eigen3::Eigen
-    SUNDIALS::ida_shared
+    SUNDIALS::idas_shared  # IDAS = IDA + forward sensitivities (plant.cpp)
     SUNDIALS::nvecserial_shared
     SUNDIALS::sunlinsoldense_shared
     SUNDIALS::sunmatrixdense_shared

@@ -237,7 +237,9 @@ identify:                   # flexarm-sim identify (docs/identification.md)
   function_tolerance: 1.0e-10
   parameter_tolerance: 1.0e-10
   gradient_tolerance: 1.0e-12
-  diff_step: 1.0e-3         # central-difference step in ln p
+  diff_step: 1.0e-3         # central-difference step in ln p (gradient: central)
+  floor_factor: 10.0        # stop at the integrator's noise floor: output error = this x (atol + rtol |y|); 0 = off
+  gradient: sensitivities   # Jacobian: sensitivities (IDAS forward sensitivities, one simulation) | central (2P simulations)
   max_relative_std: 0.25    # std / estimate above this: not identifiable
   min_sensitivity: 1.0e-6   # RMS normalised output change per unit ln p below this: not identifiable
   initial_trust_region: 1.0e4   # Ceres initial_trust_region_radius

@@ -1,6 +1,6 @@
 #include "flexarm/plant/plant.hpp"
 
-#include <ida/ida.h>
+#include <idas/idas.h>  // IDAS: IDA plus forward sensitivities (same functions)
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
@@ -25,8 +25,12 @@ struct Plant::Ida {
   SUNLinearSolver LS = nullptr;
   bool initialised = false;
   std::string last_error;
+  int ns = 0;  // forward sensitivities (enable_sensitivities)
+  N_Vector *yS = nullptr, *ypS = nullptr;
   ~Ida() {
     if (mem) IDAFree(&mem);
+    if (yS) N_VDestroyVectorArray(yS, ns);
+    if (ypS) N_VDestroyVectorArray(ypS, ns);
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
     if (y) N_VDestroy(y);
@@ -112,6 +116,19 @@ int jac_trampoline(realtype t, realtype cj, N_Vector y, N_Vector yp, N_Vector /*
                    N_Vector, N_Vector, N_Vector) {
   return static_cast<Plant*>(user)->jacobian(t, cj, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
                                               SUNDenseMatrix_Data(J));
+}
+int sens_res_trampoline(int ns, realtype t, N_Vector y, N_Vector yp, N_Vector /*r*/, N_Vector* yS, N_Vector* ypS, N_Vector* rS,
+                        void* user, N_Vector, N_Vector, N_Vector) {
+  constexpr int kMax = 16;  // enable_sensitivities allows at most this many parameters
+  const double* s[kMax];
+  const double* sp[kMax];
+  double* r[kMax];
+  for (int i = 0; i < ns; ++i) {
+    s[i] = N_VGetArrayPointer(yS[i]);
+    sp[i] = N_VGetArrayPointer(ypS[i]);
+    r[i] = N_VGetArrayPointer(rS[i]);
+  }
+  return static_cast<Plant*>(user)->sensitivity_residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), s, sp, r);
 }
 // SUNDIALS prints its own errors to stderr by default; keep the last one for our exception instead.
 void quiet_error_handler(int /*code*/, const char* /*module*/, const char* function, char* msg, void* data) {
@@ -259,6 +276,7 @@ void Plant::set_state(double t, double theta, double theta_d, const Eigen::Vecto
   if (v.size()) y_.segment(n_ + 2, n_) = v;
   if (modal_) project(y_, x_);  // the modal model starts from the projection of (w, v)
   need_reinit_ = true;
+  sens_.setZero();
   consistent_yp();
 }
 
@@ -268,6 +286,7 @@ void Plant::set_full_state(double t, const Eigen::VectorXd& y) {
   y_ = y;
   if (modal_) project(y_, x_);
   need_reinit_ = true;
+  sens_.setZero();
   consistent_yp();
 }
 
@@ -412,6 +431,7 @@ void Plant::reinit() {
     check_flag(IDAReInit(I.mem, t_, I.y, I.yp), "IDAReInit");
     ++stats_.restarts;
   }
+  if (I.ns > 0) reinit_sensitivities(!I.initialised && !I.yS);
   I.initialised = true;
   need_reinit_ = false;
 }
@@ -451,6 +471,12 @@ void Plant::advance(double dt) {
   stats_.jacobian_evals += nje - nje0;
   std::copy(N_VGetArrayPointer(I.y), N_VGetArrayPointer(I.y) + rsize_, xs().data());
   std::copy(N_VGetArrayPointer(I.yp), N_VGetArrayPointer(I.yp) + rsize_, xps().data());
+  if (flag >= 0 && I.ns > 0) {
+    double ts = 0;
+    flag = IDAGetSens(I.mem, &ts, I.yS);
+    for (int i = 0; i < I.ns && flag >= 0; ++i)
+      std::copy(N_VGetArrayPointer(I.yS[i]), N_VGetArrayPointer(I.yS[i]) + size_, sens_.col(i).data());
+  }
   if (flag < 0) {
     std::ostringstream os;
     char* name = IDAGetReturnFlagName(flag);  // malloc'd by SUNDIALS: the caller frees it (LeakSanitizer)
@@ -664,6 +690,107 @@ int Plant::jacobian_nodal(double t, double cj, const double* yraw, const double*
     }
   }
   return 0;
+}
+
+
+void Plant::enable_sensitivities(const std::vector<Model>& plus, const std::vector<Model>& minus, double h) {
+  const int ns = static_cast<int>(plus.size());
+  if (ga_mode_ || modal_ || law_ || hub_motion_)
+    throw std::invalid_argument(
+        "Plant::enable_sensitivities: only with integrator.type ida, plant.model full, no feedback law and a free hub");
+  if (ns < 1 || ns > 16 || minus.size() != plus.size() || !(h > 0 && h < 0.5))
+    throw std::invalid_argument("Plant::enable_sensitivities: 1..16 parameters, plus and minus of equal size, 0 < h < 0.5");
+  if (ida_->mem) throw std::invalid_argument("Plant::enable_sensitivities: call before the first advance()");
+  sens_plus_.clear();
+  sens_minus_.clear();
+  for (int i = 0; i < ns; ++i) {
+    sens_plus_.push_back(std::make_unique<BeamDynamics<double>>(plus[static_cast<std::size_t>(i)], beam_.op()));
+    sens_minus_.push_back(std::make_unique<BeamDynamics<double>>(minus[static_cast<std::size_t>(i)], beam_.op()));
+  }
+  sens_h_ = h;
+  ida_->ns = ns;
+  sens_ = Eigen::MatrixXd::Zero(size_, ns);
+  sensp_ = Eigen::MatrixXd::Zero(size_, ns);
+  Fp_.resize(size_, ns);
+  Jy_.resize(size_, size_);
+  Jyp_.resize(size_, size_);
+  rwp_.resize(n_);
+}
+
+void Plant::sensitivity_jacobians(double t, const double* y, const double* yp) {
+  jacobian_nodal(t, 1.0, y, yp, Jyp_.data());  // F_y + F_y'
+  jacobian_nodal(t, 0.0, y, yp, Jy_.data());   // F_y
+  Jyp_ -= Jy_;
+}
+
+void Plant::parameter_residuals(const double* yraw, const double* ypraw) {
+  Eigen::Map<const Eigen::VectorXd> y(yraw, size_), yp(ypraw, size_);
+  const int n = n_;
+  Fp_.setZero();  // the kinematic rows do not depend on p
+  for (int i = 0; i < static_cast<int>(sens_plus_.size()); ++i) {
+    double rp = 0, rm = 0;
+    sens_plus_[static_cast<std::size_t>(i)]->residual(y(0), y(n + 1), y.segment(1, n), y.segment(n + 2, n), yp(n + 1),
+                                                      yp.segment(n + 2, n), held_, rp, rwp_);
+    Fp_.block(n + 1, i, n + 1, 1) << rp, rwp_;
+    sens_minus_[static_cast<std::size_t>(i)]->residual(y(0), y(n + 1), y.segment(1, n), y.segment(n + 2, n), yp(n + 1),
+                                                       yp.segment(n + 2, n), held_, rm, rwp_);
+    Fp_(n + 1, i) -= rm;
+    Fp_.block(n + 2, i, n, 1) -= rwp_;
+  }
+  Fp_ /= 2 * sens_h_;
+}
+
+int Plant::sensitivity_residual(double t, const double* y, const double* yp, const double* const* s, const double* const* sp,
+                                double* const* rs) {
+  sensitivity_jacobians(t, y, yp);
+  parameter_residuals(y, yp);
+  for (int i = 0; i < static_cast<int>(sens_plus_.size()); ++i) {
+    Eigen::Map<Eigen::VectorXd> r(rs[i], size_);
+    r.noalias() = Jy_ * Eigen::Map<const Eigen::VectorXd>(s[i], size_);
+    r.noalias() += Jyp_ * Eigen::Map<const Eigen::VectorXd>(sp[i], size_);
+    r += Fp_.col(i);
+    if (!r.allFinite()) return 1;  // recoverable: IDAS cuts the step
+  }
+  return 0;
+}
+
+// s at time() (continuous across input jumps), s' consistent with the new residual:
+// kinematic rows s'_q = s_v; beam rows F_y s + F_y' s' + F_p = 0 solved for the accelerations' part
+void Plant::reinit_sensitivities(bool first) {
+  Ida& I = *ida_;
+  const int q = n_ + 1;
+  sensitivity_jacobians(t_, y_.data(), yp_.data());
+  parameter_residuals(y_.data(), yp_.data());
+  sensp_.topRows(q) = sens_.bottomRows(q);
+  const Eigen::MatrixXd rhs = -(Jy_.bottomRows(q) * sens_ + Jyp_.bottomLeftCorner(q, q) * sensp_.topRows(q) + Fp_.bottomRows(q));
+  sensp_.bottomRows(q) = Jyp_.bottomRightCorner(q, q).partialPivLu().solve(rhs);
+  if (first) {
+    I.yS = N_VCloneVectorArray(I.ns, I.y);
+    I.ypS = N_VCloneVectorArray(I.ns, I.y);
+    if (!I.yS || !I.ypS) throw IntegrationError("N_VCloneVectorArray failed");
+  }
+  for (int i = 0; i < I.ns; ++i) {
+    std::copy(sens_.col(i).data(), sens_.col(i).data() + size_, N_VGetArrayPointer(I.yS[i]));
+    std::copy(sensp_.col(i).data(), sensp_.col(i).data() + size_, N_VGetArrayPointer(I.ypS[i]));
+  }
+  if (!first) {
+    check_flag(IDASensReInit(I.mem, IDA_STAGGERED, I.yS, I.ypS), "IDASensReInit");
+    return;
+  }
+  check_flag(IDASensInit(I.mem, I.ns, IDA_STAGGERED, sens_res_trampoline, I.yS, I.ypS), "IDASensInit");
+  N_Vector* atol = N_VCloneVectorArray(I.ns, I.y);  // the state's absolute tolerances for every sensitivity
+  for (int i = 0; i < I.ns; ++i) {
+    double* a = N_VGetArrayPointer(atol[i]);
+    for (int k = 0; k < size_; ++k) a[k] = settings_.atol;
+    for (int j = 0; j < n_; ++j) a[n_ + 2 + j] = settings_.atol * settings_.velocity_atol_scale;
+  }
+  const int fl = IDASensSVtolerances(I.mem, settings_.rtol, atol);
+  N_VDestroyVectorArray(atol, I.ns);
+  check_flag(fl, "IDASensSVtolerances");
+  // not in the local error test: the same steps as without sensitivities (residuals consistent with
+  // the plain replays of the fit's trial steps), and the positions-only test keeps its long steps
+  // (with the sensitivities in it: 8.5x the steps on configs/identify/fit.yaml)
+  check_flag(IDASetSensErrCon(I.mem, SUNFALSE), "IDASetSensErrCon");
 }
 
 }  // namespace flexarm

@@ -115,6 +115,69 @@ TEST(IdentifyReplay, ReproducesTheRecordedRunExactly) {
   EXPECT_GT(std::abs(z.w_tip[80] - d.w_tip[80]), 1e-3 * rms(d.w_tip));
 }
 
+/// RMS over the samples of (sensitivity - reference), relative to the RMS of the reference, for each
+/// parameter and channel (theta, w_tip, w3_tip): IDAS forward sensitivities of one replay against
+/// central differences of full replays at ln p +- h and +- h / 2, Richardson-extrapolated
+/// ((4 D(h / 2) - D(h)) / 3: the h^2 term, ~15 h^2 relative here, cancels)
+std::vector<std::vector<double>> sensitivity_errors(const SimulationConfig& cfg, const std::vector<std::string>& names, double h) {
+  const RunData d = record(cfg);
+  const ReplayOutputs y = replay_inputs(cfg, d.t, d.tau, d.F_b, true, names);
+  EXPECT_EQ(y.d_theta.size(), names.size());
+  auto at = [&](const std::string& name, double f) {
+    SimulationConfig c = cfg;
+    plant_parameter(c.plant, name) *= f;
+    return replay_inputs(c, d.t, d.tau, d.F_b, true);
+  };
+  std::vector<std::vector<double>> out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const ReplayOutputs p1 = at(names[i], std::exp(h)), m1 = at(names[i], std::exp(-h));
+    const ReplayOutputs p2 = at(names[i], std::exp(h / 2)), m2 = at(names[i], std::exp(-h / 2));
+    const std::vector<double> ReplayOutputs::*ch[] = {&ReplayOutputs::theta, &ReplayOutputs::w_tip, &ReplayOutputs::w3_tip};
+    const std::vector<const std::vector<double>*> s = {&y.d_theta[i], &y.d_w_tip[i], &y.d_w3_tip[i]};
+    out.emplace_back();
+    for (std::size_t c = 0; c < s.size(); ++c) {
+      std::vector<double> ref(d.t.size()), err(d.t.size());
+      for (std::size_t k = 0; k < d.t.size(); ++k) {
+        const double d1 = ((p1.*ch[c])[k] - (m1.*ch[c])[k]) / (2 * h), d2 = ((p2.*ch[c])[k] - (m2.*ch[c])[k]) / h;
+        ref[k] = (4 * d2 - d1) / 3;
+        err[k] = (*s[c])[k] - ref[k];
+      }
+      out.back().push_back(rms(ref) > 0 ? rms(err) / rms(ref) : 1.0);
+    }
+  }
+  return out;
+}
+
+/// the accurate comparison: every fitted parameter, damping on so that kv and air matter; every
+/// state in the local error test (all modes resolved, so the central differences are accurate
+/// too); the test experiment's first t_end seconds (one IDAS re-initialisation with s, s' carried
+/// across per 2-ms sample); extrapolated central differences with h = 1e-3, 5e-4 in ln p.
+/// Returns the largest relative error over the parameters and channels (all printed).
+double accurate_sensitivity_error(int nodes, double t_end) {
+  SimulationConfig cfg = experiment({"plant.kelvin_voigt=5e-5", "plant.air_damping=5", "simulation.t_end=" + std::to_string(t_end),
+                                     "discretization.nodes=" + std::to_string(nodes), "integrator.error_test_positions_only=false",
+                                     "integrator.rtol=1e-11", "integrator.atol=1e-13"});
+  const std::vector<std::string> names = {"EI", "rho_A", "tip_mass", "hub_inertia", "kelvin_voigt", "air_damping"};
+  const auto e = sensitivity_errors(cfg, names, 1e-3);
+  double worst = 0;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    std::cout << names[i] << ": relative RMS error theta " << e[i][0] << ", w_tip " << e[i][1] << ", w3_tip " << e[i][2] << "\n";
+    for (double v : e[i]) worst = std::max(worst, v);
+  }
+  return worst;
+}
+
+TEST(IdentifyReplay, ForwardSensitivitiesMatchCentralDifferences) {
+  // N = 4, 10 ms (5 re-initialisations; 30 ms: worst 1.7e-6, hub_inertia w3_tip)
+  EXPECT_LT(accurate_sensitivity_error(4, 0.01), 1e-5);
+}
+
+TEST(LongIdentifyReplay, ForwardSensitivitiesMatchCentralDifferencesOnTheTestExperimentsGrid) {
+  // N = 6 as the test experiment, 30 ms: measured worst 3.5e-5 (hub_inertia, w3_tip), below 1e-5
+  // for the other parameters' theta and w_tip (docs/identification.md)
+  EXPECT_LT(accurate_sensitivity_error(6, 0.03), 1e-4);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Fits
 
@@ -130,6 +193,11 @@ TEST(Identify, NoiseFreeDataRecoversTheParametersFrom30PercentOff) {
   start.identify.function_tolerance = 1e-14;
   start.identify.parameter_tolerance = 1e-12;
   start.identify.gradient_tolerance = 1e-16;
+  start.identify.floor_factor = 0;  // past the integrator's noise floor: at the truth the replay is the recording bit for bit
+  // central differences: the sensitivities of the positions-only integration agree with the
+  // differences to ~1e-3 only (docs/identification.md); with them this fit ends at a residual
+  // RMS of 1.2e-6 (5e-6 of the initial), below the floor but not at the bit-exact truth
+  start.identify.gradient = IdentifyGradient::Central;
   const FitResult r = fit_parameters(start, d);
   ASSERT_EQ(r.parameters.size(), 4u);
   for (const auto& e : r.parameters) {
@@ -143,6 +211,35 @@ TEST(Identify, NoiseFreeDataRecoversTheParametersFrom30PercentOff) {
   EXPECT_LT(r.rms_final, 1e-6 * r.rms_initial);
   EXPECT_EQ(r.fitted.EI, estimate(r, "EI").value);
   EXPECT_EQ(r.fitted.length, truth.plant.length);  // not fitted: unchanged
+}
+
+TEST(Identify, StopsAtTheIntegratorsNoiseFloorWithFewerSimulations) {
+  // the same fit with the default identify.floor_factor: it stops once the cost reaches the cost
+  // of the integrator's own error (atol 1e-10 against a w_tip RMS of 1.5e-4), i.e. with the
+  // parameters at that error's level, in fewer simulations than the fit past it
+  const SimulationConfig truth = experiment();
+  const RunData d = record(truth);
+  SimulationConfig start = truth;
+  for (const char* n : {"EI", "rho_A", "tip_mass", "hub_inertia"}) plant_parameter(start.plant, n) *= 1.3;
+  start.identify.init = IdentifyInit::Config;
+  start.identify.function_tolerance = 1e-14;
+  start.identify.parameter_tolerance = 1e-12;
+  start.identify.gradient_tolerance = 1e-16;
+  const FitResult floor = fit_parameters(start, d);
+  start.identify.floor_factor = 0;
+  const FitResult past = fit_parameters(start, d);
+  EXPECT_TRUE(floor.converged);
+  EXPECT_GT(floor.cost_floor, 0);
+  EXPECT_EQ(past.cost_floor, 0);
+  const double cost = 0.5 * floor.rms_final * floor.rms_final * static_cast<double>(floor.residuals);
+  EXPECT_LT(cost, 10 * floor.cost_floor);  // stopped near the floor (the last step may overshoot it)
+  EXPECT_LT(floor.simulations, past.simulations);
+  for (const auto& e : floor.parameters) {
+    const double t = plant_parameter(const_cast<Parameters&>(truth.plant), e.name);
+    EXPECT_NEAR(e.value / t - 1.0, 0.0, 1e-4) << e.name;
+  }
+  std::cout << "floor " << floor.cost_floor << ", cost " << cost << ", simulations " << floor.simulations << " vs " << past.simulations
+            << "\n";
 }
 
 TEST(Identify, OnePercentNoiseEstimatesWithinThreeSigmaAndTwoPercent) {

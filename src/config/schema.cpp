@@ -222,6 +222,8 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("identify.parameter_tolerance", Real, identify.parameter_tolerance),
       FLEXARM_FIELD("identify.gradient_tolerance", Real, identify.gradient_tolerance),
       FLEXARM_FIELD("identify.diff_step", Real, identify.diff_step),
+      FLEXARM_FIELD("identify.floor_factor", Real, identify.floor_factor),
+      FLEXARM_CHOICE("identify.gradient", identify.gradient, {{"sensitivities", v(IdentifyGradient::Sensitivities)}, {"central", v(IdentifyGradient::Central)}}),
       FLEXARM_FIELD("identify.max_relative_std", Real, identify.max_relative_std),
       FLEXARM_FIELD("identify.min_sensitivity", Real, identify.min_sensitivity),
       FLEXARM_FIELD("identify.initial_trust_region", Real, identify.initial_trust_region),

@@ -312,6 +312,8 @@ class Validator {
     require(id.gradient_tolerance >= 0, "identify.gradient_tolerance", "must be >= 0");
     require(id.diff_step > 0 && id.diff_step <= 0.1, "identify.diff_step",
             "must be in (0, 0.1] (got " + format_number(id.diff_step) + ")");
+    require(id.floor_factor >= 0 && id.floor_factor <= 1e6, "identify.floor_factor",
+            "must be in [0, 1e6] (got " + format_number(id.floor_factor) + ")");
     require(id.max_relative_std > 0, "identify.max_relative_std", "must be > 0 (got " + format_number(id.max_relative_std) + ")");
     require(id.min_sensitivity >= 0, "identify.min_sensitivity", "must be >= 0 (got " + format_number(id.min_sensitivity) + ")");
     require(id.initial_trust_region > 0, "identify.initial_trust_region",

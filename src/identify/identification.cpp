@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -77,19 +78,20 @@ class ReplayCost {
     return c;
   }
 
-  /// residuals at x; false if the simulation failed
-  bool evaluate(const double* x, double* r) const {
+  /// residuals at x, and with J (row-major m x P) their derivatives by forward sensitivities;
+  /// false if the simulation failed
+  bool evaluate(const double* x, double* r, double* J = nullptr) const {
     ++*sims_;
     ReplayOutputs y;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      y = replay_inputs(config_at(x), data_.t, data_.tau, data_.F_b, use_w3());
+      y = replay_inputs(config_at(x), data_.t, data_.tau, data_.F_b, use_w3(), J ? names_ : std::vector<std::string>{});
     } catch (const std::exception& e) {
       if (trace_) std::fprintf(stderr, "identify: simulation %ld failed: %s\n", sims_->load(), e.what());
       return false;  // integration failure or an invalid parameter: Ceres rejects the step
     }
     if (trace_) {
-      std::fprintf(stderr, "identify: simulation %ld (%.3f s):", sims_->load(),
+      std::fprintf(stderr, "identify: simulation %ld%s (%.3f s):", sims_->load(), J ? " with sensitivities" : "",
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       for (std::size_t i = 0; i < names_.size(); ++i) std::fprintf(stderr, " %s=%.17g", names_[i].c_str(), p0_[i] * std::exp(x[i] - kOffset));
       std::fprintf(stderr, "\n");
@@ -99,10 +101,17 @@ class ReplayCost {
     for (const Channel& ch : channels_) {
       const std::vector<double>& model = ch.name == "theta" ? y.theta : ch.name == "w_tip" ? y.w_tip : y.w3_tip;
       const std::vector<double>& measured = column(data_, ch.name);
-      for (std::size_t i = 1; i < n; ++i) r[k++] = (model[i] - measured[i]) / ch.scale;
+      const auto& dmodel = ch.name == "theta" ? y.d_theta : ch.name == "w_tip" ? y.d_w_tip : y.d_w3_tip;
+      const std::size_t P = names_.size();
+      for (std::size_t i = 1; i < n; ++i, ++k) {
+        r[k] = (model[i] - measured[i]) / ch.scale;
+        for (std::size_t j = 0; J && j < P; ++j) J[k * P + j] = dmodel[j][i] / ch.scale;
+      }
     }
     for (std::size_t i = 0; i < k; ++i)
       if (!std::isfinite(r[i])) return false;
+    for (std::size_t i = 0; J && i < k * names_.size(); ++i)
+      if (!std::isfinite(J[i])) return false;
     return true;
   }
 
@@ -164,6 +173,40 @@ class ParallelDiffCost : public ceres::CostFunction {
   int threads_;
 };
 
+/// Exact Jacobian of a ReplayCost: one simulation with P forward sensitivities (identify.gradient
+/// sensitivities). The residuals always come from the plain replay (the one that reproduces a
+/// recorded run bit for bit; the sensitivity corrector can change IDAS's steps, i.e. the outputs
+/// at the integrator's error level): the last one is kept, so the Jacobian at an accepted trial
+/// point costs the sensitivity simulation only. One start's Ceres problem calls it from one thread.
+class SensitivityCost : public ceres::CostFunction {
+ public:
+  SensitivityCost(std::unique_ptr<ReplayCost> f, int P) : f_(std::move(f)), P_(P) {
+    mutable_parameter_block_sizes()->push_back(P);
+    set_num_residuals(static_cast<int>(f_->num_residuals()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double* x = parameters[0];
+    const std::size_t m = f_->num_residuals();
+    if (jacobians && jacobians[0]) {
+      std::vector<double> r(m);
+      if (!f_->evaluate(x, r.data(), jacobians[0])) return false;
+    }
+    if (last_x_.empty() || !std::equal(x, x + P_, last_x_.begin())) {
+      last_x_.clear();
+      last_r_.resize(m);
+      if (!f_->evaluate(x, last_r_.data())) return false;
+      last_x_.assign(x, x + P_);
+    }
+    std::copy(last_r_.begin(), last_r_.end(), residuals);
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ReplayCost> f_;
+  int P_;
+  mutable std::vector<double> last_x_, last_r_;
+};
+
 Eigen::MatrixXd dense(const ceres::CRSMatrix& m) {
   Eigen::MatrixXd d = Eigen::MatrixXd::Zero(m.num_rows, m.num_cols);
   for (int r = 0; r < m.num_rows; ++r)
@@ -199,13 +242,40 @@ double& plant_parameter(Parameters& p, const std::string& name) {
   throw std::invalid_argument("unknown plant parameter '" + name + "'");
 }
 
+namespace {
+
+constexpr double kSensitivityStep = 1e-4;  // dF/d ln p = (F(p (1 + h)) - F(p (1 - h))) / 2h: exact where F is linear in p
+
+/// Plant::enable_sensitivities with the models at p_i (1 +- kSensitivityStep)
+void require_sensitivity_support(const SimulationConfig& cfg) {
+  if (cfg.integrator.type != IntegratorType::Ida || cfg.integrator.model != PlantModel::Full)
+    throw std::invalid_argument("identify.gradient: sensitivities needs integrator.type ida and plant.model full (use central)");
+}
+
+void enable_sensitivities(Plant& plant, const SimulationConfig& cfg, const std::vector<std::string>& names) {
+  require_sensitivity_support(cfg);
+  std::vector<Model> plus, minus;
+  for (const auto& n : names) {
+    Parameters pp = cfg.plant, pm = cfg.plant;
+    plant_parameter(pp, n) *= 1 + kSensitivityStep;
+    plant_parameter(pm, n) *= 1 - kSensitivityStep;
+    plus.emplace_back(pp);
+    minus.emplace_back(pm);
+  }
+  plant.enable_sensitivities(plus, minus, kSensitivityStep);
+}
+
+}  // namespace
+
 ReplayOutputs replay_inputs(const SimulationConfig& cfg, const std::vector<double>& t, const std::vector<double>& tau,
-                            const std::vector<double>& F_b, bool with_w3) {
+                            const std::vector<double>& F_b, bool with_w3, const std::vector<std::string>& sensitivity_names) {
   if (t.empty() || tau.size() != t.size() || F_b.size() != t.size())
     throw std::invalid_argument("replay_inputs: t, tau and F_b must have the same, non-zero length");
   const Model model(cfg.plant);
   const SpatialOperator<double> op = make_operator(cfg);
   Plant plant(model, op, cfg.integrator);
+  const std::size_t ns = sensitivity_names.size();
+  if (ns > 0) enable_sensitivities(plant, cfg, sensitivity_names);
   ArmInputs<double> u;
   u.d1 = cfg.disturbance.d1;
   u.d2 = cfg.disturbance.d2;
@@ -218,10 +288,20 @@ ReplayOutputs replay_inputs(const SimulationConfig& cfg, const std::vector<doubl
   const std::size_t n = t.size();
   y.theta.reserve(n);
   y.w_tip.reserve(n);
+  y.d_theta.assign(ns, {});
+  y.d_w_tip.assign(ns, {});
+  y.d_w3_tip.assign(with_w3 ? ns : 0, {});
+  const int N = plant.dofs();
   auto record = [&]() {
     y.theta.push_back(plant.theta());
     y.w_tip.push_back(plant.w_tip());
     if (with_w3) y.w3_tip.push_back(plant.w3_tip());
+    for (std::size_t i = 0; i < ns; ++i) {
+      const auto s = plant.sensitivities().col(static_cast<Eigen::Index>(i));
+      y.d_theta[i].push_back(s(0));
+      y.d_w_tip[i].push_back(s(N));
+      if (with_w3) y.d_w3_tip[i].push_back(plant.beam().op().tip_third_derivative(s.segment(1, N)));  // linear in w
+    }
   };
   record();
   for (std::size_t k = 1; k < n; ++k) {
@@ -257,7 +337,45 @@ struct FitSetup {
   std::vector<std::string> names;
   std::vector<Channel> channels;
   std::atomic<long>* sims;
+  double cost_floor;  // cost the integrator's error alone gives (noise_floor_cost)
 };
+
+/// The cost that the integrator's own error gives: every residual of channel c off by
+/// eps_c = identify.floor_factor (atol g_c + rtol scale_c) / scale_c (g_c = 1 for theta and
+/// w_tip, the norm of the w''' weights for w3_tip), cost = 1/2 sum of eps^2. 0 with floor_factor 0.
+double noise_floor_cost(const SimulationConfig& cfg, const std::vector<Channel>& channels, std::size_t samples) {
+  const SpatialOperator<double> op = make_operator(cfg);
+  const double g3 = op.stiffness.row(op.dofs() - 1).cwiseAbs().sum();
+  double c = 0;
+  for (const Channel& ch : channels) {
+    const double g = ch.name == "w3_tip" ? g3 : 1.0;
+    const double eps = cfg.identify.floor_factor * (cfg.integrator.atol * g + cfg.integrator.rtol * ch.scale) / ch.scale;
+    c += 0.5 * static_cast<double>(samples) * eps * eps;
+  }
+  return c;
+}
+
+/// Stops a fit that reached the integrator's noise floor (docs/identification.md, "Stopping at
+/// the noise floor"): a cost below the floor, or a successful step whose decrease is below the
+/// change the floor can resolve, 2 sqrt(cost floor) (the cross term of the residuals with their
+/// integration error).
+class NoiseFloorStop : public ceres::IterationCallback {
+ public:
+  explicit NoiseFloorStop(double floor) : floor_(floor) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (floor_ > 0 && s.iteration > 0 && s.step_is_successful &&
+        (s.cost <= floor_ || s.cost_change < 2 * std::sqrt(s.cost * floor_)))
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  double floor_;
+};
+
+bool converged(const ceres::Solver::Summary& s) {
+  return s.termination_type == ceres::CONVERGENCE || s.termination_type == ceres::USER_SUCCESS;
+}
 
 ceres::Solver::Options solver_options(const IdentifyConfig& id) {
   ceres::Solver::Options so;
@@ -283,8 +401,12 @@ void make_problem(const FitSetup& s, LocalFit& f) {
   const std::size_t P = s.names.size();
   // the starts' threads first; a single start's Jacobian uses the jobs itself
   const int threads = id.starts >= id.jobs ? 1 : id.jobs / id.starts;
-  auto* cost = new ParallelDiffCost(std::make_unique<ReplayCost>(s.cfg, s.data, s.names, f.p0, s.channels, s.sims),
-                                    static_cast<int>(P), id.diff_step, threads);
+  auto replay = std::make_unique<ReplayCost>(s.cfg, s.data, s.names, f.p0, s.channels, s.sims);
+  ceres::CostFunction* cost = nullptr;
+  if (id.gradient == IdentifyGradient::Sensitivities)
+    cost = new SensitivityCost(std::move(replay), static_cast<int>(P));
+  else
+    cost = new ParallelDiffCost(std::move(replay), static_cast<int>(P), id.diff_step, threads);
   ceres::LossFunction* loss = nullptr;
   if (id.loss == IdentifyLoss::Huber) loss = new ceres::HuberLoss(id.loss_scale);
   else if (id.loss == IdentifyLoss::Cauchy) loss = new ceres::CauchyLoss(id.loss_scale);
@@ -331,7 +453,10 @@ void run_start(const FitSetup& s, int k, LocalFit& f) {
                                     (s.cfg.identify.init == IdentifyInit::Config ? "" : " (the frequency stage found no value)"));
     }
     make_problem(s, f);
-    ceres::Solve(solver_options(s.cfg.identify), f.problem.get(), &f.summary);
+    ceres::Solver::Options so = solver_options(s.cfg.identify);
+    NoiseFloorStop stop(s.cost_floor);
+    so.callbacks.push_back(&stop);
+    ceres::Solve(so, f.problem.get(), &f.summary);
     if (!f.summary.IsSolutionUsable()) throw std::runtime_error("Ceres failed: " + f.summary.message);
     f.cost = f.summary.final_cost;
   } catch (const std::exception& e) {
@@ -391,7 +516,7 @@ void summarise_starts(const std::vector<std::unique_ptr<LocalFit>>& fits, FitRes
       s.estimate = f.values();
       s.cost = f.cost;
       s.iterations = static_cast<int>(f.summary.iterations.size()) - 1;
-      s.converged = f.summary.termination_type == ceres::CONVERGENCE;
+      s.converged = converged(f.summary);
       double dmax = 0, dsig = 0;  // largest distance in ln p, and in units of the std
       for (std::size_t i = 0; i < pb.size(); ++i) {
         const double d = std::abs(std::log(s.estimate[i] / pb[i]));
@@ -424,6 +549,7 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
   const std::size_t n = data.t.size();
   if (n < 2) throw std::invalid_argument(data.path + ": at least 2 data rows are needed");
   if (id.use_w3 && data.w3_tip.size() != n) throw std::invalid_argument(data.path + ": identify.use_w3 needs the w3_tip column");
+  if (id.gradient == IdentifyGradient::Sensitivities) require_sensitivity_support(cfg);
 
   // channels, normalised by the RMS of the measured signal (row 0 is the initial state)
   std::vector<Channel> channels = {{"theta", rms(data.theta, 1)}, {"w_tip", rms(data.w_tip, 1)}};
@@ -460,7 +586,8 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
       throw std::runtime_error("identify: the simulation with the start parameters failed (check the config against " + data.path + ")");
   }
 
-  const FitSetup setup{cfg, data, names, channels, &sims};
+  const FitSetup setup{cfg, data, names, channels, &sims, noise_floor_cost(cfg, channels, n - 1)};
+  res.cost_floor = setup.cost_floor;
   std::vector<std::unique_ptr<LocalFit>> fits = run_starts(setup);
   int best = -1;
   for (int k = 0; k < static_cast<int>(fits.size()); ++k)
@@ -474,7 +601,7 @@ FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
   ceres::Problem& problem = *bf.problem;
   res.brief_report = summary.BriefReport();
   res.full_report = summary.FullReport();
-  res.converged = summary.termination_type == ceres::CONVERGENCE;
+  res.converged = converged(summary);
   const std::vector<double>& p0 = bf.p0;
 
   // plain residuals and Jacobian (in x) at the estimate
@@ -585,6 +712,7 @@ std::string format_fit_report(const FitResult& r) {
     o << "  " << c.name << ": RMS of model - data: initial " << g(c.rms_initial) << ", final " << g(c.rms_final)
       << " (scale = RMS of the data " << g(c.scale) << ")\n";
   o << "Jacobian condition (sigma_min / sigma_max, in ln p): " << g(r.condition, 3) << "\n";
+  o << "integrator noise floor of the cost (identify.floor_factor): " << g(r.cost_floor, 3) << "\n";
   o << "iterations: " << r.iterations << ", simulations: " << r.simulations << ", converged: " << (r.converged ? "yes" : "no")
     << ", wall time: " << g(r.wall_seconds, 3) << " s\n";
   o << format_frequency_report(r.frequency) << format_starts_report(r);

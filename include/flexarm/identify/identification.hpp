@@ -40,12 +40,19 @@ RunData read_run_data(const std::string& path, bool with_w3);
 /// Outputs of a replay at the data's time points.
 struct ReplayOutputs {
   std::vector<double> theta, w_tip, w3_tip;
+  /// with sensitivities: d_theta[i][k] = d theta(t_k) / d ln p_i (likewise w_tip, w3_tip)
+  std::vector<std::vector<double>> d_theta, d_w_tip, d_w3_tip;
 };
 
 /// Replays the inputs (zero-order hold per row) through the plant of cfg (plant,
-/// discretization, integrator, initial, disturbance). Throws IntegrationError / ParameterError.
+/// discretization, integrator, initial, disturbance). With `sensitivity_names` (plant.*
+/// parameters, identify.gradient sensitivities) the outputs' derivatives with respect to
+/// ln p are integrated with the state (Plant::enable_sensitivities; integrator.type ida and
+/// plant.model full only, std::invalid_argument otherwise). Throws IntegrationError /
+/// ParameterError. Not real-time safe.
 ReplayOutputs replay_inputs(const SimulationConfig& cfg, const std::vector<double>& t, const std::vector<double>& tau,
-                            const std::vector<double>& F_b, bool with_w3);
+                            const std::vector<double>& F_b, bool with_w3,
+                            const std::vector<std::string>& sensitivity_names = {});
 
 /// Reads/writes the plant parameter called name (EI, rho_A, tip_mass, hub_inertia,
 /// kelvin_voigt, air_damping); throws std::invalid_argument for another name. Not RT.
@@ -103,7 +110,8 @@ struct FitResult {
   double condition = 0;          ///< smallest / largest singular value of the Jacobian in x
   std::size_t residuals = 0;     ///< m
   int iterations = 0;
-  bool converged = false;        ///< Ceres CONVERGENCE
+  bool converged = false;        ///< Ceres CONVERGENCE, or stopped at the integrator's noise floor (USER_SUCCESS)
+  double cost_floor = 0;         ///< the cost the integrator's error alone gives (identify.floor_factor)
   std::string brief_report, full_report;  ///< Ceres summary
   long simulations = 0;          ///< plant simulations (cost function evaluations)
   double wall_seconds = 0;

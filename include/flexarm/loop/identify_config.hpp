@@ -18,6 +18,8 @@ struct IdentifyBounds {
 
 /// identify.init: frequency (start from the measured modal frequencies) | config (plant.* as given).
 enum class IdentifyInit { Frequency, Config };
+/// identify.gradient: the Jacobian of the fit, by forward sensitivities of the plant (IDAS) or central differences.
+enum class IdentifyGradient { Sensitivities, Central };
 /// identify.loss: the robust loss on the normalised residuals (none: least squares).
 enum class IdentifyLoss { None, Huber, Cauchy };
 
@@ -32,6 +34,10 @@ struct IdentifyConfig {
   double parameter_tolerance = 1e-10;                  ///< identify.parameter_tolerance (Ceres)
   double gradient_tolerance = 1e-12;                   ///< identify.gradient_tolerance (Ceres)
   double diff_step = 1e-3;                             ///< identify.diff_step: central-difference step in ln(p)
+  IdentifyGradient gradient = IdentifyGradient::Sensitivities;  ///< identify.gradient: sensitivities | central
+  /// identify.floor_factor: the simulated outputs' error is taken as this times (atol + rtol |y|);
+  /// the fit stops when its cost or a step's decrease reaches what that error resolves (0: off)
+  double floor_factor = 10;
   double max_relative_std = 0.25;                      ///< identify.max_relative_std: larger std/value -> not identifiable
   double min_sensitivity = 1e-6;                       ///< identify.min_sensitivity: smaller RMS output change per unit ln(p) -> not identifiable
   double initial_trust_region = 1e4;                   ///< identify.initial_trust_region (Ceres initial_trust_region_radius)

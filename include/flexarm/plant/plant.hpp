@@ -22,6 +22,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 #include "flexarm/beam/beam_dynamics.hpp"
 #include "flexarm/beam/generalized_alpha.hpp"
 
@@ -147,6 +148,24 @@ class Plant {
   /// power dissipated by the beam's damping (plant.kelvin_voigt, plant.air_damping), >= 0 for smooth states
   double dissipation_power() const noexcept { return beam_.dissipation_power(w_t()); }
   const IntegratorStats& stats() const noexcept { return stats_; }
+
+  /// Forward sensitivities (SUNDIALS IDAS) of the state with respect to Ns model parameters p_i,
+  /// for identification (docs/identification.md, "Exact gradients"). plus[i] / minus[i] are the
+  /// model with p_i times (1 + h) / (1 - h): dF/d ln p_i is their residual difference / 2h (exact
+  /// where the residual is linear in p_i, as for EI, rho_A, tip_mass, hub_inertia and the
+  /// damping coefficients); F_y s + F_y' s' comes from the analytic Jacobian. The sensitivities
+  /// are integrated with the state (staggered corrector, in the local error test) and
+  /// re-initialised with consistent s' at every IDA re-initialisation (input change). They
+  /// start at zero at set_state() / set_full_state() (the initial state does not depend on p).
+  /// Only integrator.type ida, plant.model full, without a feedback law or prescribed hub
+  /// (std::invalid_argument otherwise). Call before set_state(). Not real-time safe.
+  void enable_sensitivities(const std::vector<Model>& plus, const std::vector<Model>& minus, double h);
+  /// d state / d ln p_i at time(): column i, state order [theta, w, thd, v] (size 2N + 2 x Ns);
+  /// empty without enable_sensitivities(). Real-time safe (a reference).
+  const Eigen::MatrixXd& sensitivities() const noexcept { return sens_; }
+  /// IDAS sensitivity residual callback (public for the C trampoline, not user API)
+  int sensitivity_residual(double t, const double* y, const double* yp, const double* const* s, const double* const* sp,
+                           double* const* rs);
   BeamDynamics<double>& beam() noexcept { return beam_; }
   const BeamDynamics<double>& beam() const noexcept { return beam_; }
   int dofs() const noexcept { return n_; }
@@ -177,6 +196,9 @@ class Plant {
   void advance_ga(double dt);
   void ga_step(double h);
   void reinit();
+  void reinit_sensitivities(bool first);
+  void sensitivity_jacobians(double t, const double* y, const double* yp);  // Jy_ = F_y, Jyp_ = F_y'
+  void parameter_residuals(const double* y, const double* yp);              // Fp_ = dF / d ln p (beam rows)
   ArmInputs<double> inputs_at(double t, const Eigen::Ref<const Eigen::VectorXd>& y, double* dtau, double* dF) const;
   BeamDynamics<double> beam_;
   IntegratorSettings settings_;
@@ -203,6 +225,11 @@ class Plant {
   IntegratorStats stats_;
   Eigen::VectorXd rw_, grad_tau_, grad_F_;
   Eigen::MatrixXd Jb_, dz_;
+  // forward sensitivities: perturbed beams, d y / d ln p, s', workspace
+  std::vector<std::unique_ptr<BeamDynamics<double>>> sens_plus_, sens_minus_;
+  double sens_h_ = 0;
+  Eigen::MatrixXd sens_, sensp_, Jy_, Jyp_, Fp_;
+  Eigen::VectorXd rwp_;
   struct Ida;
   std::unique_ptr<Ida> ida_;
 };
