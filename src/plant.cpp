@@ -176,6 +176,7 @@ Plant::~Plant() = default;
 
 void Plant::set_feedback(ContinuousFeedback* law) {
   if (law && hub_motion_) throw std::invalid_argument("Plant::set_feedback: not with a prescribed hub motion");
+  if (law && !sens_plus_.empty()) throw std::invalid_argument("Plant::set_feedback: not with forward sensitivities");
   if (law && ga_mode_ && law->aux_size() > 0)
     throw std::invalid_argument(
         "integrator.type: 'generalized_alpha' does not integrate a feedback law's own states (loop.mode continuous, or "
@@ -257,6 +258,7 @@ void Plant::project(const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen
 
 void Plant::set_prescribed_hub(HubMotion motion) {
   if (motion && law_) throw std::invalid_argument("Plant::set_prescribed_hub: not with a continuous feedback law");
+  if (motion && !sens_plus_.empty()) throw std::invalid_argument("Plant::set_prescribed_hub: not with forward sensitivities");
   hub_motion_ = std::move(motion);
   need_reinit_ = true;
 }

@@ -476,6 +476,24 @@ TEST(Identify, BoundsAreRespectedAndAStartOutsideThemIsAnError) {
   EXPECT_THROW(fit_parameters(start, d), std::invalid_argument);
 }
 
+TEST(Identify, SensitivitiesNeedIdaAndTheFullModelTheErrorNamesTheKey) {
+  const SimulationConfig truth = experiment();
+  const RunData d = record(truth);
+  for (const char* o : {"integrator.type=generalized_alpha", "plant.model=modal"}) {
+    SimulationConfig c = experiment({o, "plant.modes=3", "integrator.step=1e-4"});
+    try {
+      fit_parameters(c, d);
+      ADD_FAILURE() << o << ": no error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("identify.gradient"), std::string::npos) << e.what();
+    }
+    c.identify.gradient = IdentifyGradient::Central;  // central differences work with any plant
+    c.identify.fit = "EI";
+    c.identify.max_iterations = 1;
+    EXPECT_NO_THROW(fit_parameters(c, d)) << o;
+  }
+}
+
 TEST(Identify, FittedConfigReadsBackWithTheEstimates) {
   SimulationConfig cfg = experiment();
   FitResult r;
@@ -710,6 +728,8 @@ TEST(Excitation, ConfigErrorsNameTheKey) {
   EXPECT_EQ(key_of({"identify.fit=EI,EJ"}), "identify.fit");
   EXPECT_EQ(key_of({"identify.bounds.EI=[2, 1]"}), "identify.bounds.EI");
   EXPECT_EQ(key_of({"identify.loss=l1"}), "identify.loss");
+  EXPECT_EQ(key_of({"identify.gradient=forward"}), "identify.gradient");
+  EXPECT_EQ(key_of({"identify.floor_factor=-1"}), "identify.floor_factor");
   EXPECT_EQ(key_of({"identify.bounds.EI=[1, 2]"}), "<no error>");
   // the old keys keep working: type auto with a constant
   const SimulationConfig c = load_config_string("controller: {type: none}\ninputs: {tau: 2}\n");
