@@ -401,7 +401,9 @@ TEST(Identify, MultiStartKeepsTheBestAndCountsTheStartsThatReachedIt) {
   EXPECT_NE(r.starts[1].start[0], r.starts[2].start[0]);
   // no warning when the other minima (if any) cost much more than the kept one
   for (const auto& s : r.starts)
-    if (!s.reached_best && s.cost > 2 * r.starts[static_cast<std::size_t>(r.best_start)].cost) EXPECT_TRUE(r.warnings.empty());
+    if (!s.reached_best && s.cost > 2 * r.starts[static_cast<std::size_t>(r.best_start)].cost) {
+      EXPECT_TRUE(r.warnings.empty());
+    }
 }
 
 // The target study of issue 17 on the test experiment (label long: 21 fits): 20 random starts,

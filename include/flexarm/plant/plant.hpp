@@ -1,7 +1,8 @@
 #pragma once
 /// @file plant.hpp
 /// The simulated arm: the semi-discrete PDE model (beam/beam_dynamics.hpp), integrated by
-/// SUNDIALS IDA (variable-order BDF, integrator.type: ida, the reference) or by the fixed-step
+/// SUNDIALS IDAS (IDA's variable-order BDF plus forward sensitivities for identification,
+/// enable_sensitivities; integrator.type: ida, the reference) or by the fixed-step
 /// generalised-alpha method (integrator.type: generalized_alpha, beam/generalized_alpha.hpp:
 /// Newton on the same residual with the same analytic Jacobian), on the full nodal model
 /// (plant.model: full) or on its Galerkin projection onto the first plant.modes clamped modes
