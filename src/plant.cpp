@@ -130,6 +130,12 @@ int sens_res_trampoline(int ns, realtype t, N_Vector y, N_Vector yp, N_Vector /*
   }
   return static_cast<Plant*>(user)->sensitivity_residual(t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), s, sp, r);
 }
+// IDA's absolute tolerances of a state [positions (nbeam + 1); rates (nbeam + 1); aux...]:
+// atol everywhere, atol * velocity_atol_scale on the beam rates (the plant and its sensitivities)
+void fill_absolute_tolerances(const IntegratorSettings& s, int nbeam, int size, double* a) {
+  for (int i = 0; i < size; ++i) a[i] = s.atol;
+  for (int j = 0; j < nbeam; ++j) a[nbeam + 2 + j] = s.atol * s.velocity_atol_scale;
+}
 // SUNDIALS prints its own errors to stderr by default; keep the last one for our exception instead.
 void quiet_error_handler(int /*code*/, const char* /*module*/, const char* function, char* msg, void* data) {
   auto* last = static_cast<std::string*>(data);
@@ -402,9 +408,7 @@ void Plant::reinit() {
     check_flag(IDASetErrHandlerFn(I.mem, quiet_error_handler, &I.last_error), "IDASetErrHandlerFn");
     {
       N_Vector av = N_VNew_Serial(rsize_, I.ctx);
-      double* a = N_VGetArrayPointer(av);
-      for (int i = 0; i < rsize_; ++i) a[i] = settings_.atol;
-      for (int j = 0; j < nr_; ++j) a[nr_ + 2 + j] = settings_.atol * settings_.velocity_atol_scale;
+      fill_absolute_tolerances(settings_, nr_, rsize_, N_VGetArrayPointer(av));
       const int fl = IDASVtolerances(I.mem, settings_.rtol, av);
       N_VDestroy(av);
       check_flag(fl, "IDASVtolerances");
@@ -781,11 +785,7 @@ void Plant::reinit_sensitivities(bool first) {
   }
   check_flag(IDASensInit(I.mem, I.ns, IDA_STAGGERED, sens_res_trampoline, I.yS, I.ypS), "IDASensInit");
   N_Vector* atol = N_VCloneVectorArray(I.ns, I.y);  // the state's absolute tolerances for every sensitivity
-  for (int i = 0; i < I.ns; ++i) {
-    double* a = N_VGetArrayPointer(atol[i]);
-    for (int k = 0; k < size_; ++k) a[k] = settings_.atol;
-    for (int j = 0; j < n_; ++j) a[n_ + 2 + j] = settings_.atol * settings_.velocity_atol_scale;
-  }
+  for (int i = 0; i < I.ns; ++i) fill_absolute_tolerances(settings_, n_, size_, N_VGetArrayPointer(atol[i]));
   const int fl = IDASensSVtolerances(I.mem, settings_.rtol, atol);
   N_VDestroyVectorArray(atol, I.ns);
   check_flag(fl, "IDASensSVtolerances");
