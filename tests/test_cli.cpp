@@ -361,7 +361,7 @@ TEST_F(Cli, AnalyzeLinearisesTheSampledMpocAndNamesTheKeyItCannot) {
   const Result r = sim("analyze " + cfg + " -o a.csv");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("finite-difference linearisation of the real-time path"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("closed-loop spectral radius  1.0031"), std::string::npos) << r.out;  // 435.7 Hz, docs/mpoc-implicit.md
+  EXPECT_NE(r.out.find("closed-loop spectral radius  1.0038"), std::string::npos) << r.out;  // 435.3 Hz, docs/mpoc-implicit.md
   EXPECT_TRUE(fs::exists(dir_ / "a.csv"));
   // an MPOC without an observer has no linearisation from the five outputs: exit 2, the key named
   const Result bad = sim("analyze " + cfg + " -o b.csv --set observer.type=none");

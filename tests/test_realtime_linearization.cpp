@@ -133,7 +133,7 @@ TEST(RealTimeLinearization, MpocAnalyzeAgreesWithTheNonlinearSimulation) {
   EXPECT_LT(as.spectral_radius, 1.0);
   const std::vector<double> ws = tip_windows(stable, 3.0, 1.0);
   std::printf("stable MPOC: rho %.9f; max|w(l)| per second %.3g, %.3g, %.3g m\n", as.spectral_radius, ws[0], ws[1], ws[2]);
-  EXPECT_LT(ws[2], 0.01 * ws[0]);  // measured 4.4e-5 -> 1.8e-8 m
+  EXPECT_LT(ws[2], 0.01 * ws[0]);  // measured 4.4e-5 -> 1.4e-8 m
 
   // unstable direction: the row-2 reaching floor raised to 100 m/s^2; analyze finds a mode near
   // 228 Hz growing at 1 / e_fold; the nonlinear loop from theta(0) = 1e-7 rad grows at that rate and
@@ -147,6 +147,32 @@ TEST(RealTimeLinearization, MpocAnalyzeAgreesWithTheNonlinearSimulation) {
   const double measured = std::log(wu[1] / wu[0]) / 0.05;
   std::printf("unstable MPOC: rho %.6f at %.1f Hz, predicted growth %.1f 1/s, measured %.1f 1/s on [0, 0.1] s; "
               "max|w(l)| %.3g -> %.3g m\n", au.spectral_radius, au.worst_mode.freq_hz, sigma, measured, wu[0], wu.back());
-  EXPECT_NEAR(measured, sigma, 0.25 * sigma);  // measured 80 against 87 1/s
+  EXPECT_NEAR(measured, sigma, 0.25 * sigma);  // measured 77 against 85 1/s
   EXPECT_GT(wu.back(), 1e3 * wu[0]);
+}
+
+TEST(RealTimeLinearization, MpocLowFrequencyMarginNeedsASoftObserverInjection) {
+  // docs/mpoc-implicit.md, "Observer gains": the implicit MPOC cancels the estimate's elastic hub
+  // moment (v1), so a stiff tip injection of the observer (kp 2500 1/s^2, kd 100 1/s, the
+  // observer's default) feeds the measured tip into the cancelled moment and leaves a multiloop
+  // disk margin of 0.06 at 0.23 Hz (EI stable only down to x0.94); the shipped configs' soft
+  // injection (kp 100, kd 10) gives 0.32 and the whole EI scan. Damped arm (see smooth_1khz()).
+  const LoopAnalysis soft = analyze_sampled_loop(smooth_1khz({}));
+  const LoopAnalysis stiff = analyze_sampled_loop(smooth_1khz({"observer.kp=2500", "observer.kd=100"}));
+  std::printf("MPOC multiloop disk margin: soft injection %.4f at %.3f Hz, stiff %.4f at %.3f Hz\n",
+              soft.multiloop_disk_margin, soft.multiloop_disk_freq_hz, stiff.multiloop_disk_margin,
+              stiff.multiloop_disk_freq_hz);
+  ASSERT_LT(soft.spectral_radius, 1.0);
+  ASSERT_LT(stiff.spectral_radius, 1.0);
+  EXPECT_GT(soft.multiloop_disk_margin, 0.25);  // measured 0.316
+  EXPECT_LT(stiff.multiloop_disk_margin, 0.1);  // measured 0.059
+  EXPECT_LT(stiff.multiloop_disk_freq_hz, 1.0);  // the slow tip-row mode, 0.23 Hz
+  auto ei_low = [](const LoopAnalysis& a) {
+    for (const auto& r : a.ranges) {
+      if (r.parameter == "plant.EI") return r.low;
+    }
+    return std::nan("");
+  };
+  EXPECT_LE(ei_low(soft), 0.9);   // EI -10 % stable; measured x0.10 (the scan's end)
+  EXPECT_GT(ei_low(stiff), 0.9);  // measured x0.94
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/closed_loop.hpp"
@@ -79,26 +80,60 @@ void check(const Peaks& p, const Bounds& b, double t_end) {
   }
 }
 
-// Measured (1 s, layer_gain_max 0.5): smooth start after 0.5 s max|th - th_r| 1.4e-4 rad,
-// max|w(l)| = max_xi|w| 1.0e-4 m, max|tau| 10.5 N m, max|F_b| 43.6 N; nominal after 0.5 s 0.060 rad,
-// 0.0129 m, 179 N m, max|F_b| 2.12e3 N (the first samples, against the faulty estimate).
+// Measured (1 s, layer_gain_max 0.5, observer kp 100, kd 10): smooth start after 0.5 s
+// max|th - th_r| 1.3e-4 rad, max|w(l)| = max_xi|w| 8.2e-5 m, max|tau| 10.4 N m, max|F_b| 43.3 N;
+// nominal after 0.5 s 0.053 rad, 2.9e-3 m, 48.5 N m, max|F_b| 2.12e3 N (the first samples, against
+// the faulty estimate).
 TEST(SampledMpoc, SmoothStartAt1kHzStaysBoundedWithNoise) {
   check(run("smooth_1khz.yaml", 1.0), {3e-4, 2e-4, 2e-4, 25, 150, 0, 0}, 1.0);
 }
 TEST(SampledMpoc, NominalScenarioAt1kHzStaysBoundedWithNoise) {
   check(run("nominal_1khz.yaml", 1.0), {0.1, 0.025, 0.025, 350, 7200, 0, 0}, 1.0);
 }
+// The issue's constant 2 N m hub disturbance (from t = 0 on the smooth start), exact sensors: its
+// effect on theta - theta_r 1 s after the onset, against the same run without it, is below 1e-4 rad
+// (measured on [1, 1.2] s: 6.0e-5 rad; 2.5e-4 rad with the observer's stiff default injection
+// kp 2500, kd 100, docs/mpoc-implicit.md "Observer gains").
+TEST(SampledMpoc, HubDisturbanceOf2NmIsRejectedWithin1s) {
+#ifdef FLEXARM_SOURCE_DIR
+  auto errors = [](const std::string& d1) {
+    SimulationConfig cfg = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/smooth_1khz.yaml",
+                                       {"simulation.t_end=1.2", "disturbance.d1=" + d1, "sensors.noise.enabled=false",
+                                        "sensors.quantisation.theta=0"});
+    std::vector<double> e;
+    run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
+      if (r.t >= 1.0 - 1e-9) e.push_back(r.theta - r.theta_r);
+    }));
+    return e;
+  };
+  const std::vector<double> with = errors("2"), without = errors("0");
+  ASSERT_EQ(with.size(), without.size());
+  ASSERT_GT(with.size(), 150u);
+  double offset = 0;
+  for (std::size_t i = 0; i < with.size(); ++i) offset = std::max(offset, std::abs(with[i] - without[i]));
+  std::printf("2 N m hub disturbance: max|effect on theta - theta_r| on [1, 1.2] s %.3g rad\n", offset);
+  EXPECT_LT(offset, 1e-4);
+#endif
+}
+
 // 20 s, the issue's horizon (issue 15): before controller.mpoc.layer_gain_max both runs diverged
-// after 8-10 s (docs/mpoc-implicit.md, "The sampled layer gain"). Measured values: the comment of
-// each test; the bounds are those with a margin of about 1.5-2x.
+// after 8-10 s (docs/mpoc-implicit.md, "The sampled layer gain"); before the soft observer
+// injection (kp 100, kd 10, "Observer gains") the nominal one still diverged from about 9 s.
+// Measured values: the comment of each test; the bounds are those with a margin of about 1.5-2x.
 TEST(LongSampledMpoc, SmoothStartAt1kHzStaysBoundedFor20s) {
-  // measured: after 0.5 s max|th - th_r| 2.9e-4 rad, max|w(l)| = max_xi|w| 2.2e-4 m, max|tau| 12.5 N m,
-  // max|F_b| 45.7 N; on [3, 5] s mean|th - th_r| 8.9e-5 rad, mean|w(l)| 7.4e-5 m
-  check(run("smooth_1khz.yaml", 20.0), {5e-4, 4e-4, 4e-4, 20, 80, 1.5e-4, 1.2e-4}, 20.0);
+  // measured: after 0.5 s max|th - th_r| 2.4e-4 rad, max|w(l)| = max_xi|w| 1.9e-4 m, max|tau| 12.4 N m,
+  // max|F_b| 45.8 N; on [3, 5] s mean|th - th_r| 6.7e-5 rad, mean|w(l)| 5.4e-5 m
+  check(run("smooth_1khz.yaml", 20.0), {5e-4, 4e-4, 4e-4, 20, 80, 1.2e-4, 1e-4}, 20.0);
 }
 TEST(LongSampledMpoc, SmoothStartAt2kHzStaysBoundedFor20s) {
   // layer_gain_max 0.2 (the same rate gain as 0.5 at 1 ms; with 0.5 this run diverged from ~2 s).
-  // Measured: after 0.5 s 1.75e-4 rad, 1.37e-4 m, 1.37e-4 m, 12.3 N m; max|F_b| 45.4 N; on [3, 5] s
-  // mean|th - th_r| 7.0e-5 rad, mean|w(l)| 5.5e-5 m
+  // Measured: after 0.5 s 1.7e-4 rad, 1.2e-4 m, 1.2e-4 m, 12.1 N m; max|F_b| 45.3 N; on [3, 5] s
+  // mean|th - th_r| 6.2e-5 rad, mean|w(l)| 4.7e-5 m
   check(run("smooth_2khz.yaml", 20.0), {3.5e-4, 2.5e-4, 2.5e-4, 20, 80, 1.2e-4, 1e-4}, 20.0);
+}
+TEST(LongSampledMpoc, NominalScenarioAt1kHzStaysBoundedFor20s) {
+  // measured: after 0.5 s max|th - th_r| 0.053 rad, max|w(l)| = max_xi|w| 3.8e-3 m, max|tau| 61.5 N m,
+  // max|F_b| 2.12e3 N (the first samples); on [3, 5] s mean|th - th_r| 8.2e-4 rad, mean|w(l)| 8.2e-4 m.
+  // Bounded over 20 s, but the 229-Hz line grows ~1.25x per second (docs/sampled-control.md).
+  check(run("nominal_1khz.yaml", 20.0), {0.1, 8e-3, 8e-3, 120, 4000, 1.6e-3, 1.6e-3}, 20.0);
 }

@@ -59,11 +59,12 @@ constexpr int kExitRuntime = 3;
 /// (Table 3, I_h = 0.01 kg m^2) at the demo's rate with the discrete LQG (docs/lqg.md), the PDE
 /// observer running beside it. The run starts on the reference with an exact initial estimate, so
 /// that the plant integration (not real-time code) stays cheap enough to run in lock-step. The
-/// paper's MPOC at 1 kHz: --set controller.type=mpoc (implicit discretisation, docs/mpoc-implicit.md).
+/// paper's MPOC at 1 kHz: --set controller.type=mpoc (implicit discretisation, docs/mpoc-implicit.md;
+/// the observer's soft tip injection kp 100, kd 10 is the one the sampled MPOC needs, "Observer gains").
 const char* const kDemoYaml = R"(
 discretization: {method: chebyshev, nodes: 20}
 initial: {theta: 0.62, theta_d: 0.0, w_tip_hat: 0.0}
-observer: {type: pde}
+observer: {type: pde, kp: 100, kd: 10}
 reference: {type: cosine, amplitude: 0.62, omega: 2.827433388230814}
 loop: {mode: sampled}
 controller: {type: lqg}

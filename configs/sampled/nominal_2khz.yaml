@@ -31,6 +31,8 @@ initial:
 
 observer:
   type: pde
+  kp: 100                 # soft tip injection (1.6 Hz, damping 0.5; default 2500, 100): the MPOC cancels the
+  kd: 10                  # estimate's hub moment, a stiff injection feeds the measured tip into it (docs/mpoc-implicit.md, "Observer gains")
 
 sensors:
   noise:
