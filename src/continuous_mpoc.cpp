@@ -127,6 +127,11 @@ void ContinuousMpoc::aux_rhs(double t, const Eigen::Ref<const Eigen::VectorXd>& 
     rhs(t, yp, zw2_);
     dz->col(k) = (zw2_ - zw_) / h;
   });
+  // w_hat' = v_hat: the exact rows (the plant's linear solver eliminates v_hat through them)
+  if (nobs_) {
+    dz->topRows(n_).setZero();
+    for (int i = 0; i < n_; ++i) (*dz)(i, base_ + n_ + i) = 1.0;
+  }
 }
 
 MpocOutput ContinuousMpoc::evaluate(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::VectorXd* w_hat,

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "flexarm/observer/modal_observer.hpp"  // clamped_modes: the modal observer's mode shapes
+#include "flexarm/numerics/pair_elimination.hpp"
 
 #include <sundials/sundials_linearsolver.h>
 
@@ -44,46 +45,25 @@ namespace {
 // Linear solver for IDA's Newton systems that uses the structure of the Jacobian
 //   J = [[cj I, -I], [Kq, Dq]]   (rows: q' - p = 0, beam equations; columns: q = [theta, w], p = [thd, v])
 // Eliminating the rates leaves the (N+1) x (N+1) system (Kq + cj Dq) xq = b2 + Dq b1, xp = cj xq - b1:
-// an eighth of the LU work of the full (2N+2) system and a quarter of the solve. With auxiliary
-// states (a feedback law's integrator) the full matrix is factorised. Eigen's LU replaces
-// SUNDIALS' unblocked dense GETRF/GETRS, which dominated the run time (callgrind: 60 %).
+// an eighth of the LU work of the full (2N+2) system and a quarter of the solve. Eigen's LU
+// replaces SUNDIALS' unblocked dense GETRF/GETRS, which dominated the run time (callgrind: 60 %).
+// A feedback law's auxiliary states: their position/rate pairs are eliminated alike, the rest
+// stays in the factorised system (numerics/pair_elimination.hpp).
 struct StructuredSolver {
   int n1 = 0, size = 0;  // n1 = N + 1 positions
-  bool schur = true;
-  Eigen::MatrixXd G, Dq, Jfull;
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
-  Eigen::VectorXd rhs;
+  PairElimination pe;
 };
 SUNLinearSolver_Type ss_gettype(SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; }
 SUNLinearSolver_ID ss_getid(SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; }
 int ss_setup(SUNLinearSolver S, SUNMatrix A) {
   auto* c = static_cast<StructuredSolver*>(S->content);
-  Eigen::Map<const Eigen::MatrixXd> J(SUNDenseMatrix_Data(A), c->size, c->size);
-  if (c->schur) {
-    const int n1 = c->n1;
-    const double cj = J(0, 0);
-    c->Dq = J.block(n1, n1, n1, n1);
-    c->G = J.block(n1, 0, n1, n1) + cj * c->Dq;
-    c->lu.compute(c->G);
-  } else {
-    c->Jfull = J;
-    c->lu.compute(c->Jfull);
-  }
+  c->pe.setup(Eigen::Map<const Eigen::MatrixXd>(SUNDenseMatrix_Data(A), c->size, c->size), c->n1);
   return SUNLS_SUCCESS;
 }
-int ss_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype /*tol*/) {
+int ss_solve(SUNLinearSolver S, SUNMatrix /*A*/, N_Vector x, N_Vector b, realtype /*tol*/) {
   auto* c = static_cast<StructuredSolver*>(S->content);
-  Eigen::Map<const Eigen::VectorXd> bb(N_VGetArrayPointer(b), c->size);
-  Eigen::Map<Eigen::VectorXd> xx(N_VGetArrayPointer(x), c->size);
-  if (c->schur) {
-    const int n1 = c->n1;
-    const double cj = SUNDenseMatrix_Data(A)[0];  // J(0, 0)
-    c->rhs.noalias() = bb.segment(n1, n1) + c->Dq * bb.head(n1);
-    xx.head(n1) = c->lu.solve(c->rhs);
-    xx.segment(n1, n1) = cj * xx.head(n1) - bb.head(n1);
-  } else {
-    xx = c->lu.solve(bb);
-  }
+  c->pe.solve(Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(b), c->size),
+              Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(x), c->size));
   return SUNLS_SUCCESS;
 }
 int ss_free(SUNLinearSolver S) {
@@ -98,8 +78,6 @@ SUNLinearSolver make_structured_solver(SUNContext ctx, int n_unknown_nodes, int 
   auto* c = new StructuredSolver;
   c->n1 = n_unknown_nodes + 1;
   c->size = size;
-  c->schur = (size == 2 * c->n1);
-  c->rhs.resize(c->n1);
   S->content = c;
   S->ops->gettype = ss_gettype;
   S->ops->getid = ss_getid;
