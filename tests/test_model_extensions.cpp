@@ -510,8 +510,13 @@ TEST(ModelExtensions, AllSwitchesOffReproducesThePaperScenarios) {
       {"loop: {mode: continuous}\n"
        "controller: {type: mpoc, mpoc: {lambda_theta: 5, lambda_omega: 5, c_f: 0.05, c_delta1: 0.95, c_delta2: 0.9,"
        " zeta1: 0.05, zeta2: 0.05, regularization: saturation}}\n",
-       0.05, 0.12762227527230718, 2.184985396347229, 0.07717692538856126, -0.22944544478459439, -287.31263614364161,
-       3780.9910382116577, 75.922111331715115},
+       // re-recorded 18 Dec 2026 (branch cmpoc-speed): the plant's Newton solver eliminates the
+       // observer's rates (numerics/pair_elimination.hpp), which moves this run at the level of its
+       // integration error (tau by 0.06 N m, F_b by 0.7 N, theta by 4e-9 rad; docs/performance.md);
+       // main 721addc wrote 0.12762227527230718, 2.184985396347229, 0.07717692538856126,
+       // -0.22944544478459439, -287.31263614364161, 3780.9910382116577, 75.922111331715115
+       0.05, 0.12762227953237545, 2.1849825269698386, 0.077176919695905177, -0.22943626081713517, -287.36855499819831,
+       3780.3252392097456, 75.9223016023696},
       {"controller: {type: pds, pds: {kp: 50000, kd: 2000, ki: 0, kpw: 50000, kdw: 2000, ksw: 5, continuous: true}}\n", 0.3,
        0.40948689389356696, -1.3086326613813952, -9.7112906905491813e-05, 0.0029541180662998327, 13.68599000581705,
        -1.0571615066448334, 14.768870622539268},
