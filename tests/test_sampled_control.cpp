@@ -21,6 +21,7 @@ struct Peaks {
   double t_last = 0;
   double th_mean = 0, wl_mean = 0;  // on [3, 5] s (NaN if not reached)
   double th_late = 0, wl_late = 0, wbeam_late = 0, tau_late = 0, F_all = 0;  // after 0.5 s (F: whole run)
+  double wl_tail = 0;  // max|w(l)| over the last 5 s (a slow growth shows here first)
   bool finite = true;
 };
 
@@ -39,6 +40,7 @@ Peaks run(const std::string& config, double t_end) {
     p.t_last = r.t;
     p.finite = p.finite && std::isfinite(r.tau) && std::isfinite(r.F_b) && std::isfinite(r.w_beam_max);
     p.F_all = std::max(p.F_all, std::abs(r.F_b));
+    if (r.t >= t_end - 5 - 1e-9) p.wl_tail = std::max(p.wl_tail, std::abs(r.w_tip));
     if (r.t >= 0.5) {
       p.th_late = std::max(p.th_late, std::abs(r.theta - r.theta_r));
       p.wl_late = std::max(p.wl_late, std::abs(r.w_tip));
@@ -80,15 +82,15 @@ void check(const Peaks& p, const Bounds& b, double t_end) {
   }
 }
 
-// Measured (1 s, layer_gain_max 0.5, observer kp 100, kd 10): smooth start after 0.5 s
-// max|th - th_r| 1.3e-4 rad, max|w(l)| = max_xi|w| 8.2e-5 m, max|tau| 10.4 N m, max|F_b| 43.3 N;
-// nominal after 0.5 s 0.053 rad, 2.9e-3 m, 48.5 N m, max|F_b| 2.12e3 N (the first samples, against
-// the faulty estimate).
+// Measured (1 s, layer_gain_max 0.5, observer kp 100, kd 10, actuators 100 N m / 400 N): smooth
+// start after 0.5 s max|th - th_r| 1.3e-4 rad, max|w(l)| = max_xi|w| 8.2e-5 m, max|tau| 10.4 N m,
+// max|F_b| 43.3 N; nominal after 0.5 s 0.053 rad, 3.3e-3 m, 55 N m, max|F_b| 400 N (the F_b limit,
+// in the first samples against the faulty estimate; 2.12e3 N without it).
 TEST(SampledMpoc, SmoothStartAt1kHzStaysBoundedWithNoise) {
   check(run("smooth_1khz.yaml", 1.0), {3e-4, 2e-4, 2e-4, 25, 150, 0, 0}, 1.0);
 }
 TEST(SampledMpoc, NominalScenarioAt1kHzStaysBoundedWithNoise) {
-  check(run("nominal_1khz.yaml", 1.0), {0.1, 0.025, 0.025, 350, 7200, 0, 0}, 1.0);
+  check(run("nominal_1khz.yaml", 1.0), {0.1, 0.01, 0.01, 100, 400 + 1e-9, 0, 0}, 1.0);
 }
 // The constant 2 N m hub disturbance (from t = 0 on the smooth start), exact sensors: its
 // effect on theta - theta_r 1 s after the onset, against the same run without it, is below 1e-4 rad
@@ -123,7 +125,9 @@ TEST(SampledMpoc, HubDisturbanceOf2NmIsRejectedWithin1s) {
 TEST(LongSampledMpoc, SmoothStartAt1kHzStaysBoundedFor20s) {
   // measured: after 0.5 s max|th - th_r| 2.4e-4 rad, max|w(l)| = max_xi|w| 1.9e-4 m, max|tau| 12.4 N m,
   // max|F_b| 45.8 N; on [3, 5] s mean|th - th_r| 6.7e-5 rad, mean|w(l)| 5.4e-5 m
-  check(run("smooth_1khz.yaml", 20.0), {5e-4, 4e-4, 4e-4, 20, 80, 1.2e-4, 1e-4}, 20.0);
+  const Peaks p = run("smooth_1khz.yaml", 20.0);
+  check(p, {5e-4, 4e-4, 4e-4, 20, 80, 1.2e-4, 1e-4}, 20.0);
+  EXPECT_LE(p.wl_tail, 5e-4);  // measured 1.7e-4 m on [15, 20] s (at the default integrator tolerance)
 }
 TEST(LongSampledMpoc, SmoothStartAt2kHzStaysBoundedFor20s) {
   // layer_gain_max 0.2 (the same rate gain as 0.5 at 1 ms; with 0.5 this run diverged from ~2 s).
@@ -132,8 +136,12 @@ TEST(LongSampledMpoc, SmoothStartAt2kHzStaysBoundedFor20s) {
   check(run("smooth_2khz.yaml", 20.0), {3.5e-4, 2.5e-4, 2.5e-4, 20, 80, 1.2e-4, 1e-4}, 20.0);
 }
 TEST(LongSampledMpoc, NominalScenarioAt1kHzStaysBoundedFor20s) {
-  // measured: after 0.5 s max|th - th_r| 0.053 rad, max|w(l)| = max_xi|w| 3.8e-3 m, max|tau| 61.5 N m,
-  // max|F_b| 2.12e3 N (the first samples); on [3, 5] s mean|th - th_r| 8.2e-4 rad, mean|w(l)| 8.2e-4 m.
-  // Bounded over 20 s, but the 229-Hz line grows ~1.25x per second (docs/sampled-control.md).
-  check(run("nominal_1khz.yaml", 20.0), {0.1, 8e-3, 8e-3, 120, 4000, 1.6e-3, 1.6e-3}, 20.0);
+  // measured: after 0.5 s max|th - th_r| 0.053 rad, max|w(l)| = max_xi|w| 3.3e-3 m, max|tau| 55 N m,
+  // max|F_b| 400 N (the actuator limit, first samples); on [3, 5] s mean|th - th_r| 7.3e-4 rad,
+  // mean|w(l)| 7.4e-4 m; max|w(l)| on [15, 20] s 1.7e-4 m. Without the actuator limits the start's
+  // 2.1 kN excited a 229-Hz line that grew ~1.25x per second to 2.1e-3 m on [15, 20] s
+  // (docs/sampled-control.md).
+  const Peaks p = run("nominal_1khz.yaml", 20.0);
+  check(p, {0.1, 7e-3, 7e-3, 100, 400 + 1e-9, 1.5e-3, 1.5e-3}, 20.0);
+  EXPECT_LE(p.wl_tail, 5e-4);
 }

@@ -46,6 +46,10 @@ reference:
   amplitude: 0.62
   omega: 2.827433388230814  # 0.9 pi
 
+actuators:                  # the issue-15 actuator bounds, as the LQG's own limits (docs/sampled-control.md)
+  tau_max: 100              # [N m]
+  F_max: 400                # [N]
+
 loop:
   mode: sampled
 

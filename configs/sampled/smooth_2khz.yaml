@@ -48,6 +48,10 @@ reference:
   offset: 0.62              # theta_r(0) = 0, thd_r(0) = 0
   omega: 2.827433388230814  # 0.9 pi
 
+actuators:                  # the issue-15 actuator bounds, as the LQG's own limits (docs/sampled-control.md)
+  tau_max: 100              # [N m]
+  F_max: 400                # [N]
+
 loop:
   mode: sampled
 
