@@ -188,6 +188,10 @@ LinearController linearize_realtime_path(const SimulationConfig& cfg_in, double 
   SimulationConfig cfg = cfg_in;
   cfg.plant.gravity = 0;  // rest is an equilibrium without gravity (as linearize_at_rest)
   cfg.theta0 = cfg.theta_d0 = cfg.w_tip_hat0 = 0;
+  // the small-signal loop: the actuator limits are a nonlinearity that does not act about rest,
+  // but a difference step of an estimate state can command beyond them (the MPOC cancels the
+  // estimate's elastic moment), so they are left out of the linearised path
+  cfg.actuators = ActuatorLimitSettings{};
   const SpatialOperator<double> op = make_operator(cfg);
   RealTimePath<Eigen::Dynamic> path = make_realtime_path(cfg, op);
   const Eigen::VectorXd x0 = path.linear_state();

@@ -176,3 +176,17 @@ TEST(RealTimeLinearization, MpocLowFrequencyMarginNeedsASoftObserverInjection) {
   EXPECT_LE(ei_low(soft), 0.9);   // EI -10 % stable; measured x0.10 (the scan's end)
   EXPECT_GT(ei_low(stiff), 0.9);  // measured x0.94
 }
+
+TEST(RealTimeLinearization, ActuatorLimitsAreLeftOutOfTheSmallSignalPath) {
+  // configs/sampled/ set actuators.tau_max 100, F_max 400; a difference step of an estimate state
+  // commands beyond them (the MPOC cancels the estimate's elastic moment), which the linearisation
+  // refused as "left the smooth region" before the limits were dropped from its path: the result
+  // is the one without limits, exactly
+  const LinearController with = linearize_realtime_path(smooth_1khz({}));
+  const LinearController without = linearize_realtime_path(smooth_1khz({"actuators.tau_max=0", "actuators.F_max=0"}));
+  EXPECT_EQ((with.Ac - without.Ac).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((with.Bc - without.Bc).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((with.Cc - without.Cc).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((with.Dc - without.Dc).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(with.Dc.cwiseAbs().maxCoeff(), 0.0);
+}
