@@ -383,6 +383,35 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   for (const ClosedLoopMode& md : a.modes)
     if (md.abs_z > a.worst_mode.abs_z) a.worst_mode = md;
   a.e_fold_s = a.spectral_radius > 1 ? T / std::log(a.spectral_radius) : INFINITY;
+  // the implicit MPOC with both layer gains at their bound (LoopAnalysis::has_loaded)
+  if (cfg.controller == ControllerKind::Mpoc) {
+    const MpocSettings ms = mpoc_settings(cfg);
+    const double g = ms.layer_gain_max;
+    if (ms.discretization == MpocDiscretization::Implicit && g > 0) {
+      // any floor with T K / zeta >= g gives g_i = g exactly; 2x keeps the step inside the layer
+      const double k1 = 2 * g * ms.zeta1 / T, k2 = 2 * g * ms.zeta2 / T;
+      const bool fits = (ms.reach_max1 == 0 || ms.reach_max1 >= k1) && (ms.reach_max2 == 0 || ms.reach_max2 >= k2);
+      if (fits && ms.zeta1 > 0 && ms.zeta2 > 0) {
+        SimulationConfig loaded = cfg;
+        loaded.mpoc.settings.reach_min1 = std::max(ms.reach_min1, k1);
+        loaded.mpoc.settings.reach_min2 = std::max(ms.reach_min2, k2);
+        const LinearController cl = controller_of(loaded, nominal, op, how, nullptr);
+        const Eigen::VectorXcd evl = loop_eigenvalues(sampled_closed_loop(lin, cl, T, 0.0, ds));
+        a.has_loaded = true;
+        for (int k = 0; k < evl.size(); ++k) {
+          if (evl(k).imag() < 0 || std::abs(evl(k)) < 1e-9) continue;
+          const cd s = std::log(evl(k)) / T;
+          if (std::abs(evl(k)) > a.loaded_worst_mode.abs_z) {
+            a.loaded_worst_mode.freq_hz = std::abs(s) / (2 * 3.14159265358979);
+            a.loaded_worst_mode.damping = -s.real() / std::abs(s);
+            a.loaded_worst_mode.abs_z = std::abs(evl(k));
+          }
+        }
+        a.loaded_spectral_radius = evl.cwiseAbs().maxCoeff();
+        a.loaded_e_fold_s = a.loaded_spectral_radius > 1 ? T / std::log(a.loaded_spectral_radius) : INFINITY;
+      }
+    }
+  }
   const bool stable = a.spectral_radius < 1;
   if (stable) {
     const DiskMargins dm = input_disk_margins(lin, c, T, ds);

@@ -362,6 +362,8 @@ TEST_F(Cli, AnalyzeLinearisesTheSampledMpocAndNamesTheKeyItCannot) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("finite-difference linearisation of the real-time path"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("closed-loop spectral radius  1.0038"), std::string::npos) << r.out;  // 435.3 Hz, docs/mpoc-implicit.md
+  EXPECT_NE(r.out.find("loaded regime"), std::string::npos) << r.out;  // the 229-Hz mode with both layer gains at their bound
+  EXPECT_NE(r.out.find("spectral radius 1.00024"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(dir_ / "a.csv"));
   // an MPOC without an observer has no linearisation from the five outputs: exit 2, the key named
   const Result bad = sim("analyze " + cfg + " -o b.csv --set observer.type=none");

@@ -177,6 +177,36 @@ TEST(RealTimeLinearization, MpocLowFrequencyMarginNeedsASoftObserverInjection) {
   EXPECT_GT(ei_low(stiff), 0.9);  // measured x0.94
 }
 
+TEST(RealTimeLinearization, MpocLoadedRegimeHasTheGrowing229HzMode) {
+  // docs/mpoc-implicit.md, "The loaded regime": at rest (gravity off) the reaching gains sit at
+  // their floors and the shipped 1-ms loop's worst mode is at 435 Hz; on the moving, gravity-loaded
+  // arm K_i = c_delta_i^2 abs(v_i) is above the floors and both layer gains sit at layer_gain_max.
+  // That linearisation has the 229-Hz mode that the converged 20-s simulations grow (measured at
+  // rtol 1e-10 on the undamped arm: about 1.3x per second on both starts, an e-folding time of
+  // about 3.8 s), and 0.5 % structural damping removes it (flat for 20 s in those runs).
+  const std::string file = std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/smooth_1khz.yaml";
+  const LoopAnalysis u = analyze_sampled_loop(load_config(file, {}));
+  ASSERT_TRUE(u.has_loaded);
+  std::printf("loaded regime, undamped arm: rho %.9f at %.2f Hz, e-fold %.3g s (at rest: rho %.6f at %.1f Hz)\n",
+              u.loaded_spectral_radius, u.loaded_worst_mode.freq_hz, u.loaded_e_fold_s, u.spectral_radius,
+              u.worst_mode.freq_hz);
+  EXPECT_NEAR(u.loaded_worst_mode.freq_hz, 229.0, 2.0);  // computed 228.81 Hz
+  EXPECT_GT(u.loaded_e_fold_s, 2.5);                     // computed 4.12 s against the measured ~3.8 s
+  EXPECT_LT(u.loaded_e_fold_s, 8.0);
+  EXPECT_GT(u.worst_mode.freq_hz, 400.0);  // at rest the worst mode is another one (435 Hz)
+  // the loaded regime is the loop with floors high enough that T K / zeta >= layer_gain_max
+  const LoopAnalysis raised =
+      analyze_sampled_loop(load_config(file, {"controller.mpoc.reach_min1=1000", "controller.mpoc.reach_min2=1000"}));
+  EXPECT_NEAR(raised.spectral_radius, u.loaded_spectral_radius, 1e-12);
+  // damped arm: stable in the loaded regime too
+  const LoopAnalysis d = analyze_sampled_loop(smooth_1khz({}));
+  ASSERT_TRUE(d.has_loaded);
+  EXPECT_LT(d.loaded_spectral_radius, 1.0);  // computed 0.99953
+  // no such regime for unbounded layer gains or another controller
+  EXPECT_FALSE(analyze_sampled_loop(smooth_1khz({"controller.mpoc.layer_gain_max=0"})).has_loaded);
+  EXPECT_FALSE(analyze_sampled_loop(smooth_1khz({"controller.type=lqg"})).has_loaded);
+}
+
 TEST(RealTimeLinearization, ActuatorLimitsAreLeftOutOfTheSmallSignalPath) {
   // configs/sampled/ set actuators.tau_max 100, F_max 400; a difference step of an estimate state
   // commands beyond them (the MPOC cancels the estimate's elastic moment), which the linearisation

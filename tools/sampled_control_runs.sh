@@ -24,12 +24,14 @@ run smooth_cont_pds 600 configs/sampled/smooth_1khz.yaml --set controller.type=p
     --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
 run smooth_cont_mpoc 1200 configs/sampled/smooth_1khz.yaml --set loop.mode=continuous --set controller.mpoc.discretization=auto \
     --set sensors.noise.enabled=false --set sensors.quantisation.theta=0 --set simulation.t_end=5
-# the literal Table 2 MPOC and the sampled PDS: 0.2 s, 30 s wall at most
+# the literal Table 2 MPOC and the sampled PDS (with the configs' actuator limits they chatter
+# between the limits instead of diverging) and the LQG: 5 s each
 for sc in smooth nominal; do
   for p in 1khz 2khz 10khz; do
     cfg=configs/sampled/${sc}_${p}.yaml
-    run ${sc}_${p}_explicit 30 "$cfg" --set controller.mpoc.discretization=explicit --set simulation.t_end=0.2
-    run ${sc}_${p}_pds 30 "$cfg" --set controller.type=pds --set controller.pds.continuous=false --set simulation.t_end=0.2
+    run ${sc}_${p}_explicit 300 "$cfg" --set controller.mpoc.discretization=explicit --set simulation.t_end=5
+    run ${sc}_${p}_pds 300 "$cfg" --set controller.type=pds --set controller.pds.continuous=false --set simulation.t_end=5
+    run ${sc}_${p}_lqg 300 "$cfg" --set controller.type=lqg --set simulation.t_end=5
   done
 done
 echo alldone >> "$out/status.txt"

@@ -152,6 +152,11 @@ int cmd_analyze(const AnalyzeOptions& o) {
     vals.push_back(k < a.modes.size() ? a.modes[k].freq_hz : std::nan(""));
     vals.push_back(k < a.modes.size() ? a.modes[k].damping : std::nan(""));
   }
+  // the implicit MPOC's loaded regime (NaN for the other controllers)
+  head.push_back("loaded_spectral_radius");
+  head.push_back("loaded_worst_hz");
+  vals.push_back(a.has_loaded ? a.loaded_spectral_radius : std::nan(""));
+  vals.push_back(a.has_loaded ? a.loaded_worst_mode.freq_hz : std::nan(""));
   std::unique_ptr<flexarm::CsvWriter> csv;
   if (!o.output.empty()) csv = std::make_unique<flexarm::CsvWriter>(o.output, head);
   std::printf("Sampled loop: controller %s, T = %g s, design modes %d (rigid + flexible), plant modes %d (%s, N = %d)\n",
@@ -164,6 +169,14 @@ int cmd_analyze(const AnalyzeOptions& o) {
   if (a.spectral_radius >= 1) std::printf("  worst mode grows by e in %.4g s\n", a.e_fold_s);
   std::printf("largest |z| of a mode          %.9f at %.6g Hz (damping %.4g)\n", a.worst_mode.abs_z, a.worst_mode.freq_hz,
               a.worst_mode.damping);
+  if (a.has_loaded) {
+    std::printf("loaded regime (both layer gains at layer_gain_max, as K = c_delta^2 |v| above the floors on the moving arm; "
+                "docs/mpoc-implicit.md):\n  spectral radius %.9f  (%s), largest |z| at %.6g Hz (damping %.4g)",
+                a.loaded_spectral_radius, a.loaded_spectral_radius < 1 ? "stable" : "UNSTABLE", a.loaded_worst_mode.freq_hz,
+                a.loaded_worst_mode.damping);
+    if (a.loaded_spectral_radius >= 1) std::printf(", grows by e in %.4g s", a.loaded_e_fold_s);
+    std::printf("\n");
+  }
   if (o.growth_tolerance > 0)
     std::printf("delay and parameter scans: stable = no mode growing by e in less than %g s (--growth-tolerance)\n",
                 o.growth_tolerance);

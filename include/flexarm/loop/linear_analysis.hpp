@@ -79,6 +79,17 @@ struct LoopAnalysis {
   bool finite_difference = false;   ///< the controller was linearised by linearize_realtime_path
   double growth_tolerance_s = 0;  ///< the scans' stability threshold (0 = strict)
   double e_fold_s = 0;            ///< e-folding time of the worst mode, T / ln(rho) (inf if rho < 1)
+  /// The implicit MPOC in the loaded regime (docs/mpoc-implicit.md, "Linear analysis"): at rest
+  /// the reaching gains sit at their floors reach_min_i, so the layer gains are
+  /// g_i = T reach_min_i / zeta_i; on the moving, loaded arm K_i = c_delta_i^2 abs(v_i) rises
+  /// above the floors and both layer gains sit at layer_gain_max. This is the loop linearised with
+  /// the floors raised until g_1 = g_2 = layer_gain_max (the rest unchanged). has_loaded is false
+  /// for the other controllers, the explicit law, layer_gain_max 0 (unbounded gains: no such regime)
+  /// or a reach_max_i below the floor that needs.
+  bool has_loaded = false;
+  double loaded_spectral_radius = 0;
+  ClosedLoopMode loaded_worst_mode;
+  double loaded_e_fold_s = 0;     ///< T / ln(loaded_spectral_radius) (inf if below 1)
 };
 
 /// The controller of the sampled loop of cfg as a LinearController by central finite differences
