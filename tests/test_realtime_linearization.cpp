@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "flexarm/io/config_loader.hpp"
@@ -205,6 +206,34 @@ TEST(RealTimeLinearization, MpocLoadedRegimeHasTheGrowing229HzMode) {
   // no such regime for unbounded layer gains or another controller
   EXPECT_FALSE(analyze_sampled_loop(smooth_1khz({"controller.mpoc.layer_gain_max=0"})).has_loaded);
   EXPECT_FALSE(analyze_sampled_loop(smooth_1khz({"controller.type=lqg"})).has_loaded);
+}
+
+TEST(RealTimeLinearization, DesignDMeetsTheMarginTargets) {
+  // configs/sampled/damped/ (design D, docs/mpoc-implicit.md "A search over the implicit law's
+  // keys") on the margins' arm (0.5 % damping, as every margin in docs/): the issue's targets,
+  // disk margin >= 0.5 (multiloop: computed 0.658 at 0.78 Hz), extra delay >= 500 us (765 us),
+  // stable for M +-20 %, EI and rho_A +-10 %, I_h x0.7..3 (computed: the whole scan but EI from x0.21)
+  const LoopAnalysis a = analyze_sampled_loop(
+      load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/damped/smooth_1khz.yaml", {"plant.kelvin_voigt=2.2e-5"}));
+  ASSERT_LT(a.spectral_radius, 1.0);
+  EXPECT_GE(a.multiloop_disk_margin, 0.5);
+  EXPECT_GE(a.delay_margin, 500e-6);
+  const std::pair<const char*, std::pair<double, double>> need[] = {
+      {"plant.tip_mass", {0.8, 1.2}}, {"plant.EI", {0.9, 1.1}}, {"plant.rho_A", {0.9, 1.1}}, {"plant.hub_inertia", {0.7, 3.0}}};
+  for (const auto& [name, lohi] : need) {
+    bool found = false;
+    for (const auto& r : a.ranges) {
+      if (r.parameter != name) continue;
+      found = true;
+      EXPECT_LE(r.low, lohi.first) << name;
+      EXPECT_GE(r.high, lohi.second) << name;
+    }
+    EXPECT_TRUE(found) << name;
+  }
+  // the shipped undamped-arm design misses the disk margin (0.32), as docs/sampled-control.md says
+  EXPECT_LT(analyze_sampled_loop(smooth_1khz({})).multiloop_disk_margin, 0.5);
+  ASSERT_TRUE(a.has_loaded);
+  EXPECT_LT(a.loaded_spectral_radius, 1.0);
 }
 
 TEST(RealTimeLinearization, ActuatorLimitsAreLeftOutOfTheSmallSignalPath) {

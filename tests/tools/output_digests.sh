@@ -1,6 +1,6 @@
 #!/bin/bash
 # Stored-value test of the shipped configurations (ctest output_digests; docs/architecture.md):
-# every single-run config in configs/ (default, paper, examples, sampled, identify/record) runs
+# every single-run config in configs/ (default, paper, examples, sampled, sampled/damped, identify/record) runs
 # for 0.05 s; the SHA-256 of its CSV, profile and summary must equal the digests recorded in
 # tests/data/output_digests.txt. Refactors must keep the outputs byte-identical; a change that is
 # meant to change outputs records new digests with --write and says why in its commit.
@@ -10,7 +10,7 @@ sim=$1; src=$2; mode=${3:-check}
 stored=$src/tests/data/output_digests.txt
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 configs=$(cd "$src" && ls configs/default.yaml configs/paper/{nominal,pds,noise,uncertainty}.yaml configs/examples/*.yaml \
-          configs/sampled/*.yaml configs/identify/record.yaml)
+          configs/sampled/*.yaml configs/sampled/damped/*.yaml configs/identify/record.yaml)
 for c in $configs; do
   name=${c//\//_}
   "$sim" run "$src/$c" --set simulation.t_end=0.05 -o "$work/$name.csv" --profile "$work/$name.prof.csv" \
