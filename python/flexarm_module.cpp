@@ -277,6 +277,9 @@ py::dict analyze(const py::object& config, double growth_tolerance) {
   d["disk_margin_F"] = a.loop_disk_margin[1];
   d["delay_cap_s"] = a.delay_cap;
   d["e_fold_s"] = a.e_fold_s;
+  // the implicit MPOC's loaded regime (docs/mpoc-implicit.md); NaN for the other controllers, as the CLI's CSV
+  d["loaded_spectral_radius"] = a.has_loaded ? a.loaded_spectral_radius : std::nan("");
+  d["loaded_worst_hz"] = a.has_loaded ? a.loaded_worst_mode.freq_hz : std::nan("");
   d["plant_modes"] = a.plant_modes;
   d["design_modes"] = a.design_modes;
   std::vector<double> mrows;

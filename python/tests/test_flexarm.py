@@ -101,6 +101,20 @@ def test_analyze_equals_cli(tmp_path):
         assert_same([a["modes"]["freq_hz"][k]], ref[f"mode{k + 1}_hz"], f"mode{k + 1}_hz")
     assert_same([a["ranges"]["plant.EI"][0]], ref["EI_low"], "EI_low")
     assert a["spectral_radius"] < 1
+    assert np.isnan(a["loaded_spectral_radius"])  # an LQG has no loaded regime
+
+
+def test_analyze_reports_the_loaded_regime_of_the_implicit_mpoc(tmp_path):
+    # docs/mpoc-implicit.md, "Linear analysis": both layer gains at layer_gain_max; on the undamped
+    # arm its worst mode is the 229-Hz alias of the 771-Hz free-hub mode 4
+    path = cfg_path("sampled/smooth_1khz.yaml")
+    out = tmp_path / "analyze.csv"
+    cli("analyze", path, "-o", str(out))
+    header, ref = read_csv(out)
+    a = flexarm.analyze(flexarm.load_config(path))
+    assert_same([a["loaded_spectral_radius"]], ref["loaded_spectral_radius"], "loaded_spectral_radius")
+    assert a["loaded_spectral_radius"] > 1
+    assert 225 < a["loaded_worst_hz"] < 233
 
 
 # ---- configurations and errors ---------------------------------------------------------------
