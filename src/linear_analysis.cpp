@@ -2,10 +2,13 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <cmath>
 #include <complex>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "flexarm/control/riccati.hpp"
 #include "flexarm/io/config_loader.hpp"
@@ -248,6 +251,29 @@ Eigen::MatrixXd balanced(Eigen::MatrixXd A) {
 // the eigenvalues and the spectral radius of a closed loop, on its balanced form
 Eigen::VectorXcd loop_eigenvalues(const Eigen::MatrixXd& A) { return eigenvalues(balanced(A)); }
 double loop_spectral_radius(const Eigen::MatrixXd& A) { return A.size() ? loop_eigenvalues(A).cwiseAbs().maxCoeff() : 0.0; }
+// the oscillating modes (Im z >= 0, f > 0) of the eigenvalues z of a loop sampled at T, by frequency
+std::vector<ClosedLoopMode> closed_loop_modes(const Eigen::VectorXcd& ev, double T) {
+  std::vector<ClosedLoopMode> modes;
+  for (int k = 0; k < ev.size(); ++k) {
+    if (ev(k).imag() < 0 || std::abs(ev(k)) < 1e-9) continue;
+    const std::complex<double> s = std::log(ev(k)) / T;
+    ClosedLoopMode md;
+    md.freq_hz = std::abs(s) / (2 * 3.14159265358979);
+    md.damping = -s.real() / std::abs(s);
+    md.abs_z = std::abs(ev(k));
+    if (md.freq_hz > 0) modes.push_back(md);
+  }
+  std::sort(modes.begin(), modes.end(), [](const ClosedLoopMode& x, const ClosedLoopMode& y) { return x.freq_hz < y.freq_hz; });
+  return modes;
+}
+ClosedLoopMode largest_mode(const std::vector<ClosedLoopMode>& modes) {
+  ClosedLoopMode worst;
+  for (const ClosedLoopMode& md : modes)
+    if (md.abs_z > worst.abs_z) worst = md;
+  return worst;
+}
+// e-folding time of a spectral radius rho at period T (inf if rho <= 1)
+double e_fold_time(double rho, double T) { return rho > 1 ? T / std::log(rho) : INFINITY; }
 }  // namespace
 
 namespace {
@@ -330,6 +356,23 @@ DiskMargins input_disk_margins(const LinearArm& plant, const LinearController& c
   return dm;
 }
 
+// cfg with the implicit MPOC's reaching floors raised so that both layer gains sit at
+// layer_gain_max (LoopAnalysis::has_loaded); none for another controller, the explicit law, an
+// unbounded layer gain, a zero layer or a reach_max below the floor that needs
+std::optional<SimulationConfig> loaded_regime(const SimulationConfig& cfg) {
+  if (cfg.controller != ControllerKind::Mpoc) return std::nullopt;
+  const MpocSettings ms = mpoc_settings(cfg);
+  const double g = ms.layer_gain_max;
+  if (ms.discretization != MpocDiscretization::Implicit || g <= 0 || ms.zeta1 <= 0 || ms.zeta2 <= 0) return std::nullopt;
+  // any floor with T K / zeta >= g gives g_i = g exactly; 2x keeps the step inside the layer
+  const double k1 = 2 * g * ms.zeta1 / cfg.sampling_period, k2 = 2 * g * ms.zeta2 / cfg.sampling_period;
+  if ((ms.reach_max1 > 0 && ms.reach_max1 < k1) || (ms.reach_max2 > 0 && ms.reach_max2 < k2)) return std::nullopt;
+  SimulationConfig loaded = cfg;
+  loaded.mpoc.settings.reach_min1 = std::max(ms.reach_min1, k1);
+  loaded.mpoc.settings.reach_min2 = std::max(ms.reach_min2, k2);
+  return loaded;
+}
+
 LinearController controller_of(const SimulationConfig& cfg, const Model& nominal, const SpatialOperator<double>& op,
                                ControllerLinearization how, int* design_modes) {
   if (design_modes) *design_modes = 0;
@@ -370,47 +413,17 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   };
   const Eigen::VectorXcd ev = loop_eigenvalues(sampled_closed_loop(lin, c, T, 0.0, ds));
   a.spectral_radius = ev.cwiseAbs().maxCoeff();
-  for (int k = 0; k < ev.size(); ++k) {
-    if (ev(k).imag() < 0 || std::abs(ev(k)) < 1e-9) continue;
-    const cd s = std::log(ev(k)) / T;
-    ClosedLoopMode md;
-    md.freq_hz = std::abs(s) / (2 * 3.14159265358979);
-    md.damping = -s.real() / std::abs(s);
-    md.abs_z = std::abs(ev(k));
-    if (md.freq_hz > 0) a.modes.push_back(md);
-  }
-  std::sort(a.modes.begin(), a.modes.end(), [](const ClosedLoopMode& x, const ClosedLoopMode& y) { return x.freq_hz < y.freq_hz; });
-  for (const ClosedLoopMode& md : a.modes)
-    if (md.abs_z > a.worst_mode.abs_z) a.worst_mode = md;
-  a.e_fold_s = a.spectral_radius > 1 ? T / std::log(a.spectral_radius) : INFINITY;
+  a.modes = closed_loop_modes(ev, T);
+  a.worst_mode = largest_mode(a.modes);
+  a.e_fold_s = e_fold_time(a.spectral_radius, T);
   // the implicit MPOC with both layer gains at their bound (LoopAnalysis::has_loaded)
-  if (cfg.controller == ControllerKind::Mpoc) {
-    const MpocSettings ms = mpoc_settings(cfg);
-    const double g = ms.layer_gain_max;
-    if (ms.discretization == MpocDiscretization::Implicit && g > 0) {
-      // any floor with T K / zeta >= g gives g_i = g exactly; 2x keeps the step inside the layer
-      const double k1 = 2 * g * ms.zeta1 / T, k2 = 2 * g * ms.zeta2 / T;
-      const bool fits = (ms.reach_max1 == 0 || ms.reach_max1 >= k1) && (ms.reach_max2 == 0 || ms.reach_max2 >= k2);
-      if (fits && ms.zeta1 > 0 && ms.zeta2 > 0) {
-        SimulationConfig loaded = cfg;
-        loaded.mpoc.settings.reach_min1 = std::max(ms.reach_min1, k1);
-        loaded.mpoc.settings.reach_min2 = std::max(ms.reach_min2, k2);
-        const LinearController cl = controller_of(loaded, nominal, op, how, nullptr);
-        const Eigen::VectorXcd evl = loop_eigenvalues(sampled_closed_loop(lin, cl, T, 0.0, ds));
-        a.has_loaded = true;
-        for (int k = 0; k < evl.size(); ++k) {
-          if (evl(k).imag() < 0 || std::abs(evl(k)) < 1e-9) continue;
-          const cd s = std::log(evl(k)) / T;
-          if (std::abs(evl(k)) > a.loaded_worst_mode.abs_z) {
-            a.loaded_worst_mode.freq_hz = std::abs(s) / (2 * 3.14159265358979);
-            a.loaded_worst_mode.damping = -s.real() / std::abs(s);
-            a.loaded_worst_mode.abs_z = std::abs(evl(k));
-          }
-        }
-        a.loaded_spectral_radius = evl.cwiseAbs().maxCoeff();
-        a.loaded_e_fold_s = a.loaded_spectral_radius > 1 ? T / std::log(a.loaded_spectral_radius) : INFINITY;
-      }
-    }
+  if (const std::optional<SimulationConfig> loaded = loaded_regime(cfg)) {
+    const LinearController cl = controller_of(*loaded, nominal, op, how, nullptr);
+    const Eigen::VectorXcd evl = loop_eigenvalues(sampled_closed_loop(lin, cl, T, 0.0, ds));
+    a.has_loaded = true;
+    a.loaded_spectral_radius = evl.cwiseAbs().maxCoeff();
+    a.loaded_worst_mode = largest_mode(closed_loop_modes(evl, T));
+    a.loaded_e_fold_s = e_fold_time(a.loaded_spectral_radius, T);
   }
   const bool stable = a.spectral_radius < 1;
   if (stable) {

@@ -46,6 +46,12 @@ void expect_same_analysis(const SimulationConfig& cfg, const char* what) {
   EXPECT_NEAR(fd.disk_margin, an.disk_margin, 1e-6 * (1 + an.disk_margin)) << what;
   EXPECT_NEAR(fd.delay_margin, an.delay_margin, 1e-3 * cfg.sampling_period) << what;
 }
+// the stable range of one scanned parameter (nullptr if it was not scanned)
+const LoopAnalysis::Range* range_of(const LoopAnalysis& a, const std::string& parameter) {
+  for (const auto& r : a.ranges)
+    if (r.parameter == parameter) return &r;
+  return nullptr;
+}
 // max abs(w(l)) of the nonlinear sampled loop in windows of length win over [0, t_end)
 std::vector<double> tip_windows(SimulationConfig cfg, double t_end, double win) {
   cfg.t_end = t_end;
@@ -168,14 +174,10 @@ TEST(RealTimeLinearization, MpocLowFrequencyMarginNeedsASoftObserverInjection) {
   EXPECT_GT(soft.multiloop_disk_margin, 0.25);  // measured 0.316
   EXPECT_LT(stiff.multiloop_disk_margin, 0.1);  // measured 0.059
   EXPECT_LT(stiff.multiloop_disk_freq_hz, 1.0);  // the slow tip-row mode, 0.23 Hz
-  auto ei_low = [](const LoopAnalysis& a) {
-    for (const auto& r : a.ranges) {
-      if (r.parameter == "plant.EI") return r.low;
-    }
-    return std::nan("");
-  };
-  EXPECT_LE(ei_low(soft), 0.9);   // EI -10 % stable; measured x0.10 (the scan's end)
-  EXPECT_GT(ei_low(stiff), 0.9);  // measured x0.94
+  ASSERT_NE(range_of(soft, "plant.EI"), nullptr);
+  ASSERT_NE(range_of(stiff, "plant.EI"), nullptr);
+  EXPECT_LE(range_of(soft, "plant.EI")->low, 0.9);   // EI -10 % stable; measured x0.10 (the scan's end)
+  EXPECT_GT(range_of(stiff, "plant.EI")->low, 0.9);  // measured x0.94
 }
 
 TEST(RealTimeLinearization, MpocLoadedRegimeHasTheGrowing229HzMode) {
@@ -221,14 +223,10 @@ TEST(RealTimeLinearization, DesignDMeetsTheMarginTargets) {
   const std::pair<const char*, std::pair<double, double>> need[] = {
       {"plant.tip_mass", {0.8, 1.2}}, {"plant.EI", {0.9, 1.1}}, {"plant.rho_A", {0.9, 1.1}}, {"plant.hub_inertia", {0.7, 3.0}}};
   for (const auto& [name, lohi] : need) {
-    bool found = false;
-    for (const auto& r : a.ranges) {
-      if (r.parameter != name) continue;
-      found = true;
-      EXPECT_LE(r.low, lohi.first) << name;
-      EXPECT_GE(r.high, lohi.second) << name;
-    }
-    EXPECT_TRUE(found) << name;
+    const LoopAnalysis::Range* r = range_of(a, name);
+    ASSERT_NE(r, nullptr) << name;
+    EXPECT_LE(r->low, lohi.first) << name;
+    EXPECT_GE(r->high, lohi.second) << name;
   }
   // the shipped undamped-arm design misses the disk margin (0.32), as docs/sampled-control.md says
   EXPECT_LT(analyze_sampled_loop(smooth_1khz({})).multiloop_disk_margin, 0.5);

@@ -136,26 +136,31 @@ TEST(SampledMpoc, DesignDOnTheLightlyDampedArmStaysBoundedWithNoise) {
 // (measured on [1, 1.2] s: 6.0e-5 rad; 2.5e-4 rad with the observer's stiff default injection
 // kp 2500, kd 100, docs/mpoc-implicit.md "Observer gains"); design D on the lightly damped arm
 // (configs/sampled/damped/): 2.0e-5 rad.
+#ifdef FLEXARM_SOURCE_DIR
+// theta - theta_r on [1, 1.2] s of configs/sampled/<config> with the hub disturbance d1 [N m]
+// from t = 0, exact sensors
+static std::vector<double> late_tracking_errors(const std::string& config, const std::string& d1) {
+  SimulationConfig cfg = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/" + config,
+                                     {"simulation.t_end=1.2", "disturbance.d1=" + d1, "sensors.noise.enabled=false",
+                                      "sensors.quantisation.theta=0"});
+  std::vector<double> e;
+  run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
+    if (r.t >= 1.0 - 1e-9) e.push_back(r.theta - r.theta_r);
+  }));
+  return e;
+}
+#endif
+
 TEST(SampledMpoc, HubDisturbanceOf2NmIsRejectedWithin1s) {
 #ifdef FLEXARM_SOURCE_DIR
   for (const std::string config : {"smooth_1khz.yaml", "damped/smooth_1khz.yaml"}) {
-  auto errors = [&config](const std::string& d1) {
-    SimulationConfig cfg = load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/" + config,
-                                       {"simulation.t_end=1.2", "disturbance.d1=" + d1, "sensors.noise.enabled=false",
-                                        "sensors.quantisation.theta=0"});
-    std::vector<double> e;
-    run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
-      if (r.t >= 1.0 - 1e-9) e.push_back(r.theta - r.theta_r);
-    }));
-    return e;
-  };
-  const std::vector<double> with = errors("2"), without = errors("0");
-  ASSERT_EQ(with.size(), without.size());
-  ASSERT_GT(with.size(), 150u);
-  double offset = 0;
-  for (std::size_t i = 0; i < with.size(); ++i) offset = std::max(offset, std::abs(with[i] - without[i]));
-  std::printf("2 N m hub disturbance, %s: max|effect on theta - theta_r| on [1, 1.2] s %.3g rad\n", config.c_str(), offset);
-  EXPECT_LT(offset, 1e-4) << config;
+    const std::vector<double> with = late_tracking_errors(config, "2"), without = late_tracking_errors(config, "0");
+    ASSERT_EQ(with.size(), without.size());
+    ASSERT_GT(with.size(), 150u);
+    double offset = 0;
+    for (std::size_t i = 0; i < with.size(); ++i) offset = std::max(offset, std::abs(with[i] - without[i]));
+    std::printf("2 N m hub disturbance, %s: max|effect on theta - theta_r| on [1, 1.2] s %.3g rad\n", config.c_str(), offset);
+    EXPECT_LT(offset, 1e-4) << config;
   }
 #endif
 }
