@@ -4,7 +4,7 @@
 ///   flexarm-bench-sim [--quick] [--csv FILE] [--repeat K] [--only METHOD:N]... [--scenario S]... [--no-onref]
 ///   flexarm-bench-sim --accuracy [--quick] [--csv FILE]
 ///
-/// --accuracy: accuracy against cost of every plant path (integrator.type ida | generalized_alpha,
+/// --accuracy: accuracy against cost of every plant path (integrator.type ida | generalized_alpha | exponential,
 /// plant.model full | modal) on four scenarios at Chebyshev N = 20, each against IDA at rtol 1e-10
 /// run in the same process: free fall (1 s; --quick 0.2 s), the driven arm (tau = 40 N m,
 /// F_b = 5 N, 0.5 s; 0.1 s), the paper's PDS loop (continuous PDS, 0.5 s; 0.1 s) and a sampled
@@ -366,6 +366,20 @@ int run_accuracy(bool quick, const std::string& csv) {
     p.modes = m;
     paths.push_back(p);
   };
+  auto ex = [&](const char* n, double rtol, double atol, int m = 0) {
+    Path p;
+    p.name = n;
+    p.type = flexarm::IntegratorType::Exponential;
+    p.rtol = rtol;
+    p.atol = atol;
+    p.modes = m;
+    paths.push_back(p);
+  };
+  ex("exponential rtol 1e-8 atol 1e-10", 1e-8, 1e-10);
+  ex("exponential rtol 1e-6 atol 1e-8", 1e-6, 1e-8);
+  ex("exponential rtol 1e-10 atol 1e-12", 1e-10, 1e-12);
+  ex("modal m 8, exponential rtol 1e-8", 1e-8, 1e-10, 8);
+  ex("modal m 8, exponential rtol 1e-6", 1e-6, 1e-8, 8);
   ida("ida rtol 1e-8 (default)", 1e-8);
   ida("ida rtol 1e-6", 1e-6);
   ga("ga h 1e-3 rho 0.8", 1e-3, 0.8);

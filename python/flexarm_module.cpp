@@ -25,6 +25,7 @@
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/linear_analysis.hpp"
 #include "flexarm/loop/metrics.hpp"
+#include "flexarm/beam/linear_arm.hpp"
 #include "flexarm/plant/plant.hpp"
 #ifdef FLEXARM_PYTHON_IDENTIFY
 #include "flexarm/identify/identification.hpp"
@@ -591,8 +592,24 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("w_t", [](const PyPlant& p) { return Vec(p.plant.w_t()); })
       .def_property_readonly("w_tip", [](const PyPlant& p) { return p.plant.w_tip(); })
       .def_property_readonly("w_tip_d", [](const PyPlant& p) { return p.plant.w_tip_d(); })
-      .def("energy", [](const PyPlant& p) { return p.plant.energy(); });
+      .def("energy", [](const PyPlant& p) { return p.plant.energy(); })
+      .def_property_readonly("state", [](const PyPlant& p) { return Vec(p.plant.state()); },
+                             "The whole state [theta, w (N), theta_d, w_t (N)].")
+      .def_property_readonly("steps", [](const PyPlant& p) { return p.plant.stats().steps; },
+                             "Integrator steps taken so far (sub-steps of the exponential stepper).");
+  m.def("linear_arm", [](const py::object& c) {
+          const SimulationConfig cfg = as_config(c);
+          const LinearArm lin = linearize_at_rest(Model(arm_parameters(cfg)), make_operator(cfg));
+          py::dict d;
+          d["A"] = lin.A;
+          d["B"] = lin.B;
+          d["C"] = lin.C;
+          return d;
+        }, py::arg("config"),
+        "The arm of a config linearised at rest (beam/linear_arm.hpp): x' = A x + B u, y = C x with "
+        "x = [theta, w (N), theta_d, w_t (N)], u = [tau, F_b], y = [theta, theta_d, w(l), w_t(l), w'''(l)].");
 }
+
 
 }  // namespace
 

@@ -13,6 +13,7 @@
 
 #include "flexarm/observer/modal_observer.hpp"  // clamped_modes: the modal observer's mode shapes
 #include "flexarm/numerics/pair_elimination.hpp"
+#include "plant_exponential.hpp"
 
 #include <sundials/sundials_linearsolver.h>
 
@@ -130,6 +131,14 @@ Plant::Plant(const Model& model, const Op& op, const IntegratorSettings& setting
   if (settings.max_order < 1 || settings.max_order > 5) throw std::invalid_argument("integrator.max_order must be in [1, 5]");
   if (model.tip_mass() <= 0) throw ParameterError("plant.tip_mass must be > 0 for time simulation");
   ga_mode_ = settings.type == IntegratorType::GeneralizedAlpha;
+  exp_mode_ = settings.type == IntegratorType::Exponential;
+  if (exp_mode_) {
+    if (settings.exp_max_level < 0 || settings.exp_max_level > 24)
+      throw std::invalid_argument("integrator.exp_max_level must be in [0, 24]");
+    if (!(settings.exp_max_substep > 0) || !std::isfinite(settings.exp_max_substep))
+      throw std::invalid_argument("integrator.exp_max_substep must be > 0 and finite");
+    ex_ = std::make_unique<PlantExponential>();
+  }
   if (ga_mode_ && (!(settings.step > 0) || !std::isfinite(settings.step)))
     throw std::invalid_argument("integrator.step must be > 0 and finite");
   if (ga_mode_ && !(settings.rho_inf >= 0 && settings.rho_inf <= 1))
@@ -165,7 +174,12 @@ void Plant::set_feedback(ContinuousFeedback* law) {
     throw std::invalid_argument(
         "integrator.type: 'generalized_alpha' does not integrate a feedback law's own states (loop.mode continuous, or "
         "controller.pds.continuous with controller.pds.ki != 0); use integrator.type 'ida'");
+  if (law && exp_mode_ && law->aux_size() > 0)
+    throw std::invalid_argument(
+        "integrator.type: 'exponential' does not integrate a feedback law's own states (loop.mode continuous, or "
+        "controller.pds.continuous with controller.pds.ki != 0); use integrator.type 'ida'");
   law_ = law;
+  if (ex_) ex_->configured = false;  // the law's gradient is folded into A
   const int naux = law ? law->aux_size() : 0;
   if (naux != naux_ || size_ == 0) {
     const Eigen::VectorXd old = y_, oldx = x_;
@@ -244,6 +258,7 @@ void Plant::set_prescribed_hub(HubMotion motion) {
   if (motion && law_) throw std::invalid_argument("Plant::set_prescribed_hub: not with a continuous feedback law");
   if (motion && !sens_plus_.empty()) throw std::invalid_argument("Plant::set_prescribed_hub: not with forward sensitivities");
   hub_motion_ = std::move(motion);
+  if (ex_) ex_->configured = false;  // the hub row of A changes
   need_reinit_ = true;
 }
 
@@ -301,6 +316,24 @@ ArmInputs<double> Plant::current_inputs() const {
 }
 
 void Plant::consistent_yp() {
+  if (modal_ && exp_mode_ && ex_->configured) {  // the stepper's own accelerations (no Jacobian per sample)
+    const int q = nr_ + 1;
+    xp_.setZero();
+    xp_.head(q) = x_.segment(q, q);
+    exp_accelerations(t_, x_, xp_.segment(q, q));
+    expand(x_, y_);
+    expand(xp_, yp_);
+    hub_torque_ = inputs_at(t_, y_, nullptr, nullptr).tau;
+    if (hub_motion_) {
+      ArmInputs<double> u0 = inputs_at(t_, y_, nullptr, nullptr);
+      u0.tau = 0;
+      double rth = 0;
+      beam_.residual(y_(0), y_(n_ + 1), y_.segment(1, n_), y_.segment(n_ + 2, n_), yp_(n_ + 1), yp_.segment(n_ + 2, n_), u0,
+                     rth, rw_);
+      hub_torque_ = rth;
+    }
+    return;
+  }
   if (modal_) {
     consistent_yp_modal();
     return;
@@ -424,6 +457,10 @@ void Plant::advance(double dt) {
   if (!(dt > 0) || !std::isfinite(dt)) throw std::invalid_argument("Plant::advance: dt must be > 0");
   if (ga_mode_) {
     advance_ga(dt);
+    return;
+  }
+  if (exp_mode_) {
+    advance_exp(dt);
     return;
   }
   if (need_reinit_ || !ida_->initialised) reinit();
@@ -679,7 +716,7 @@ int Plant::jacobian_nodal(double t, double cj, const double* yraw, const double*
 
 void Plant::enable_sensitivities(const std::vector<Model>& plus, const std::vector<Model>& minus, double h) {
   const int ns = static_cast<int>(plus.size());
-  if (ga_mode_ || modal_ || law_ || hub_motion_)
+  if (ga_mode_ || exp_mode_ || modal_ || law_ || hub_motion_)
     throw std::invalid_argument(
         "Plant::enable_sensitivities: only with integrator.type ida, plant.model full, no feedback law and a free hub");
   if (ns < 1 || ns > 16 || minus.size() != plus.size() || !(h > 0 && h < 0.5))

@@ -223,3 +223,25 @@ TEST(LongSampledMpoc, DesignDOnTheLightlyDampedArmMeetsTheTargetsFor20s) {
   EXPECT_LE(n.wbeam_3_5, 1e-3);
   EXPECT_LT(n.line229_last, 3 * n.line229_early + 2e-6);
 }
+
+// The exponential plant (integrator.type: exponential, docs/fast-plant.md) on the sampled loops,
+// against the converged IDA run of the same loop: design D's smooth start on its lightly damped
+// arm ([3, 5] s metrics within 1 %), and the growth of the 229-Hz alias on the exactly undamped arm
+// (nominal start, 1 kHz), a physical property of that loop: the same rate per second within 10 %.
+TEST(LongSampledMpoc, ExponentialPlantMatchesTheConvergedIdaLoop) {
+  const std::vector<std::string> converged = {"integrator.rtol=1e-10", "integrator.atol=1e-12"};
+  const Peaks ida = run("damped/smooth_1khz.yaml", 20.0, converged);
+  const Peaks ex = run("damped/smooth_1khz.yaml", 20.0, {"integrator.type=exponential"});
+  ASSERT_TRUE(ex.finite);
+  EXPECT_NEAR(ex.th_mean, ida.th_mean, 0.01 * ida.th_mean);
+  EXPECT_NEAR(ex.wl_mean, ida.wl_mean, 0.01 * ida.wl_mean);
+  EXPECT_NEAR(ex.wbeam_3_5, ida.wbeam_3_5, 0.01 * ida.wbeam_3_5);
+  const Peaks ida_n = run("nominal_1khz.yaml", 20.0, converged);
+  const Peaks ex_n = run("nominal_1khz.yaml", 20.0, {"integrator.type=exponential"});
+  ASSERT_TRUE(ex_n.finite);
+  const double g_ida = std::pow(ida_n.line229_last / ida_n.line229_early, 1.0 / 16.0);
+  const double g_ex = std::pow(ex_n.line229_last / ex_n.line229_early, 1.0 / 16.0);
+  std::printf("229-Hz line growth per second: converged IDA %.4f, exponential %.4f\n", g_ida, g_ex);
+  EXPECT_GT(g_ida, 1.15);  // the undamped arm's alias grows (docs/mpoc-implicit.md)
+  EXPECT_NEAR(g_ex - 1, g_ida - 1, 0.1 * (g_ida - 1));
+}

@@ -359,3 +359,55 @@ def test_identify_recovers_the_recorded_EI_as_the_cli_does(tmp_path):
     assert flexarm.load_config(str(fitted))["plant.EI"] == ei  # what the CLI wrote, bit for bit
     with pytest.raises(ValueError, match="identify.fit"):
         flexarm.load_config(c, overrides={"identify.fit": "EI,bogus"})
+
+
+def test_exponential_plant_on_the_linear_arm_is_the_exact_zoh_discretisation():
+    """integrator.type exponential, gravity off, no stiffening, motion of 1e-9: the plant is the
+    linear arm, and its samples equal the exact zero-order-hold discretisation of the arm
+    linearised at rest, computed here independently by scipy from beam/linear_arm.hpp's A and B
+    (the plant builds its own A from its accelerations): cont2discrete, and scipy's expm of the
+    balanced augmented matrix [[A, B], [0, 0]] T. The arm is stiff and non-normal (||A|| 6e12,
+    spectral radius 2.2e6 1/s): two independent exact methods agree to 1e-10 .. 1e-8 of the
+    state, not to 1e-12 (docs/fast-plant.md), so that is the bound here."""
+    from scipy.linalg import expm, matrix_balance
+    from scipy.signal import cont2discrete
+
+    # undamped, and with Kelvin-Voigt damping; the random start excites every mode, whose stiff
+    # ones (velocities 1e5 x the slow ones) the damped arm loses within the first sample, so the
+    # difference, relative to the state at that sample, is larger there (measured 1.7e-10, 5.1e-8)
+    for kv, bound in ((0.0, 2e-9), (2.2e-5, 2e-7)):
+        c = flexarm.load_config({"plant": {"gravity": 0.0, "kelvin_voigt": kv}, "controller": {"type": "none"},
+                                 "observer": {"type": "none"}, "integrator": {"type": "exponential"},
+                                 "sampling": {"period": 1.0e-3}})
+        lin = flexarm.linear_arm(c)
+        A, B = lin["A"], lin["B"]
+        s, n = A.shape[0], (A.shape[0] - 2) // 2
+        T = 1.0e-3
+        Ad, Bd, _, _, _ = cont2discrete((A, B, np.eye(s), np.zeros((s, 2))), T, method="zoh")
+        Z = np.zeros((s + 2, s + 2))
+        Z[:s, :s], Z[:s, s:] = A * T, B * T
+        Zb, (d, _) = matrix_balance(Z, permute=False, separate=True)
+        eZ = (d[:, None] * expm(Zb)) / d[None, :]
+        Ab, Bb = eZ[:s, :s], eZ[:s, s:]
+        rng = np.random.default_rng(7)
+        amp = 1e-9  # the nonlinear terms are quadratic: 1e-9 of the linear ones
+        w0, v0 = amp * rng.standard_normal(n), amp * rng.standard_normal(n)  # every mode, the stiff ones too
+        plant = flexarm.Plant(c)
+        plant.set_state(0.0, amp, -amp, w0, v0)
+        x = plant.state.copy()
+        xb = x.copy()
+        worst = worst_b = 0.0
+        for k in range(50):
+            u = amp * np.array([np.sin(0.3 * k), np.cos(0.7 * k)])
+            plant.set_inputs(u[0], u[1], disturbance=False)
+            plant.advance(T)
+            x = Ad @ x + Bd @ u
+            xb = Ab @ xb + Bb @ u
+            scale = np.max(np.abs(xb))
+            worst = max(worst, np.max(np.abs(plant.state - x)) / scale)
+            worst_b = max(worst_b, np.max(np.abs(plant.state - xb)) / scale)
+        print(f"kelvin_voigt {kv}: relative difference to cont2discrete {worst:.3e}, to balanced expm {worst_b:.3e}")
+        assert worst_b < bound, f"kelvin_voigt {kv}: relative difference {worst_b:.3e}"
+        assert worst < 10 * bound, f"kelvin_voigt {kv}: relative difference {worst:.3e}"
+        # and the discretisation does depend on the step: one sample is not the identity
+        assert np.max(np.abs(Ad - np.eye(s))) > 1e-3

@@ -61,6 +61,17 @@ class Validator {
             "must be > 0 (got " + format_number(in.velocity_atol_scale) + ")");
     require(in.step > 0 && std::isfinite(in.step), "integrator.step", "must be > 0 (got " + format_number(in.step) + ")");
     require(in.rho_inf >= 0 && in.rho_inf <= 1, "integrator.rho_inf", "must be in [0, 1] (got " + format_number(in.rho_inf) + ")");
+    require(in.exp_max_level >= 0 && in.exp_max_level <= 24, "integrator.exp_max_level",
+            "must be in [0, 24] (got " + std::to_string(in.exp_max_level) + ")");
+    require(in.exp_max_substep > 0 && std::isfinite(in.exp_max_substep), "integrator.exp_max_substep",
+            "must be > 0 (got " + format_number(in.exp_max_substep) + ")");
+    if (in.type == IntegratorType::Exponential) {
+      const bool aux = (c_.controller == ControllerKind::Mpoc && c_.loop_mode == LoopMode::Continuous) ||
+                       (c_.controller == ControllerKind::Pds && c_.pds.continuous && c_.pds.ki != 0);
+      require(!aux, "integrator.type",
+              "'exponential' does not integrate a feedback law's own states (loop.mode continuous, or "
+              "controller.pds.continuous with controller.pds.ki != 0): use 'ida'");
+    }
     if (in.type == IntegratorType::GeneralizedAlpha) {
       const double k = c_.sampling_period / in.step;
       require(in.step <= c_.sampling_period * (1 + 1e-12) && std::fabs(k - std::round(k)) <= 1e-9 * k, "integrator.step",

@@ -4,7 +4,10 @@
 /// SUNDIALS IDAS (IDA's variable-order BDF plus forward sensitivities for identification,
 /// enable_sensitivities; integrator.type: ida, the reference) or by the fixed-step
 /// generalised-alpha method (integrator.type: generalized_alpha, beam/generalized_alpha.hpp:
-/// Newton on the same residual with the same analytic Jacobian), on the full nodal model
+/// Newton on the same residual with the same analytic Jacobian) or by exponential stepping
+/// (integrator.type: exponential: x' = A x + N(t, x) with A the arm linearised at rest, a
+/// continuous law's gradient folded in, propagated exactly by e^{hA} and the phi-functions,
+/// the remainder N = f - A x by Cox-Matthews ETD-RK4), on the full nodal model
 /// (plant.model: full) or on its Galerkin projection onto the first plant.modes clamped modes
 /// (plant.model: modal; the rotation coupling, hub row and gravity kept). docs/fast-plant.md.
 ///
@@ -29,8 +32,12 @@
 
 namespace flexarm {
 
-/// integrator.type: ida (variable-step BDF, the reference) | generalized_alpha (fixed step).
-enum class IntegratorType { Ida, GeneralizedAlpha };
+struct PlantExponential;  // src/plant_exponential.hpp
+
+/// integrator.type: ida (variable-step BDF, the reference) | generalized_alpha (fixed step) |
+/// exponential (the linear arm at rest propagated exactly, the remainder by ETD-RK4 with an
+/// embedded error estimate; docs/fast-plant.md "Exponential stepping").
+enum class IntegratorType { Ida, GeneralizedAlpha, Exponential };
 /// plant.model: full (N nodal unknowns) | modal (the first plant.modes clamped modes).
 enum class PlantModel { Full, Modal };
 
@@ -50,6 +57,12 @@ struct IntegratorSettings {
   long max_steps = 200000;  ///< per advance() call
   /// absolute tolerance of the nodal velocities = atol * velocity_atol_scale [1/s]
   double velocity_atol_scale = 1.0;
+  /// integrator.type exponential: the finest sub-step level tried is dt / 2^max_level
+  int exp_max_level = 14;
+  /// integrator.exp_max_substep [s]: the longest sub-step of integrator.type exponential (sub-steps
+  /// are dt / 2^j). 0.5 ms keeps free fall within 1e-7 rad of the converged plant over 1 s; 1 ms
+  /// steps leave 1.2e-6 rad (docs/fast-plant.md "Exponential stepping").
+  double exp_max_substep = 5e-4;
   /// Local error test on the positions (theta, w) only ("positions"), or on every state
   /// ("all"). Position-only control, as in multibody DAE codes, lets BDF take steps longer
   /// than the period of unresolved, undamped high beam modes and damp them numerically,
@@ -178,6 +191,9 @@ class Plant {
   const Eigen::MatrixXd& mode_shapes() const noexcept { return Phi_; }
   const Eigen::VectorXd& mode_frequencies() const noexcept { return omega_; }
   bool generalized_alpha() const noexcept { return ga_mode_; }
+  bool exponential() const noexcept { return exp_mode_; }
+  /// exponential stepping: the current sub-step level j (dt / 2^j per sub-step); -1 otherwise
+  int exponential_level() const noexcept;
 
   // IDA callbacks in the integration coordinates ([theta, w, thd, v, aux] for the full model,
   // [theta, eta, thd, eta', aux] for the modal one); public for the C trampolines, not user API
@@ -195,6 +211,13 @@ class Plant {
   Eigen::VectorXd& xs() noexcept { return modal_ ? x_ : y_; }   // integration state
   Eigen::VectorXd& xps() noexcept { return modal_ ? xp_ : yp_; }
   void advance_ga(double dt);
+  // exponential stepping (src/plant_exponential.cpp)
+  void advance_exp(double dt);
+  void exp_configure();
+  void exp_ensure_level(int j);
+  double exp_sample(double h, int k);
+  void exp_accelerations(double t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> acc);
+  void exp_remainder(double t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> N);
   void ga_step(double h);
   void reinit();
   void reinit_sensitivities(bool first);
@@ -205,7 +228,7 @@ class Plant {
   IntegratorSettings settings_;
   int n_ = 0, naux_ = 0, size_ = 0;
   int nr_ = 0, rsize_ = 0;  // integrated beam unknowns and integration-state size
-  bool modal_ = false, ga_mode_ = false;
+  bool modal_ = false, ga_mode_ = false, exp_mode_ = false;
   double t_ = 0;
   Eigen::VectorXd y_, yp_;
   // modal model: shapes, the mass-weighted projector Mm^-1 Phi^T diag(mu), the reduced state
@@ -233,6 +256,7 @@ class Plant {
   Eigen::VectorXd rwp_;
   struct Ida;
   std::unique_ptr<Ida> ida_;
+  std::unique_ptr<PlantExponential> ex_;
 };
 
 }  // namespace flexarm
