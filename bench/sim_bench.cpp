@@ -108,9 +108,16 @@ flexarm::SimulationConfig base_config(const std::string& method, int n) {
   return flexarm::load_config_string("", {"discretization.method=" + method, "discretization.nodes=" + std::to_string(n)});
 }
 
-// (a) free motion under gravity, held zero inputs, 1 s in 1 ms samples
-std::vector<Row> run_free(const std::string& method, int n) {
-  const flexarm::SimulationConfig cfg = base_config(method, n);
+// (a) free motion under gravity, held zero inputs, 1 s in 1 ms samples, on IDA (free), the
+// exponential plant (free-exp) or the modal exponential plant with 8 modes (free-exp-modal8);
+// the exponential rows include the first advance(), which builds the matrix exponentials
+std::vector<Row> run_free(const std::string& method, int n, const std::string& scenario = "free") {
+  flexarm::SimulationConfig cfg = base_config(method, n);
+  cfg.integrator.type = scenario == "free" ? flexarm::IntegratorType::Ida : flexarm::IntegratorType::Exponential;
+  if (scenario == "free-exp-modal8") {
+    cfg.integrator.model = flexarm::PlantModel::Modal;
+    cfg.integrator.modes = std::min(8, n);
+  }
   const flexarm::Model model(cfg.plant);
   const flexarm::SpatialOperator<double> op = flexarm::make_operator(cfg);
   flexarm::Plant plant(model, op, cfg.integrator);
@@ -125,7 +132,7 @@ std::vector<Row> run_free(const std::string& method, int n) {
   } catch (const std::exception& e) {
     error = e.what();
   }
-  Row r = make_row(method, n, "free", plant.time(), t0, Stamp::now(), plant.stats());
+  Row r = make_row(method, n, scenario, plant.time(), t0, Stamp::now(), plant.stats());
   r.error = error;
   return {r};
 }
@@ -134,6 +141,7 @@ std::vector<Row> run_free(const std::string& method, int n) {
 std::vector<Row> run_pds(const std::string& method, int n, const std::string& name, double rtol, double atol,
                          double t_end, bool on_reference) {
   flexarm::SimulationConfig cfg = base_config(method, n);
+  cfg.integrator.type = flexarm::IntegratorType::Ida;  // the IDA rows (steps, residuals per step)
   cfg.integrator.rtol = rtol;
   cfg.integrator.atol = atol;
   cfg.t_end = t_end;
@@ -282,7 +290,7 @@ void usage(const char* argv0) {
                "  --csv FILE     also write the table as CSV\n"
                "  --repeat K     run every case K times, keep the fastest (default 1)\n"
                "  --only M:N     only this discretisation, e.g. chebyshev:20 (repeatable)\n"
-               "  --scenario S   only scenario S: free, pds, pds-loose, pds-onref, pds-onref-loose (repeatable)\n"
+               "  --scenario S   only scenario S: free, free-exp, free-exp-modal8, pds, pds-loose, pds-onref, pds-onref-loose (repeatable)\n"
                "  --no-onref     skip the pds-onref scenarios (start on the reference)\n"
                "  --accuracy     error against IDA rtol 1e-10 versus cost of every plant path (docs/fast-plant.md)\n",
                argv0);
@@ -393,7 +401,7 @@ int run_accuracy(bool quick, const std::string& csv) {
   ga("modal m 4, ga h 1e-4", 1e-4, 0.8, 4);
   ga("modal m 8, ga h 1e-4", 1e-4, 0.8, 8);
   ga("modal m 8, ga h 1e-5", 1e-5, 0.8, 8);
-  std::printf("accuracy against IDA rtol 1e-10, atol 1e-12 (Chebyshev N = 20, 1 ms samples); wall/sim = wall s per simulated s\n\n");
+  std::printf("accuracy against IDA rtol 1e-10, atol 1e-12, max_order 5 (Chebyshev N = 20, 1 ms samples); wall/sim = wall s per simulated s\n\n");
   std::printf("| scenario | path | simulated s | wall/sim | CPU/sim | RTF | steps/sim s | max err theta [rad] | max err w(l) [m] | "
               "w(l) err / peak | max err tau [N m] | tau err / peak |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::ofstream out;
@@ -403,11 +411,13 @@ int run_accuracy(bool quick, const std::string& csv) {
   }
   for (const char* sc : {"free", "driven", "pds", "sampled"}) {
     flexarm::SimulationConfig rc = accuracy_scenario(sc, quick);
+    rc.integrator.type = flexarm::IntegratorType::Ida;  // the converged plant: BDF orders up to 5 (docs/fast-plant.md)
     rc.integrator.rtol = 1e-10;
     rc.integrator.atol = 1e-12;
+    rc.integrator.max_order = 5;
     const Timed ref = timed_run(rc);
     const double sim = rc.t_end;
-    std::printf("| %s | ida rtol 1e-10 (reference) | %.1f | %.4g | %.4g | %.3g | %ld | 0 | 0 | 0 | 0 | 0 |\n", sc, sim, ref.wall / sim,
+    std::printf("| %s | ida rtol 1e-10 order 5 (reference) | %.1f | %.4g | %.4g | %.3g | %ld | 0 | 0 | 0 | 0 | 0 |\n", sc, sim, ref.wall / sim,
                 ref.cpu / sim, sim / ref.wall, long(ref.steps / sim));
     std::fflush(stdout);
     if (!ref.error.empty()) {
@@ -486,7 +496,8 @@ int main(int argc, char** argv) {
                                    {"fd", 64},        {"fd", 128}};
   print_machine_info(quick, repeat);
   std::printf(
-      "scenarios: free = gravity, zero inputs, from rest, 1 s (Plant::advance(1e-3));\n"
+      "scenarios: free = gravity, zero inputs, from rest, 1 s (Plant::advance(1e-3)), IDA; free-exp the same on the\n"
+      "  exponential plant, free-exp-modal8 on the modal (m = 8) exponential plant (both incl. the first advance);\n"
       "  pds = default config (paper gains, cosine reference, continuous PDS, rtol 1e-8, atol 1e-10), t_end %.0f s:\n"
       "    -start [0, 0.5] s (start-up transient), -rest [0.5, t_end], -settled [1, t_end] (full run),\n"
       "    -total = whole run_closed_loop call incl. setup;\n"
@@ -508,6 +519,8 @@ int main(int argc, char** argv) {
       all.insert(all.end(), best.begin(), best.end());
     };
     measure("free", [&] { return run_free(d.method, d.n); });
+    measure("free-exp", [&] { return run_free(d.method, d.n, "free-exp"); });
+    measure("free-exp-modal8", [&] { return run_free(d.method, d.n, "free-exp-modal8"); });
     measure("pds", [&] { return run_pds(d.method, d.n, "pds", 1e-8, 1e-10, t_end, false); });
     measure("pds-loose", [&] { return run_pds(d.method, d.n, "pds-loose", 1e-6, 1e-8, t_end, false); });
     if (onref) {

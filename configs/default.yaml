@@ -23,10 +23,13 @@ discretization:
   nodes: 20                 # unknown grid nodes N (grid has N+1 points incl. the clamped root); chebyshev 4..64, fd 4..4096
 
 integrator:                 # the plant's time integrator (docs/fast-plant.md)
-  type: ida                 # ida (SUNDIALS IDA, variable-order BDF: the reference) | generalized_alpha (fixed step)
+  type: auto                # auto (exponential, and ida for a law with its own states) | exponential (exact linear
+                            # arm + ETD-RK4) | ida (SUNDIALS IDA, variable-order BDF: the reference) | generalized_alpha
+  exp_max_substep: 5.0e-4   # exponential: longest sub-step [s] (sub-steps are sampling.period / 2^j)
+  exp_max_level: 14         # exponential: finest sub-step sampling.period / 2^this, 0..24
   step: 1.0e-5              # generalized_alpha: step [s], must divide sampling.period
   rho_inf: 0.8              # generalized_alpha: spectral radius at infinite frequency, 0..1 (1 = no numerical damping)
-  rtol: 1.0e-8              # relative tolerance, 0 < rtol < 1
+  rtol: 1.0e-8              # relative tolerance, 0 < rtol < 1 (exponential: per sub-step, max norm over the positions)
   atol: 1.0e-10             # absolute tolerance, > 0
   max_order: 2              # maximum BDF order, 1..5 (<= 2: A-stable, undamped high modes stay bounded)
   max_steps: 200000         # maximum internal steps per sample period, >= 1

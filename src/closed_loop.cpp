@@ -38,7 +38,10 @@ SampleRecord record(const Plant& p, const Reference& ref) {
 }
 
 // max over xi of |w(xi)|: the interpolant on the uniform points and the nodes themselves
-void set_beam_max(SampleRecord& s, const Plant& p, const Eigen::MatrixXd& E, const Eigen::VectorXd& xi_fine) {
+// (one matrix-vector product into the preallocated `fine`: a row-by-row dot product of the
+// column-major E was an eighth of a sampled run on the exponential plant)
+void set_beam_max(SampleRecord& s, const Plant& p, const Eigen::MatrixXd& E, const Eigen::VectorXd& xi_fine,
+                  Eigen::VectorXd& fine) {
   const auto w = p.w();
   const Eigen::VectorXd& xn = p.beam().op().xi;
   double best = 0, at = 0;
@@ -47,8 +50,9 @@ void set_beam_max(SampleRecord& s, const Plant& p, const Eigen::MatrixXd& E, con
       best = std::abs(w(j));
       at = xn(j);
     }
+  fine.noalias() = E * w;
   for (Eigen::Index i = 0; i < E.rows(); ++i) {
-    const double v = std::abs(E.row(i).dot(w));
+    const double v = std::abs(fine(i));
     if (v > best) {
       best = v;
       at = xi_fine(i);
@@ -187,7 +191,7 @@ class ClosedLoopRun {
 
   SampleRecord make_record() {
     SampleRecord r = record(plant_, ref_);
-    set_beam_max(r, plant_, beam_rows_, xi_fine_);
+    set_beam_max(r, plant_, beam_rows_, xi_fine_, beam_fine_);
     if (mpoc_law_) {
       int saturated = 0;
       const MpocOutput o = mpoc_law_->evaluate(plant_.time(), plant_.state(), &w_cont_, &v_cont_, &u_ob_cont_, &saturated);
@@ -240,6 +244,7 @@ class ClosedLoopRun {
   // the whole-beam metric: interpolation rows onto uniform points (beam_interpolation_rows)
   Eigen::VectorXd xi_fine_;
   const Eigen::MatrixXd beam_rows_;
+  Eigen::VectorXd beam_fine_ = Eigen::VectorXd::Zero(beam_rows_.rows());
 };
 
 }  // namespace

@@ -4,16 +4,31 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
+#include <cmath>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 
 namespace flexarm {
 
+// The shortest decimal that reads back as the same double (std::to_chars, C++17): the loader and
+// numpy read back every value bit for bit, as with %.17g, at a fraction of printf's cost (printf's
+// formatting was a third of a 20-s run of configs/sampled/smooth_1khz.yaml on the exponential plant).
+namespace {
+std::size_t shortest_number(char* buf, std::size_t size, double v) {
+  if (std::isnan(v)) {  // one spelling for every NaN (sign and payload dropped), as %g
+    std::memcpy(buf, std::signbit(v) ? "-nan" : "nan", std::signbit(v) ? 4 : 3);
+    return std::signbit(v) ? 4 : 3;
+  }
+  const std::to_chars_result r = std::to_chars(buf, buf + size, v);
+  return static_cast<std::size_t>(r.ptr - buf);
+}
+}  // namespace
+
 std::string csv_number(double v) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  return std::string(buf, shortest_number(buf, sizeof buf, v));
 }
 
 namespace {
@@ -95,8 +110,8 @@ void CsvWriter::row(const double* values, std::size_t count) {
   line_.clear();
   char buf[40];
   for (std::size_t i = 0; i < count; ++i) {
-    const int n = std::snprintf(buf, sizeof buf, i ? ",%.17g" : "%.17g", values[i]);
-    line_.append(buf, static_cast<std::size_t>(n));
+    if (i) line_ += ',';
+    line_.append(buf, shortest_number(buf, sizeof buf, values[i]));
   }
   line_ += '\n';
   if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size())

@@ -131,7 +131,8 @@ Plant::Plant(const Model& model, const Op& op, const IntegratorSettings& setting
   if (settings.max_order < 1 || settings.max_order > 5) throw std::invalid_argument("integrator.max_order must be in [1, 5]");
   if (model.tip_mass() <= 0) throw ParameterError("plant.tip_mass must be > 0 for time simulation");
   ga_mode_ = settings.type == IntegratorType::GeneralizedAlpha;
-  exp_mode_ = settings.type == IntegratorType::Exponential;
+  auto_mode_ = settings.type == IntegratorType::Auto;
+  exp_mode_ = settings.type == IntegratorType::Exponential || auto_mode_;
   if (exp_mode_) {
     if (settings.exp_max_level < 0 || settings.exp_max_level > 24)
       throw std::invalid_argument("integrator.exp_max_level must be in [0, 24]");
@@ -174,6 +175,7 @@ void Plant::set_feedback(ContinuousFeedback* law) {
     throw std::invalid_argument(
         "integrator.type: 'generalized_alpha' does not integrate a feedback law's own states (loop.mode continuous, or "
         "controller.pds.continuous with controller.pds.ki != 0); use integrator.type 'ida'");
+  if (auto_mode_) exp_mode_ = !(law && law->aux_size() > 0) && sens_plus_.empty();  // auto: IDA where exponential does not apply
   if (law && exp_mode_ && law->aux_size() > 0)
     throw std::invalid_argument(
         "integrator.type: 'exponential' does not integrate a feedback law's own states (loop.mode continuous, or "
@@ -716,6 +718,7 @@ int Plant::jacobian_nodal(double t, double cj, const double* yraw, const double*
 
 void Plant::enable_sensitivities(const std::vector<Model>& plus, const std::vector<Model>& minus, double h) {
   const int ns = static_cast<int>(plus.size());
+  if (auto_mode_ && !modal_ && !law_ && !hub_motion_) exp_mode_ = false;  // auto: sensitivities are IDA's
   if (ga_mode_ || exp_mode_ || modal_ || law_ || hub_motion_)
     throw std::invalid_argument(
         "Plant::enable_sensitivities: only with integrator.type ida, plant.model full, no feedback law and a free hub");

@@ -51,7 +51,8 @@ void Plant::exp_configure() {
   X.Minv0 = Mass.block(q, q, q, q).inverse();
   X.u0 = X.Minv0.col(0);
   for (Eigen::VectorXd* v : {&X.x0, &X.x, &X.a, &X.b, &X.c, &X.x1, &X.tmp, &X.xp}) v->setZero(s);
-  for (Eigen::VectorXd* v : {&X.Nx, &X.Na, &X.Nb, &X.Nc, &X.N1, &X.acc, &X.z, &X.e}) v->setZero(q);
+  for (Eigen::VectorXd* v : {&X.Nx, &X.Na, &X.Nb, &X.Nc, &X.N1, &X.acc, &X.z, &X.e, &X.err, &X.ax}) v->setZero(q);
+  X.stack.setZero(3 * q);
   {
     // The rate rows of A: central differences of the stepper's own accelerations f at rest, exact
     // on the quadratic terms (centrifugal, Coriolis, w^2 inertia) and even ones (gravity cos).
@@ -106,11 +107,12 @@ void Plant::exp_ensure_level(int j) {
   L.E = full.E;
   L.E2 = half.E;
   L.Q = 0.5 * h * half.P1;
-  L.F1 = h * (full.P1 - 3.0 * full.P2 + 4.0 * full.P3);
-  L.F2 = 2.0 * h * (full.P2 - 2.0 * full.P3);
-  L.F3 = h * (4.0 * full.P3 - full.P2);
+  L.F.resize(s, 3 * q);
+  L.F.leftCols(q) = h * (full.P1 - 3.0 * full.P2 + 4.0 * full.P3);
+  L.F.middleCols(q, q) = 2.0 * h * (full.P2 - 2.0 * full.P3);
+  L.F.rightCols(q) = h * (4.0 * full.P3 - full.P2);
+  L.F3top = L.F.rightCols(q).topRows(q);
   L.built = true;
-  (void)s;
 }
 
 // The rate rows of f(t, x): the accelerations of the plant's own residual.
@@ -171,19 +173,18 @@ double Plant::exp_sample(double h, int k) {
     X.c.noalias() += L.Q * X.e;
     exp_remainder(t + h, X.c, X.Nc);
     X.x1.noalias() = L.E * X.x;
-    X.x1.noalias() += L.F1 * X.Nx;
-    X.e = X.Na + X.Nb;
-    X.x1.noalias() += L.F2 * X.e;
-    X.x1.noalias() += L.F3 * X.Nc;
+    X.stack.head(q) = X.Nx;  // one product with [F1 F2 F3]
+    X.stack.segment(q, q) = X.Na + X.Nb;
+    X.stack.tail(q) = X.Nc;
+    X.x1.noalias() += L.F * X.stack;
     t += h;
     exp_remainder(t, X.x1, X.N1);
-    // embedded order 3: N(x_{n+1}) in place of N(c); the error on the positions (IDA's test)
+    // embedded order 3: N(x_{n+1}) in place of N(c); the error on the positions
     X.e = X.N1 - X.Nc;
+    X.err.noalias() = L.F3top * X.e;
     double en = 0;
-    for (int r = 0; r < q; ++r) {
-      const double err = L.F3.row(r).dot(X.e);
-      en = std::max(en, std::fabs(err) / (settings_.rtol * std::fabs(X.x1(r)) + settings_.atol));
-    }
+    for (int r = 0; r < q; ++r)
+      en = std::max(en, std::fabs(X.err(r)) / (settings_.rtol * std::fabs(X.x1(r)) + settings_.atol));
     worst = std::max(worst, std::isfinite(en) ? en : std::numeric_limits<double>::infinity());
     X.x.swap(X.x1);
     X.Nx.swap(X.N1);
@@ -204,6 +205,12 @@ void Plant::advance_exp(double dt) {
     while (dt / std::ldexp(1.0, X.coarsest) > settings_.exp_max_substep * (1 + 1e-9) && X.coarsest < settings_.exp_max_level)
       ++X.coarsest;
     X.level = X.coarsest;
+  }
+  if ((1L << X.level) > settings_.max_steps) {  // integrator.max_steps: sub-steps per sample, as IDA's steps
+    std::ostringstream os;
+    os << "exponential stepping failed at t = " << t_ << " s: " << (1L << X.level) << " sub-steps of at most "
+       << settings_.exp_max_substep << " s per sample exceed integrator.max_steps " << settings_.max_steps;
+    throw IntegrationError(os.str());
   }
   X.x0 = xs();
   double worst = 0;

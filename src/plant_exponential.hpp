@@ -14,7 +14,8 @@ struct PlantExponential {
   struct Level {
     Eigen::MatrixXd E, E2;      // e^{hA}, e^{hA/2}
     Eigen::MatrixXd Q;          // (h/2) phi_1(hA/2) S
-    Eigen::MatrixXd F1, F2, F3; // h (phi1 - 3 phi2 + 4 phi3) S, 2h (phi2 - 2 phi3) S, h (4 phi3 - phi2) S
+    Eigen::MatrixXd F;          // [F1 F2 F3]: h (phi1 - 3 phi2 + 4 phi3) S, 2h (phi2 - 2 phi3) S, h (4 phi3 - phi2) S
+    Eigen::MatrixXd F3top;      // the position rows of F3 (the error estimate)
     bool built = false;
   };
   Eigen::MatrixXd A;          // the plant linearised at rest, integration coordinates
@@ -31,7 +32,7 @@ struct PlantExponential {
   bool configured = false;
   // workspace (integration coordinates; N vectors on the rate rows)
   Eigen::VectorXd x0, x, a, b, c, x1, tmp, xp;
-  Eigen::VectorXd Nx, Na, Nb, Nc, N1, acc, z, e;
+  Eigen::VectorXd Nx, Na, Nb, Nc, N1, acc, z, e, stack, err, ax;
 };
 
 }  // namespace flexarm

@@ -417,7 +417,7 @@ std::vector<SweepCase> expand_sweep(const SweepSpec& spec) {
             c.values.push_back(ax.dists[k].values[ci].text);
             c.overrides.push_back(ax.keys[k] + "=" + ax.dists[k].values[ci].override);
           } else {
-            c.values.push_back(csv_number(x));  // %.17g: the loader reads back the same double
+            c.values.push_back(csv_number(x));  // shortest round-trip decimal: the loader reads back the same double
             c.overrides.push_back(ax.keys[k] + "=" + c.values.back());
           }
           continue;

@@ -275,9 +275,10 @@ TEST(CliCsvWriter, CommitRenamesTheTemporaryFile) {
   const auto l = lines(read_file(p));
   ASSERT_EQ(l.size(), 3u);
   EXPECT_EQ(l[0], "x,y");
-  EXPECT_EQ(l[1], "0.10000000000000001,0.33333333333333331");  // 17 significant digits
+  EXPECT_EQ(l[1], "0.1,0.3333333333333333");  // the shortest decimal that reads back the same double
   EXPECT_EQ(std::stod(l[1].substr(l[1].find(',') + 1)), 1.0 / 3.0);
-  EXPECT_EQ(l[2], "-0,1.0000000000000001e+300");
+  EXPECT_EQ(std::stod(l[1].substr(0, l[1].find(','))), 0.1);
+  EXPECT_EQ(l[2], "-0,1e+300");
   fs::remove_all(dir);
 }
 
@@ -299,7 +300,7 @@ namespace {
 const char* kIdentifyExperiment =
     "plant: {gravity: 0}\n"
     "discretization: {method: chebyshev, nodes: 6}\n"
-    "integrator: {rtol: 1.0e-9, atol: 1.0e-10}\n"
+    "integrator: {type: ida, rtol: 1.0e-9, atol: 1.0e-10}\n"
     "sampling: {period: 2.0e-3}\n"
     "simulation: {t_end: 0.1}\n"
     "controller: {type: none}\n"

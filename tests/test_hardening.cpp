@@ -153,8 +153,10 @@ const std::vector<BadInput>& bad_inputs() {
       {"SweepMissingBase", {{"spec.yaml", "base: nowhere.yaml\n"}}, "sweep spec.yaml -d sw", 2, {"nowhere.yaml"}},
       {"MergeNotASummary", {{"a.csv", "x,y\n1,2\n"}}, "merge a.csv -o merged.csv", 2, {"a.csv"}},
       // ---- run-time failure: exit 3, the time and IDA's flag name, no output
-      {"IntegratorGivesUp", {short_cfg_with("integrator: {max_steps: 1}\n")}, kRun, 3,
+      {"IntegratorGivesUp", {short_cfg_with("integrator: {type: ida, max_steps: 1}\n")}, kRun, 3,
        {"IDA failed at t = ", "IDA_TOO_MUCH_WORK"}},
+      {"ExponentialIntegratorGivesUp", {short_cfg_with("integrator: {type: exponential, max_steps: 1}\n")}, kRun, 3,
+       {"exponential stepping failed at t = 0 s", "integrator.max_steps 1"}},
       // ---- command line: exit 1
       {"RunWithoutOutput", {cfg(kShort)}, "run cfg.yaml", 1, {"--output"}},
   };

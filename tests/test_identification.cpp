@@ -33,7 +33,7 @@ constexpr double kPi = 3.14159265358979323846;
 const char* kExperiment =
     "plant: {gravity: 0}\n"
     "discretization: {method: chebyshev, nodes: 6}\n"
-    "integrator: {rtol: 1.0e-9, atol: 1.0e-10}\n"
+    "integrator: {type: ida, rtol: 1.0e-9, atol: 1.0e-10}\n"
     "sampling: {period: 2.0e-3}\n"
     "simulation: {t_end: 0.2}\n"
     "controller: {type: none}\n"

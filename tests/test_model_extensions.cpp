@@ -517,7 +517,9 @@ TEST(ModelExtensions, AllSwitchesOffReproducesThePaperScenarios) {
        // -0.22944544478459439, -287.31263614364161, 3780.9910382116577, 75.922111331715115
        0.05, 0.12762227953237545, 2.1849825269698386, 0.077176919695905177, -0.22943626081713517, -287.36855499819831,
        3780.3252392097456, 75.9223016023696},
-      {"controller: {type: pds, pds: {kp: 50000, kd: 2000, ki: 0, kpw: 50000, kdw: 2000, ksw: 5, continuous: true}}\n", 0.3,
+      // on IDA (the integrator of the recording; integrator.type auto would take the exponential plant)
+      {"controller: {type: pds, pds: {kp: 50000, kd: 2000, ki: 0, kpw: 50000, kdw: 2000, ksw: 5, continuous: true}}\n"
+       "integrator: {type: ida}\n", 0.3,
        0.40948689389356696, -1.3086326613813952, -9.7112906905491813e-05, 0.0029541180662998327, 13.68599000581705,
        -1.0571615066448334, 14.768870622539268},
   };

@@ -199,11 +199,11 @@ TEST(LongSampledMpoc, NominalScenarioAt1kHzStaysBoundedFor20s) {
 // Measured (nominal start, 20 s): undamped 3.8e-6 m on [3, 4) s -> 2.8e-4 m in the last second;
 // damped 1.3e-6 -> 1.5e-6 m.
 TEST(LongSampledMpoc, NominalAt1kHzOnTheConvergedPlantGrowsOnlyWithoutDamping) {
-  const Peaks damped = run("nominal_1khz.yaml", 20.0, {"integrator.rtol=1e-10", "integrator.atol=1e-12", "plant.kelvin_voigt=1e-6"});
+  const Peaks damped = run("nominal_1khz.yaml", 20.0, {"integrator.type=ida", "integrator.rtol=1e-10", "integrator.atol=1e-12", "plant.kelvin_voigt=1e-6"});
   ASSERT_TRUE(damped.finite);
   EXPECT_LT(damped.line229_last, 3 * damped.line229_early);
   EXPECT_LT(damped.line229_last, 1e-5);
-  const Peaks undamped = run("nominal_1khz.yaml", 20.0, {"integrator.rtol=1e-10", "integrator.atol=1e-12"});
+  const Peaks undamped = run("nominal_1khz.yaml", 20.0, {"integrator.type=ida", "integrator.rtol=1e-10", "integrator.atol=1e-12"});
   ASSERT_TRUE(undamped.finite);
   EXPECT_GT(undamped.line229_last, 10 * undamped.line229_early);  // 1.3x per second over 16 s: ~70x
 }
@@ -229,7 +229,7 @@ TEST(LongSampledMpoc, DesignDOnTheLightlyDampedArmMeetsTheTargetsFor20s) {
 // arm ([3, 5] s metrics within 1 %), and the growth of the 229-Hz alias on the exactly undamped arm
 // (nominal start, 1 kHz), a physical property of that loop: the same rate per second within 10 %.
 TEST(LongSampledMpoc, ExponentialPlantMatchesTheConvergedIdaLoop) {
-  const std::vector<std::string> converged = {"integrator.rtol=1e-10", "integrator.atol=1e-12"};
+  const std::vector<std::string> converged = {"integrator.type=ida", "integrator.rtol=1e-10", "integrator.atol=1e-12"};
   const Peaks ida = run("damped/smooth_1khz.yaml", 20.0, converged);
   const Peaks ex = run("damped/smooth_1khz.yaml", 20.0, {"integrator.type=exponential"});
   ASSERT_TRUE(ex.finite);

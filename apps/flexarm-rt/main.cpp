@@ -8,8 +8,9 @@
 //   1. the real-time path (RealTimePath: sensor processing, MPOC step -> command, observer
 //      step), timed: "step latency" = wake-up to the end of the observer step, "command
 //      latency" = wake-up to the command being available;
-//   2. the simulated plant, advanced by one period in lock-step with the command (SUNDIALS IDA:
-//      not real-time code; timed separately and not part of the step latency).
+//   2. the simulated plant, advanced by one period in lock-step with the command (the config's
+//      integrator.type: auto is the exponential plant, docs/fast-plant.md; simulation code, not
+//      real-time: timed separately and not part of the step latency).
 // Statistics (min, median, p99, p99.9, max, mean; microseconds) of the period jitter (actual
 // period between consecutive wake-ups minus the nominal one), the wake-up latency (wake-up time
 // minus the scheduled time), the step latency, the command latency and the plant's advance are
@@ -330,7 +331,7 @@ int main(int argc, char** argv) {
               (cfg.discretization.method == flexarm::SpatialMethod::Chebyshev && cfg.discretization.nodes == 20) ? "fixed (20)" : "dynamic");
   std::printf("  %s\n  %s\n", sched_note.c_str(), mlock_note.c_str());
   std::printf("  step latency = sensor + MPOC + observer (wake-up to end of observer step); command latency = wake-up\n"
-              "  to command; plant_advance = simulated arm (IDA, not real-time), run after the real-time part\n");
+              "  to command; plant_advance = simulated arm (the config's integrator, not real-time), run after the real-time part\n");
   std::printf("  %-22s %7s %10s %10s %10s %10s %10s %10s   [us]\n", "quantity", "count", "min", "median", "p99", "p99.9",
               "max", "mean");
   for (const Stats& s : rows) print_stats(s);

@@ -15,7 +15,7 @@ plant:
   hub_inertia: 0.013
   gravity: 0
 discretization: {method: chebyshev, nodes: 8}
-integrator: {rtol: 1.0e-9, atol: 1.0e-10}
+integrator: {type: ida, rtol: 1.0e-9, atol: 1.0e-10}   # IDA: the fit replays on IDA (forward sensitivities)
 sampling: {period: 2.0e-3}
 simulation: {t_end: 0.5}
 controller: {type: none}

@@ -11,7 +11,7 @@ plant:
   gravity: 0
   kelvin_voigt: 5.0e-5
 discretization: {method: chebyshev, nodes: 8}
-integrator: {rtol: 1.0e-9, atol: 1.0e-10}
+integrator: {type: ida, rtol: 1.0e-9, atol: 1.0e-10}   # IDA: the fit replays on IDA (forward sensitivities)
 sampling: {period: 2.0e-3}
 simulation: {t_end: 0.5, output_every: 1}   # identify replays every row: keep output_every 1
 controller: {type: none}

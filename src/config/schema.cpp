@@ -48,7 +48,7 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("plant.modes", Int, integrator.modes),
       FLEXARM_CHOICE("discretization.method", discretization.method, {{"chebyshev", v(SpatialMethod::Chebyshev)}, {"fd", v(SpatialMethod::FiniteDifference)}}),
       FLEXARM_FIELD("discretization.nodes", Int, discretization.nodes),
-      FLEXARM_CHOICE("integrator.type", integrator.type, {{"ida", v(IntegratorType::Ida)}, {"generalized_alpha", v(IntegratorType::GeneralizedAlpha)}, {"exponential", v(IntegratorType::Exponential)}}),
+      FLEXARM_CHOICE("integrator.type", integrator.type, {{"ida", v(IntegratorType::Ida)}, {"generalized_alpha", v(IntegratorType::GeneralizedAlpha)}, {"exponential", v(IntegratorType::Exponential)}, {"auto", v(IntegratorType::Auto)}}),
       FLEXARM_FIELD("integrator.exp_max_level", Int, integrator.exp_max_level),
       FLEXARM_FIELD("integrator.exp_max_substep", Real, integrator.exp_max_substep),
       FLEXARM_FIELD("integrator.step", Real, integrator.step),

@@ -248,8 +248,9 @@ constexpr double kSensitivityStep = 1e-4;  // dF/d ln p = (F(p (1 + h)) - F(p (1
 
 /// Plant::enable_sensitivities with the models at p_i (1 +- kSensitivityStep)
 void require_sensitivity_support(const SimulationConfig& cfg) {
-  if (cfg.integrator.type != IntegratorType::Ida || cfg.integrator.model != PlantModel::Full)
-    throw std::invalid_argument("identify.gradient: sensitivities needs integrator.type ida and plant.model full (use central)");
+  if ((cfg.integrator.type != IntegratorType::Ida && cfg.integrator.type != IntegratorType::Auto) ||
+      cfg.integrator.model != PlantModel::Full)
+    throw std::invalid_argument("identify.gradient: sensitivities needs integrator.type ida (or auto) and plant.model full (use central)");
 }
 
 void enable_sensitivities(Plant& plant, const SimulationConfig& cfg, const std::vector<std::string>& names) {
@@ -541,8 +542,13 @@ void summarise_starts(const std::vector<std::unique_ptr<LocalFit>>& fits, FitRes
 
 }  // namespace
 
-FitResult fit_parameters(const SimulationConfig& cfg, const RunData& data) {
+FitResult fit_parameters(const SimulationConfig& config, const RunData& data) {
   const auto wall0 = std::chrono::steady_clock::now();
+  // integrator.type auto: the fit's replays and their sensitivities both on IDA (the noise floor of
+  // identify.floor_factor is IDA's tolerance; docs/identification.md)
+  SimulationConfig resolved = config;
+  if (resolved.integrator.type == IntegratorType::Auto) resolved.integrator.type = IntegratorType::Ida;
+  const SimulationConfig& cfg = resolved;
   const IdentifyConfig& id = cfg.identify;
   const std::vector<std::string> names = parse_parameter_list(id.fit, "identify.fit");
   const std::size_t P = names.size();

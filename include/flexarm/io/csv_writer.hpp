@@ -72,7 +72,8 @@ class CsvWriter {
   std::string line_;
 };
 
-/// %.17g formatting of one number (what CsvWriter writes).
+/// The shortest decimal that reads back as the same double (std::to_chars; NaN as nan / -nan):
+/// what CsvWriter writes.
 std::string csv_number(double v);
 
 

@@ -36,14 +36,16 @@ struct PlantExponential;  // src/plant_exponential.hpp
 
 /// integrator.type: ida (variable-step BDF, the reference) | generalized_alpha (fixed step) |
 /// exponential (the linear arm at rest propagated exactly, the remainder by ETD-RK4 with an
-/// embedded error estimate; docs/fast-plant.md "Exponential stepping").
-enum class IntegratorType { Ida, GeneralizedAlpha, Exponential };
+/// embedded error estimate; docs/fast-plant.md "Exponential stepping") | auto (the default:
+/// exponential, and ida where exponential does not apply: a feedback law with its own states,
+/// forward sensitivities).
+enum class IntegratorType { Ida, GeneralizedAlpha, Exponential, Auto };
 /// plant.model: full (N nodal unknowns) | modal (the first plant.modes clamped modes).
 enum class PlantModel { Full, Modal };
 
 /// Solver settings (config keys integrator.*, and plant.model / plant.modes).
 struct IntegratorSettings {
-  IntegratorType type = IntegratorType::Ida;  ///< integrator.type
+  IntegratorType type = IntegratorType::Auto;  ///< integrator.type
   /// integrator.step [s]: generalised-alpha step; advance(dt) takes ceil(dt / step) equal steps
   /// (the loader requires a divisor of sampling.period). docs/fast-plant.md for the default.
   double step = 1e-5;
@@ -118,8 +120,9 @@ class Plant {
   /// Zero-order-hold inputs from now on (ignored for tau/F_b while a feedback law is set).
   void set_inputs(const ArmInputs<double>& u);
   /// Continuous feedback law (nullptr: use the held inputs). The plant does not own it.
-  /// With integrator.type generalized_alpha a law with auxiliary states is rejected
-  /// (std::invalid_argument): the generalised-alpha step integrates second-order unknowns only.
+  /// With integrator.type generalized_alpha or exponential a law with auxiliary states is rejected
+  /// (std::invalid_argument): those steps integrate the arm's own unknowns only; with auto such a
+  /// law makes the plant use IDA.
   void set_feedback(ContinuousFeedback* law);
   /// Prescribed hub motion theta(t) (plant.hub: prescribed; e.g. the spin-up of Kane, Ryan and
   /// Banerjee 1987): the hub equation (11) is replaced by thdd = thdd_p(t), the hub torque is an
@@ -171,7 +174,7 @@ class Plant {
   /// are integrated with the state (staggered corrector, in the local error test) and
   /// re-initialised with consistent s' at every IDA re-initialisation (input change). They
   /// start at zero at set_state() / set_full_state() (the initial state does not depend on p).
-  /// Only integrator.type ida, plant.model full, without a feedback law or prescribed hub
+  /// Only integrator.type ida (or auto, which then uses IDA), plant.model full, without a feedback law or prescribed hub
   /// (std::invalid_argument otherwise). Call before set_state(). Not real-time safe.
   void enable_sensitivities(const std::vector<Model>& plus, const std::vector<Model>& minus, double h);
   /// d state / d ln p_i at time(): column i, state order [theta, w, thd, v] (size 2N + 2 x Ns);
@@ -228,7 +231,7 @@ class Plant {
   IntegratorSettings settings_;
   int n_ = 0, naux_ = 0, size_ = 0;
   int nr_ = 0, rsize_ = 0;  // integrated beam unknowns and integration-state size
-  bool modal_ = false, ga_mode_ = false, exp_mode_ = false;
+  bool modal_ = false, ga_mode_ = false, exp_mode_ = false, auto_mode_ = false;
   double t_ = 0;
   Eigen::VectorXd y_, yp_;
   // modal model: shapes, the mass-weighted projector Mm^-1 Phi^T diag(mu), the reduced state
@@ -240,7 +243,6 @@ class Plant {
   Eigen::MatrixXd Jga_, Gga_;
   Eigen::PartialPivLU<Eigen::MatrixXd> ga_lu_;
   bool ga_jac_valid_ = false;
-  double ga_jac_h_ = 0;
   ArmInputs<double> held_{};
   ContinuousFeedback* law_ = nullptr;
   HubMotion hub_motion_;
