@@ -464,7 +464,9 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
                                                                  {"plant.EI", &Parameters::EI},
                                                                  {"plant.rho_A", &Parameters::rho_A},
                                                                  {"plant.hub_inertia", &Parameters::hub_inertia}};
-  for (const auto& [name, member] : params) {
+  for (const auto& [name, member_binding] : params) {
+    // a named copy: C++17 does not let a lambda capture a structured binding (clang rejects it)
+    double Parameters::*const member = member_binding;
     LoopAnalysis::Range r;
     r.parameter = name;
     r.scan_low = 0.1;
