@@ -296,6 +296,25 @@ if(FLEXARM_BUILD_TESTS)
     add_test(NAME layer_rule_self_test COMMAND ${FLEXARM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers.py --self-test)
     set_tests_properties(layer_rule layer_rule_self_test PROPERTIES LABELS unit TIMEOUT 30)
   endif()
+  # Second compiler: clang++ -fsyntax-only with FLEXARM_WARNINGS and -Werror over every .cpp of
+  # src/, apps/ and fuzz/ (tools/clang_syntax_check.sh, docs/hardening.md). g++ builds everything
+  # else; this keeps the sources valid C++17 for clang (`make fuzz`). Skipped (exit 77) only when
+  # no clang++ is installed (Debian `clang`, part of `make deps`).
+  find_program(FLEXARM_CLANG_CXX NAMES clang++ clang++-14 DOC "clang++ for the clang_syntax_check test")
+  set(_flexarm_clang_args -j 2)
+  if(FLEXARM_CLANG_CXX)
+    list(APPEND _flexarm_clang_args --cxx ${FLEXARM_CLANG_CXX})
+  endif()
+  get_target_property(_flexarm_eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  foreach(dir ${_flexarm_eigen_includes})
+    list(APPEND _flexarm_clang_args --isystem ${dir})
+  endforeach()
+  add_test(NAME clang_syntax_check
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/clang_syntax_check.sh ${_flexarm_clang_args}
+      ${CMAKE_CURRENT_SOURCE_DIR} -- ${FLEXARM_WARNINGS})
+  set_tests_properties(clang_syntax_check PROPERTIES LABELS unit TIMEOUT 300 PROCESSORS 2 SKIP_RETURN_CODE 77)
+  unset(_flexarm_clang_args)
+  unset(_flexarm_eigen_includes)
   if(TARGET flexarm-bench)
     add_test(NAME flexarm_bench_smoke
       COMMAND flexarm-bench --benchmark_min_time=0.001 "--benchmark_filter=^BM_(LoopStep|ObserverStep_FD|ControllerStep_Fixed)/(8|20)$")
