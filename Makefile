@@ -3,6 +3,7 @@
 #   make demo       install missing packages, build flexarm-sim only, run the paper's arm at 1 kHz
 #                   (configs/sampled/smooth_1khz.yaml: implicit MPOC, PDE observer, sensor noise; + plots as PNG)
 #   make test       install missing packages, build, run the unit tests (ctest label `unit`)
+#                   (among them clang_syntax_check: clang++ -fsyntax-only -Werror over src/ apps/ fuzz/)
 #   make test-long  build, run the long tests (ctest label `long`)
 #   make test-slurm build flexarm-sim, install slurm-wlm + munge if missing, run the Slurm test
 #                   (ctest label `slurm`: a one-node cluster on this machine; root; docs/sweeps.md)
@@ -24,9 +25,11 @@ DEMO_NAME   ?= $(basename $(notdir $(DEMO_CONFIG)))
 
 DEB_PACKAGES := libeigen3-dev libsundials-dev libceres-dev libcli11-dev libyaml-cpp-dev \
                 libgtest-dev libbenchmark-dev cmake g++ make python3-numpy python3-matplotlib \
-                pybind11-dev python3-dev python3-pytest python3-scipy
+                pybind11-dev python3-dev python3-pytest python3-scipy \
+                clang
 
-# only for `make fuzz` (clang's libFuzzer runtime); not needed by `make test`
+# `clang` above: for the ctest clang_syntax_check of `make test` (tools/clang_syntax_check.sh),
+# which would otherwise skip. Only for `make fuzz`: the libFuzzer runtime (libclang-rt-14-dev).
 FUZZ_DEB_PACKAGES := clang libclang-rt-14-dev
 FUZZ_SECONDS ?= 60
 
