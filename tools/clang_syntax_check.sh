@@ -41,7 +41,8 @@ if [ -z "$cxx" ]; then
   cxx="$(command -v clang++ || command -v clang++-14 || true)"
 fi
 if [ -z "$cxx" ] || ! command -v "$cxx" >/dev/null 2>&1; then
-  echo "clang_syntax_check: SKIPPED: clang++ is not installed (Debian package 'clang'; run 'make deps')"
+  echo "clang_syntax_check: SKIPPED: clang++ is not installed (${cxx:-no clang++ or clang++-14 on PATH};" \
+    "Debian package 'clang', run 'make deps')"
   exit 77
 fi
 
