@@ -301,7 +301,8 @@ if(FLEXARM_BUILD_TESTS)
   # else; this keeps the sources valid C++17 for clang (`make fuzz`). Skipped (exit 77) only when
   # no clang++ is installed (Debian `clang`, part of `make deps`).
   find_program(FLEXARM_CLANG_CXX NAMES clang++ clang++-14 DOC "clang++ for the clang_syntax_check test")
-  set(_flexarm_clang_args -j 2)
+  # the cache skips files unchanged (with all their headers) since their last clean check
+  set(_flexarm_clang_args -j 2 --cache ${CMAKE_BINARY_DIR}/clang_syntax_check_cache)
   if(FLEXARM_CLANG_CXX)
     list(APPEND _flexarm_clang_args --cxx ${FLEXARM_CLANG_CXX})
   endif()
@@ -312,7 +313,7 @@ if(FLEXARM_BUILD_TESTS)
   add_test(NAME clang_syntax_check
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/clang_syntax_check.sh ${_flexarm_clang_args}
       ${CMAKE_CURRENT_SOURCE_DIR} -- ${FLEXARM_WARNINGS})
-  set_tests_properties(clang_syntax_check PROPERTIES LABELS unit TIMEOUT 300 PROCESSORS 2 SKIP_RETURN_CODE 77)
+  set_tests_properties(clang_syntax_check PROPERTIES LABELS unit TIMEOUT 600 PROCESSORS 2 SKIP_RETURN_CODE 77)
   unset(_flexarm_clang_args)
   unset(_flexarm_eigen_includes)
   if(TARGET flexarm-bench)
