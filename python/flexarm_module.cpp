@@ -264,29 +264,50 @@ py::dict analyze(const py::object& config, double growth_tolerance) {
     py::gil_scoped_release release;
     a = analyze_sampled_loop(cfg, growth_tolerance);
   }
+  // as the CLI's CSV: NaN for the margins of an unstable loop (LoopAnalysis::margins_defined,
+  // scans_defined), the arm's damping (LoopAnalysis::arm_modes)
+  const double nan = std::nan("");
+  auto margin = [&](double v) { return a.margins_defined ? v : nan; };
+  auto scanned = [&](double v) { return a.scans_defined ? v : nan; };
   py::dict d;
   d["T"] = cfg.sampling_period;
   d["spectral_radius"] = a.spectral_radius;
-  d["disk_margin"] = a.disk_margin;
-  d["disk_gain_low"] = a.disk_gain_low;
-  d["disk_gain_high"] = a.disk_gain_high;
-  d["disk_phase_deg"] = a.disk_phase_deg;
-  d["delay_margin_s"] = a.delay_margin;
-  d["multiloop_disk_margin"] = a.multiloop_disk_margin;
-  d["disk_margin_tau"] = a.loop_disk_margin[0];
-  d["disk_margin_F"] = a.loop_disk_margin[1];
+  d["margins_defined"] = a.margins_defined;
+  d["disk_margin"] = margin(a.disk_margin);
+  d["disk_gain_low"] = margin(a.disk_gain_low);
+  d["disk_gain_high"] = margin(a.disk_gain_high);
+  d["disk_phase_deg"] = margin(a.disk_phase_deg);
+  d["delay_margin_s"] = scanned(a.delay_margin);
+  d["multiloop_disk_margin"] = margin(a.multiloop_disk_margin);
+  d["multiloop_disk_freq_hz"] = margin(a.multiloop_disk_freq_hz);
+  d["disk_margin_tau"] = margin(a.loop_disk_margin[0]);
+  d["disk_margin_F"] = margin(a.loop_disk_margin[1]);
   d["delay_cap_s"] = a.delay_cap;
   d["e_fold_s"] = a.e_fold_s;
   // the implicit MPOC's loaded regime (docs/mpoc-implicit.md); NaN for the other controllers, as the CLI's CSV
-  d["loaded_spectral_radius"] = a.has_loaded ? a.loaded_spectral_radius : std::nan("");
-  d["loaded_worst_hz"] = a.has_loaded ? a.loaded_worst_mode.freq_hz : std::nan("");
+  d["loaded_spectral_radius"] = a.has_loaded ? a.loaded_spectral_radius : nan;
+  d["loaded_worst_hz"] = a.has_loaded ? a.loaded_worst_mode.freq_hz : nan;
   d["plant_modes"] = a.plant_modes;
   d["design_modes"] = a.design_modes;
   std::vector<double> mrows;
   for (const auto& m : a.modes) mrows.insert(mrows.end(), {m.freq_hz, m.damping, m.abs_z});
   d["modes"] = columns_dict(mrows, {"freq_hz", "damping", "abs_z"});
+  // the simulated arm's damping and the arm modes nearest to the worst mode / the disk margin (1-based, NaN if none)
+  d["kelvin_voigt"] = a.kelvin_voigt;
+  d["air_damping"] = a.air_damping;
+  std::vector<double> arows;
+  for (const auto& m : a.arm_modes) arows.insert(arows.end(), {m.freq_hz, m.damping});
+  d["arm_modes"] = columns_dict(arows, {"freq_hz", "damping"});
+  auto arm_at = [&](int k, const char* prefix) {
+    const bool has = k >= 0 && k < static_cast<int>(a.arm_modes.size());
+    d[py::str(std::string(prefix) + "_arm_mode")] = has ? k + 1.0 : nan;
+    d[py::str(std::string(prefix) + "_arm_hz")] = has ? a.arm_modes[std::size_t(k)].freq_hz : nan;
+    d[py::str(std::string(prefix) + "_arm_damping")] = has ? a.arm_modes[std::size_t(k)].damping : nan;
+  };
+  arm_at(a.worst_mode_arm_mode, "worst_mode");
+  arm_at(a.disk_arm_mode, "disk");
   py::dict ranges;
-  for (const auto& r : a.ranges) ranges[py::str(r.parameter)] = py::make_tuple(r.low, r.high);
+  for (const auto& r : a.ranges) ranges[py::str(r.parameter)] = py::make_tuple(scanned(r.low), scanned(r.high));
   d["ranges"] = ranges;
   return d;
 }

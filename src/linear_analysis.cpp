@@ -274,6 +274,35 @@ ClosedLoopMode largest_mode(const std::vector<ClosedLoopMode>& modes) {
 }
 // e-folding time of a spectral radius rho at period T (inf if rho <= 1)
 double e_fold_time(double rho, double T) { return rho > 1 ? T / std::log(rho) : INFINITY; }
+// the open-loop arm's oscillating free-hub modes (LoopAnalysis::arm_modes)
+std::vector<LoopAnalysis::ArmMode> arm_modes_of(const LinearArm& lin) {
+  const Eigen::VectorXcd ev = loop_eigenvalues(lin.A);
+  const bool undamped = lin.D.size() == 0 || lin.D.cwiseAbs().maxCoeff() == 0;
+  std::vector<LoopAnalysis::ArmMode> modes;
+  for (int k = 0; k < ev.size(); ++k) {
+    const double mag = std::abs(ev(k));
+    if (!(ev(k).imag() > 1e-9 * std::max(1.0, mag))) continue;
+    LoopAnalysis::ArmMode md;
+    md.freq_hz = mag / (2 * 3.14159265358979);
+    md.damping = undamped ? 0.0 : -ev(k).real() / mag;  // an undamped A: purely imaginary up to rounding
+    modes.push_back(md);
+  }
+  std::sort(modes.begin(), modes.end(),
+            [](const LoopAnalysis::ArmMode& x, const LoopAnalysis::ArmMode& y) { return x.freq_hz < y.freq_hz; });
+  return modes;
+}
+// the index of the arm mode whose alias at the sampling rate 1/T is nearest to f [Hz]; -1 if none
+int nearest_arm_mode(const std::vector<LoopAnalysis::ArmMode>& modes, double f, double T) {
+  int best = -1;
+  double best_d = INFINITY;
+  const double fs = 1.0 / T;
+  for (std::size_t k = 0; k < modes.size(); ++k) {
+    const double alias = std::abs(modes[k].freq_hz - fs * std::round(modes[k].freq_hz / fs));
+    const double d = std::abs(alias - f);
+    if (d < best_d) best_d = d, best = static_cast<int>(k);
+  }
+  return best;
+}
 }  // namespace
 
 namespace {
@@ -378,8 +407,11 @@ LinearController controller_of(const SimulationConfig& cfg, const Model& nominal
   if (design_modes) *design_modes = 0;
   if (cfg.controller == ControllerKind::Pds && cfg.pds.continuous)
     throw std::invalid_argument("controller.pds.continuous: analyze needs the sampled PDS (set it to false)");
-  if (how == ControllerLinearization::FiniteDifference || cfg.controller == ControllerKind::Mpoc)
+  if (how == ControllerLinearization::FiniteDifference || cfg.controller == ControllerKind::Mpoc) {
+    if (design_modes && cfg.controller == ControllerKind::Lqg)
+      *design_modes = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period).nz / 2;
     return linearize_realtime_path(cfg);
+  }
   if (cfg.controller == ControllerKind::Lqg) {
     const LqgDesign d = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period);
     if (design_modes) *design_modes = d.nz / 2;
@@ -406,6 +438,9 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   const Parameters arm = arm_parameters(cfg);  // the simulated arm (uncertainty.arm.*)
   const LinearArm lin = plant_of(arm);
   a.plant_modes = op.dofs() + 1;
+  a.kelvin_voigt = arm.kelvin_voigt;
+  a.air_damping = arm.air_damping;
+  a.arm_modes = arm_modes_of(lin);
   a.growth_tolerance_s = growth_tolerance_s;
   const double rho_max = growth_tolerance_s > 0 ? std::exp(T / growth_tolerance_s) : 1.0;
   auto rho = [&](const LinearArm& pl, double delay) {
@@ -416,6 +451,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   a.modes = closed_loop_modes(ev, T);
   a.worst_mode = largest_mode(a.modes);
   a.e_fold_s = e_fold_time(a.spectral_radius, T);
+  if (!a.modes.empty()) a.worst_mode_arm_mode = nearest_arm_mode(a.arm_modes, a.worst_mode.freq_hz, T);
   // the implicit MPOC with both layer gains at their bound (LoopAnalysis::has_loaded)
   if (const std::optional<SimulationConfig> loaded = loaded_regime(cfg)) {
     const LinearController cl = controller_of(*loaded, nominal, op, how, nullptr);
@@ -425,8 +461,9 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
     a.loaded_worst_mode = largest_mode(closed_loop_modes(evl, T));
     a.loaded_e_fold_s = e_fold_time(a.loaded_spectral_radius, T);
   }
-  const bool stable = a.spectral_radius < 1;
-  if (stable) {
+  a.margins_defined = a.spectral_radius < 1;
+  a.scans_defined = a.spectral_radius < rho_max;
+  if (a.margins_defined) {
     const DiskMargins dm = input_disk_margins(lin, c, T, ds);
     a.disk_margin = dm.multi;
     a.disk_freq_hz = dm.multi_hz;
@@ -436,6 +473,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
       a.loop_disk_margin[i] = dm.loop[i];
       a.loop_disk_freq_hz[i] = dm.loop_hz[i];
     }
+    a.disk_arm_mode = nearest_arm_mode(a.arm_modes, a.multiloop_disk_freq_hz, T);
   }
   const double h = a.disk_margin / 2;
   a.disk_gain_low = h < 1 ? (1 - h) / (1 + h) : 0.0;

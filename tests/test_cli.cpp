@@ -3,6 +3,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -365,6 +366,48 @@ TEST_F(Cli, AnalyzeLinearisesTheSampledMpocAndNamesTheKeyItCannot) {
   EXPECT_NE(r.out.find("loaded regime"), std::string::npos) << r.out;  // the 229-Hz mode with both layer gains at their bound
   EXPECT_NE(r.out.find("spectral radius 1.00024"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(dir_ / "a.csv"));
+  // unstable at rest: no margin exists; printed as such (not "0 (at 0 Hz)"), NaN in the CSV; the
+  // MPOC has no design modes (an LQG's), so that line is absent; the arm's damping is printed
+  EXPECT_EQ(r.out.find("design modes"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("plant.kelvin_voigt 0 s"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("multiloop disk margin        undefined (loop unstable)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("extra input delay tolerated  undefined (loop unstable)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("stable ranges                undefined (loop unstable)"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("at 0 Hz"), std::string::npos) << r.out;
+  {
+    std::stringstream csv(read_file(dir_ / "a.csv"));
+    std::string h, v;
+    std::getline(csv, h);
+    std::getline(csv, v);
+    std::vector<std::string> hs, vs;
+    std::stringstream hh(h), vv(v);
+    for (std::string c; std::getline(hh, c, ',');) hs.push_back(c);
+    for (std::string c; std::getline(vv, c, ',');) vs.push_back(c);
+    ASSERT_EQ(hs.size(), vs.size()) << h << "\n" << v;
+    auto cell = [&](const std::string& name) {
+      const auto it = std::find(hs.begin(), hs.end(), name);
+      return it == hs.end() ? std::string("(no column " + name + ")") : vs[std::size_t(it - hs.begin())];
+    };
+    for (const char* n : {"multiloop_disk_margin", "disk_margin", "disk_margin_tau", "delay_margin_s", "EI_low", "disk_arm_damping"})
+      EXPECT_EQ(cell(n), "nan") << n;
+    EXPECT_EQ(cell("arm_mode1_damping"), "0");
+    EXPECT_NE(cell("spectral_radius"), "nan");
+  }
+  // on the damped arm the multiloop margin is printed first among the margins, with the arm mode
+  // nearest to its frequency
+  const Result d = sim("analyze " + cfg + " --set plant.kelvin_voigt=2.2e-5");
+  ASSERT_EQ(d.code, 0) << d.err;
+  const std::size_t multi = d.out.find("multiloop disk margin        0."), full = d.out.find("full-block disk margin alpha"),
+                    loop = d.out.find("loop-at-a-time disk margin"), delay = d.out.find("extra input delay tolerated  0.");
+  ASSERT_NE(multi, std::string::npos) << d.out;
+  EXPECT_LT(multi, full) << d.out;
+  EXPECT_LT(full, loop) << d.out;
+  EXPECT_LT(loop, delay) << d.out;
+  EXPECT_NE(d.out.find("nearest arm mode", multi), std::string::npos) << d.out;
+  // an LQG has design modes
+  const Result l = sim("analyze " + cfg + " --set plant.kelvin_voigt=2.2e-5 --set controller.type=lqg");
+  ASSERT_EQ(l.code, 0) << l.err;
+  EXPECT_NE(l.out.find("design modes"), std::string::npos) << l.out;
   // an MPOC without an observer has no linearisation from the five outputs: exit 2, the key named
   const Result bad = sim("analyze " + cfg + " -o b.csv --set observer.type=none");
   EXPECT_EQ(bad.code, 2) << bad.err;

@@ -247,3 +247,44 @@ TEST(RealTimeLinearization, ActuatorLimitsAreLeftOutOfTheSmallSignalPath) {
   EXPECT_EQ((with.Dc - without.Dc).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_GT(with.Dc.cwiseAbs().maxCoeff(), 0.0);
 }
+
+TEST(RealTimeLinearization, AnalyzeReportsTheArmDampingAndNoMarginsOfAnUnstableLoop) {
+  // the arm's damping that analyze reports (LoopAnalysis::arm_modes). Independent truth: the
+  // Kelvin-Voigt damping is D = c_kv K (beam/linear_arm.hpp), i.e. stiffness-proportional, so each
+  // free-hub mode of omega_k (free_hub_modes, the undamped problem) keeps |s| = omega_k and has the
+  // damping ratio c_kv omega_k / 2 exactly
+  const double ckv = 2.2e-5;
+  const SimulationConfig damped = smooth_1khz({});
+  const LoopAnalysis a = analyze_sampled_loop(damped);
+  const ArmModes free = free_hub_modes(linearize_at_rest(Model(arm_parameters(damped)), make_operator(damped)));
+  EXPECT_EQ(a.kelvin_voigt, ckv);
+  ASSERT_GE(a.arm_modes.size(), 4u);
+  // (the highest collocation modes are overdamped at this c_kv and not listed)
+  for (std::size_t k = 0; k < 4; ++k) {
+    const double w = free.omega(Eigen::Index(k + 1));  // omega(0) is the rigid mode
+    EXPECT_NEAR(a.arm_modes[k].freq_hz, w / 6.283185307179586, 1e-6 * w) << k;
+    EXPECT_NEAR(a.arm_modes[k].damping, ckv * w / 2, 1e-6 * ckv * w) << k;
+  }
+  // the nearest arm mode (after aliasing at 1 kHz) to the worst closed-loop mode and the disk margin
+  ASSERT_TRUE(a.margins_defined);
+  ASSERT_GE(a.worst_mode_arm_mode, 0);
+  ASSERT_GE(a.disk_arm_mode, 0);
+  auto alias_gap = [&](std::size_t k, double f) {
+    const double fk = a.arm_modes[k].freq_hz;
+    return std::abs(std::abs(fk - 1000.0 * std::round(fk / 1000.0)) - f);
+  };
+  for (std::size_t k = 0; k < a.arm_modes.size(); ++k) {
+    EXPECT_LE(alias_gap(std::size_t(a.worst_mode_arm_mode), a.worst_mode.freq_hz), alias_gap(k, a.worst_mode.freq_hz)) << k;
+    EXPECT_LE(alias_gap(std::size_t(a.disk_arm_mode), a.multiloop_disk_freq_hz), alias_gap(k, a.multiloop_disk_freq_hz)) << k;
+  }
+  // the undamped arm of the shipped config: unstable at rest (rho 1.0038), so no margin exists;
+  // its arm damping is exactly zero
+  const LoopAnalysis u = analyze_sampled_loop(load_config(std::string(FLEXARM_SOURCE_DIR) + "/configs/sampled/smooth_1khz.yaml", {}));
+  EXPECT_GT(u.spectral_radius, 1.0);
+  EXPECT_FALSE(u.margins_defined);
+  EXPECT_FALSE(u.scans_defined);
+  EXPECT_EQ(u.disk_arm_mode, -1);
+  ASSERT_FALSE(u.arm_modes.empty());
+  for (const auto& m : u.arm_modes) EXPECT_EQ(m.damping, 0.0);
+  EXPECT_TRUE(a.scans_defined);
+}

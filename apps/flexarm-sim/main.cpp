@@ -131,44 +131,91 @@ int cmd_analyze(const AnalyzeOptions& o) {
   const flexarm::LoopAnalysis a = flexarm::analyze_sampled_loop(
       cfg, o.growth_tolerance,
       o.finite_difference ? flexarm::ControllerLinearization::FiniteDifference : flexarm::ControllerLinearization::Auto);
+  const double nan = std::nan("");
+  // a margin of an unstable loop does not exist: NaN in the CSV, "undefined" in the text
+  auto margin = [&](double v) { return a.margins_defined ? v : nan; };
+  auto scanned = [&](double v) { return a.scans_defined ? v : nan; };
+  auto arm_mode = [&](int k) -> const flexarm::LoopAnalysis::ArmMode* {
+    return k >= 0 && k < static_cast<int>(a.arm_modes.size()) ? &a.arm_modes[std::size_t(k)] : nullptr;
+  };
   // one CSV row: the headline numbers, the parameter ranges and the first six closed-loop modes
   std::vector<std::string> head = {"T", "spectral_radius", "disk_margin", "disk_gain_low", "disk_gain_high", "disk_phase_deg",
                                    "delay_margin_s", "disk_freq_hz", "disk_margin_tau", "disk_freq_tau_hz",
                                    "disk_margin_F", "disk_freq_F_hz", "multiloop_disk_margin", "multiloop_disk_freq_hz"};
-  std::vector<double> vals = {cfg.sampling_period, a.spectral_radius, a.disk_margin, a.disk_gain_low, a.disk_gain_high,
-                              a.disk_phase_deg, a.delay_margin, a.disk_freq_hz, a.loop_disk_margin[0],
-                              a.loop_disk_freq_hz[0], a.loop_disk_margin[1], a.loop_disk_freq_hz[1],
-                              a.multiloop_disk_margin, a.multiloop_disk_freq_hz};
+  std::vector<double> vals = {cfg.sampling_period, a.spectral_radius, margin(a.disk_margin), margin(a.disk_gain_low),
+                              margin(a.disk_gain_high), margin(a.disk_phase_deg), scanned(a.delay_margin),
+                              margin(a.disk_freq_hz), margin(a.loop_disk_margin[0]), margin(a.loop_disk_freq_hz[0]),
+                              margin(a.loop_disk_margin[1]), margin(a.loop_disk_freq_hz[1]),
+                              margin(a.multiloop_disk_margin), margin(a.multiloop_disk_freq_hz)};
   const char* short_names[4] = {"tip_mass", "EI", "rho_A", "hub_inertia"};
   for (std::size_t k = 0; k < a.ranges.size() && k < 4; ++k) {
     head.push_back(std::string(short_names[k]) + "_low");
     head.push_back(std::string(short_names[k]) + "_high");
-    vals.push_back(a.ranges[k].low);
-    vals.push_back(a.ranges[k].high);
+    vals.push_back(scanned(a.ranges[k].low));
+    vals.push_back(scanned(a.ranges[k].high));
   }
   for (std::size_t k = 0; k < 6; ++k) {
     head.push_back("mode" + std::to_string(k + 1) + "_hz");
     head.push_back("mode" + std::to_string(k + 1) + "_damping");
-    vals.push_back(k < a.modes.size() ? a.modes[k].freq_hz : std::nan(""));
-    vals.push_back(k < a.modes.size() ? a.modes[k].damping : std::nan(""));
+    vals.push_back(k < a.modes.size() ? a.modes[k].freq_hz : nan);
+    vals.push_back(k < a.modes.size() ? a.modes[k].damping : nan);
   }
   // the implicit MPOC's loaded regime (NaN for the other controllers)
   head.push_back("loaded_spectral_radius");
   head.push_back("loaded_worst_hz");
-  vals.push_back(a.has_loaded ? a.loaded_spectral_radius : std::nan(""));
-  vals.push_back(a.has_loaded ? a.loaded_worst_mode.freq_hz : std::nan(""));
+  vals.push_back(a.has_loaded ? a.loaded_spectral_radius : nan);
+  vals.push_back(a.has_loaded ? a.loaded_worst_mode.freq_hz : nan);
+  // the arm's damping: the keys, its first four free-hub modes and the modes nearest to the worst
+  // closed-loop mode and to the multiloop disk margin's frequency (1-based mode number, NaN if none)
+  head.insert(head.end(), {"kelvin_voigt", "air_damping"});
+  vals.insert(vals.end(), {a.kelvin_voigt, a.air_damping});
+  for (int k = 0; k < 4; ++k) {
+    head.push_back("arm_mode" + std::to_string(k + 1) + "_hz");
+    head.push_back("arm_mode" + std::to_string(k + 1) + "_damping");
+    const auto* m = arm_mode(k);
+    vals.push_back(m ? m->freq_hz : nan);
+    vals.push_back(m ? m->damping : nan);
+  }
+  const auto* wm = arm_mode(a.worst_mode_arm_mode);
+  const auto* dmm = arm_mode(a.disk_arm_mode);
+  head.insert(head.end(), {"worst_mode_arm_mode", "worst_mode_arm_hz", "worst_mode_arm_damping", "disk_arm_mode",
+                           "disk_arm_hz", "disk_arm_damping"});
+  vals.insert(vals.end(), {wm ? a.worst_mode_arm_mode + 1.0 : nan, wm ? wm->freq_hz : nan, wm ? wm->damping : nan,
+                           dmm ? a.disk_arm_mode + 1.0 : nan, dmm ? dmm->freq_hz : nan, dmm ? dmm->damping : nan});
   std::unique_ptr<flexarm::CsvWriter> csv;
   if (!o.output.empty()) csv = std::make_unique<flexarm::CsvWriter>(o.output, head);
-  std::printf("Sampled loop: controller %s, T = %g s, design modes %d (rigid + flexible), plant modes %d (%s, N = %d)\n",
-              flexarm::config_value(cfg, "controller.type").c_str(), cfg.sampling_period, a.design_modes, a.plant_modes, flexarm::config_value(cfg, "discretization.method").c_str(),
+
+  std::printf("Sampled loop: controller %s, T = %g s, ", flexarm::config_value(cfg, "controller.type").c_str(),
+              cfg.sampling_period);
+  if (a.design_modes > 0) std::printf("design modes %d (rigid + flexible), ", a.design_modes);
+  std::printf("plant modes %d (%s, N = %d)\n", a.plant_modes, flexarm::config_value(cfg, "discretization.method").c_str(),
               cfg.discretization.nodes);
   std::printf("controller: %d states, %s\n", a.controller_states,
               a.finite_difference ? "finite-difference linearisation of the real-time path at rest (docs/lqg.md)"
                                   : "analytic linear form");
+  // the arm the margins are computed on: its damping (docs/lqg.md: the margins depend on it)
+  const double fs = 1.0 / cfg.sampling_period;
+  auto describe_arm_mode = [&](int k) {
+    const auto* m = arm_mode(k);
+    std::string d = "arm mode " + std::to_string(k + 1) + " at " + fmt("%.5g", m->freq_hz) + " Hz";
+    if (m->freq_hz > 0.5 * fs)
+      d += " (alias " + fmt("%.4g", std::abs(m->freq_hz - fs * std::round(m->freq_hz / fs))) + " Hz)";
+    return d + ", damping " + fmt("%.3g", 100 * m->damping) + " %";
+  };
+  std::printf("arm (simulated): plant.kelvin_voigt %g s, plant.air_damping %g N s/m^2; free-hub modes f_n (damping):",
+              a.kelvin_voigt, a.air_damping);
+  for (int k = 0; k < 4 && arm_mode(k); ++k)
+    std::printf("%s %.5g Hz (%.3g %%)", k ? "," : "", a.arm_modes[std::size_t(k)].freq_hz,
+                100 * a.arm_modes[std::size_t(k)].damping);
+  std::printf("\n");
   std::printf("closed-loop spectral radius  %.9f  (%s)\n", a.spectral_radius, a.spectral_radius < 1 ? "stable" : "UNSTABLE");
   if (a.spectral_radius >= 1) std::printf("  worst mode grows by e in %.4g s\n", a.e_fold_s);
-  std::printf("largest |z| of a mode          %.9f at %.6g Hz (damping %.4g)\n", a.worst_mode.abs_z, a.worst_mode.freq_hz,
-              a.worst_mode.damping);
+  if (!a.modes.empty()) {
+    std::printf("largest |z| of a mode          %.9f at %.6g Hz (damping %.4g)", a.worst_mode.abs_z, a.worst_mode.freq_hz,
+                a.worst_mode.damping);
+    if (wm) std::printf("; nearest %s", describe_arm_mode(a.worst_mode_arm_mode).c_str());
+    std::printf("\n");
+  }
   if (a.has_loaded) {
     std::printf("loaded regime (both layer gains at layer_gain_max, as K = c_delta^2 |v| above the floors on the moving arm; "
                 "docs/mpoc-implicit.md):\n  spectral radius %.9f  (%s), largest |z| at %.6g Hz (damping %.4g)",
@@ -180,21 +227,40 @@ int cmd_analyze(const AnalyzeOptions& o) {
   if (o.growth_tolerance > 0)
     std::printf("delay and parameter scans: stable = no mode growing by e in less than %g s (--growth-tolerance)\n",
                 o.growth_tolerance);
-  std::printf("first closed-loop modes (s = log(z) / T):\n%4s %14s %12s %12s\n", "k", "f_n [Hz]", "damping", "|z|");
-  const std::size_t nm = std::min<std::size_t>(a.modes.size(), 12);
-  for (std::size_t k = 0; k < nm; ++k)
-    std::printf("%4zu %14.6g %12.5g %12.9f\n", k + 1, a.modes[k].freq_hz, a.modes[k].damping, a.modes[k].abs_z);
-  std::printf("input disk margin alpha      %.4g  (gain x[%.3g, %.3g], phase +-%.3g deg, both inputs at once, full block; worst at %.4g Hz)\n",
-              a.disk_margin, a.disk_gain_low, a.disk_gain_high, a.disk_phase_deg, a.disk_freq_hz);
-  std::printf("multiloop disk margin        %.4g  (both inputs at once, independent perturbations (mu); worst at %.4g Hz)\n",
-              a.multiloop_disk_margin, a.multiloop_disk_freq_hz);
-  std::printf("loop-at-a-time disk margin   tau %.4g (at %.4g Hz), F_b %.4g (at %.4g Hz)\n", a.loop_disk_margin[0],
-              a.loop_disk_freq_hz[0], a.loop_disk_margin[1], a.loop_disk_freq_hz[1]);
-  std::printf("extra input delay tolerated  %.4g s%s\n", a.delay_margin,
-              a.delay_margin >= a.delay_cap ? " (at least; the scan stops at 20 T)" : "");
-  std::printf("stable ranges (plant parameter x factor, the design unchanged; scan x%.2g..x%.2g):\n",
-              a.ranges.empty() ? 0.0 : a.ranges[0].scan_low, a.ranges.empty() ? 0.0 : a.ranges[0].scan_high);
-  for (const auto& r : a.ranges) std::printf("  %-18s x%.4g .. x%.4g\n", r.parameter.c_str(), r.low, r.high);
+  if (!a.modes.empty()) {
+    std::printf("first closed-loop modes (s = log(z) / T):\n%4s %14s %12s %12s\n", "k", "f_n [Hz]", "damping", "|z|");
+    const std::size_t nm = std::min<std::size_t>(a.modes.size(), 12);
+    for (std::size_t k = 0; k < nm; ++k)
+      std::printf("%4zu %14.6g %12.5g %12.9f\n", k + 1, a.modes[k].freq_hz, a.modes[k].damping, a.modes[k].abs_z);
+  }
+  const char* undefined = "undefined (loop unstable)";
+  if (a.margins_defined) {
+    std::printf("multiloop disk margin        %.4g  (both inputs at once, independent perturbations (mu); worst at %.4g Hz",
+                a.multiloop_disk_margin, a.multiloop_disk_freq_hz);
+    if (dmm) std::printf("; nearest %s", describe_arm_mode(a.disk_arm_mode).c_str());
+    std::printf(")\n");
+    std::printf("full-block disk margin alpha %.4g  (gain x[%.3g, %.3g], phase +-%.3g deg, both inputs at once, one full "
+                "block: a lower bound of the multiloop one; worst at %.4g Hz)\n",
+                a.disk_margin, a.disk_gain_low, a.disk_gain_high, a.disk_phase_deg, a.disk_freq_hz);
+    std::printf("loop-at-a-time disk margin   tau %.4g (at %.4g Hz), F_b %.4g (at %.4g Hz)\n", a.loop_disk_margin[0],
+                a.loop_disk_freq_hz[0], a.loop_disk_margin[1], a.loop_disk_freq_hz[1]);
+  } else {
+    std::printf("multiloop disk margin        %s\n", undefined);
+    std::printf("full-block disk margin alpha %s\n", undefined);
+    std::printf("loop-at-a-time disk margin   %s\n", undefined);
+  }
+  if (a.scans_defined) {
+    std::printf("extra input delay tolerated  %.4g s%s%s\n", a.delay_margin,
+                a.delay_margin >= a.delay_cap ? " (at least; the scan stops at 20 T)" : "",
+                a.margins_defined ? "" : " (by the --growth-tolerance criterion)");
+    std::printf("stable ranges (plant parameter x factor, the design unchanged; scan x%.2g..x%.2g%s):\n",
+                a.ranges.empty() ? 0.0 : a.ranges[0].scan_low, a.ranges.empty() ? 0.0 : a.ranges[0].scan_high,
+                a.margins_defined ? "" : ", by the --growth-tolerance criterion");
+    for (const auto& r : a.ranges) std::printf("  %-18s x%.4g .. x%.4g\n", r.parameter.c_str(), r.low, r.high);
+  } else {
+    std::printf("extra input delay tolerated  %s\n", undefined);
+    std::printf("stable ranges                %s\n", undefined);
+  }
   if (csv) {
     csv->row(vals);
     csv->commit();

@@ -59,6 +59,12 @@ struct LoopAnalysis {
   double spectral_radius = 0;
   ClosedLoopMode worst_mode;           ///< the mode of largest abs(z) (among the eigenvalues with Im z >= 0)
   std::vector<ClosedLoopMode> modes;  ///< the slowest-decaying modes (lowest damping first among the lowest frequencies)
+  /// The disk margins below exist only for a stable loop (spectral_radius < 1): margins_defined.
+  /// The delay margin and the ranges exist only when the loop at rest passes the scans'
+  /// criterion (spectral radius below 1, or below exp(T / growth_tolerance_s)): scans_defined.
+  /// Where they do not exist the numbers below are left at 0 (the CLI prints "undefined (loop
+  /// unstable)" and writes NaN; the Python analyze() gives NaN).
+  bool margins_defined = false, scans_defined = false;
   double disk_margin = 0;             ///< full-block input disk margin alpha (symmetric; 0 if unstable; a lower bound of the multiloop one)
   double disk_gain_low = 0, disk_gain_high = 0, disk_phase_deg = 0;  ///< the gain / phase variations alpha covers
   double disk_freq_hz = 0;            ///< the frequency of the worst (smallest) simultaneous margin
@@ -74,7 +80,22 @@ struct LoopAnalysis {
     double scan_low = 0, scan_high = 0;
   };
   std::vector<Range> ranges;  ///< plant.tip_mass, plant.EI, plant.rho_A, plant.hub_inertia
-  int plant_modes = 0, design_modes = 0;
+  int plant_modes = 0, design_modes = 0;  ///< design_modes: the LQG's (rigid + flexible); 0 for the other controllers
+  /// The damping of the simulated arm (arm_parameters(cfg): plant.kelvin_voigt, plant.air_damping
+  /// and uncertainty.arm.*; LinearArm::D) that the margins are computed on: its free-hub
+  /// oscillating modes, from the eigenvalues s of the open-loop LinearArm::A with Im s > 0,
+  /// ascending in f_n = |s| / 2 pi, damping ratio zeta = -Re s / |s| (exactly 0 when D = 0; the
+  /// rigid mode and overdamped modes have no such pair and are not listed).
+  struct ArmMode {
+    double freq_hz = 0, damping = 0;
+  };
+  std::vector<ArmMode> arm_modes;
+  double kelvin_voigt = 0, air_damping = 0;  ///< of the simulated arm
+  /// index into arm_modes of the arm mode nearest to the worst closed-loop mode (worst_mode) and
+  /// to the frequency of the multiloop disk margin (only with margins_defined); the distance is
+  /// taken after aliasing at the sampling rate 1/T (a mode at f appears at |f - k/T|, the k that
+  /// brings it to [0, 1/(2T)]), since sampled-loop frequencies lie below Nyquist. -1 if none.
+  int worst_mode_arm_mode = -1, disk_arm_mode = -1;
   int controller_states = 0;        ///< the dimension of the LinearController's state x_c
   bool finite_difference = false;   ///< the controller was linearised by linearize_realtime_path
   double growth_tolerance_s = 0;  ///< the scans' stability threshold (0 = strict)
