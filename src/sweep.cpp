@@ -229,6 +229,27 @@ std::vector<std::string> split_lines(const std::string& text) {
   return out;
 }
 
+/// splits one CSV line as written by join_csv (quoted fields with doubled quotes)
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
+      else if (c == '"') quoted = false;
+      else out.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
 /// the row prefix case,name,values... that identifies a case in its summary file
 std::string row_prefix(const SweepCase& c) {
   std::vector<std::string> cells{std::to_string(c.index), c.name};
@@ -300,13 +321,36 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
   SweepSpec spec;
   spec.path = source;
   std::set<std::string> used;  // keys set or swept
-  YAML::Node base, set, grid;
+  YAML::Node base, set, grid, bounds;
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string k = it->first.IsScalar() ? it->first.Scalar() : "";
     if (k == "base") base = it->second;
     else if (k == "set") set = it->second;
     else if (k == "grid") grid = it->second;
-    else spec_fail(source, it->first.Mark(), "", "unknown sweep spec key '" + k + "' (expected base, set, grid)");
+    else if (k == "bounds") bounds = it->second;
+    else spec_fail(source, it->first.Mark(), "", "unknown sweep spec key '" + k + "' (expected base, set, grid, bounds)");
+  }
+  if (bounds && !bounds.IsNull()) {
+    if (!bounds.IsMap())
+      spec_fail(source, bounds.Mark(), "bounds", "expected a map metric: bound (e.g. max_w_beam: 2.0e-4), got " + describe(bounds));
+    const std::vector<std::string> names = Metrics::names();
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    for (auto it = bounds.begin(); it != bounds.end(); ++it) {
+      if (!it->first.IsScalar()) spec_fail(source, it->first.Mark(), "bounds", "keys must be metric names, got " + describe(it->first));
+      const std::string m = it->first.Scalar();
+      const std::string where = "bounds." + m;
+      if (std::find(names.begin(), names.end(), m) == names.end())
+        spec_fail(source, it->first.Mark(), where, "unknown metric '" + m + "' (the summary's metrics: " + list + ")");
+      for (const auto& b : spec.bounds)
+        if (b.metric == m) spec_fail(source, it->first.Mark(), where, "duplicate bound");
+      SweepBound b;
+      b.metric = m;
+      b.max = number_value(source, it->second, where);
+      if (!(b.max > 0)) spec_fail(source, it->second.Mark(), where, "a bound must be > 0, got '" + it->second.Scalar() + "'");
+      b.line = it->first.Mark().is_null() ? 0 : it->first.Mark().line + 1;
+      spec.bounds.push_back(b);
+    }
   }
   if (!base || !base.IsScalar() || base.Scalar().empty())
     spec_fail(source, base ? base.Mark() : root.Mark(), "base", "expected the path of the base config (relative to the spec file)");
@@ -474,6 +518,20 @@ std::vector<std::string> sweep_summary_header(const SweepSpec& spec) {
   return h;
 }
 
+std::string sweep_bound_violation(const SweepSpec& spec, const std::vector<double>& values) {
+  const std::vector<std::string> names = Metrics::names();
+  std::string out;
+  for (const SweepBound& b : spec.bounds) {
+    const std::size_t k = std::size_t(std::find(names.begin(), names.end(), b.metric) - names.begin());
+    if (k >= values.size()) throw std::invalid_argument("sweep_bound_violation: no value of metric " + b.metric);
+    const double v = values[k];
+    if (std::isfinite(v) && v <= b.max) continue;
+    out += (out.empty() ? "" : "; ") + b.metric + " " + csv_number(v) + (std::isfinite(v) ? " > bound " : ", not finite (bound ") +
+           csv_number(b.max) + (std::isfinite(v) ? "" : ")");
+  }
+  return out;
+}
+
 std::string sweep_summary_name(int k, int n) {
   if (n <= 1) return "summary.csv";
   return "summary_shard_" + std::to_string(k) + "_of_" + std::to_string(n) + ".csv";
@@ -508,6 +566,14 @@ SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases
     if (opts.resume && fs::exists(csv) && fs::exists(sum)) {
       const auto l = split_lines(read_text(sum));
       done = l.size() == 2 && l[0] == header_line && l[1].rfind(row_prefix(c), 0) == 0;
+      if (done) {  // a case run under other bounds is run again (its status would be stale)
+        const std::vector<std::string> cells = split_csv(l[1]);
+        const std::size_t first = 2 + c.values.size(), nm = Metrics::names().size();
+        std::vector<double> v;
+        for (std::size_t k = first; k < first + nm && k < cells.size(); ++k) v.push_back(std::strtod(cells[k].c_str(), nullptr));
+        done = cells.size() == header.size() && v.size() == nm &&
+               cells.back() == (sweep_bound_violation(spec, v).empty() ? "ok" : "failed");
+      }
     }
     if (done) {
       ++rep.skipped;
@@ -534,32 +600,39 @@ SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases
       const fs::path csv = dir / (c.name + ".csv");
       std::vector<std::string> row{std::to_string(c.index), c.name};
       row.insert(row.end(), c.values.begin(), c.values.end());
-      bool ok = true;
-      std::string msg;
+      // status: error (the run threw), failed (a metric beyond its bound), ok
+      std::string status = "ok", msg;
       Metrics m;
       try {
         m = run_to_csv(configs[todo[n]], {csv.string(), "", ""}).metrics;
       } catch (const std::exception& e) {
-        ok = false;
+        status = "error";
         msg = e.what();
       }
       std::vector<double> vals = m.values();
-      if (!ok) std::fill(vals.begin(), vals.end(), std::numeric_limits<double>::quiet_NaN());
+      if (status == "error") {
+        std::fill(vals.begin(), vals.end(), std::numeric_limits<double>::quiet_NaN());
+      } else {
+        const std::string v = sweep_bound_violation(spec, vals);
+        if (!v.empty()) status = "failed", msg = "beyond bounds: " + v;
+      }
       for (double v : vals) row.push_back(csv_number(v));
-      row.push_back(ok ? "ok" : "failed");
+      row.push_back(status);
       try {
-        if (!ok) write_text_atomically((dir / (c.name + ".error.txt")).string(), msg + "\n");
+        if (status != "ok") write_text_atomically((dir / (c.name + ".error.txt")).string(), msg + "\n");
         write_text_atomically((dir / (c.name + ".summary.csv")).string(), header_line + "\n" + join_csv(row) + "\n");
       } catch (const std::exception& e) {
-        if (ok) msg = e.what();
-        ok = false;
+        if (status != "error") msg = e.what();
+        status = "error";
       }
+      const bool ok = status == "ok";
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
       std::lock_guard<std::mutex> lock(mu);
       ++prog.done;
       if (!ok) ++prog.failed;
       prog.last = &c;
       prog.ok = ok;
+      prog.status = status;
       prog.message = msg;
       prog.seconds = secs;
       prog.elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -584,14 +657,16 @@ SweepReport run_sweep(const SweepSpec& spec, const std::vector<SweepCase>& cases
     const auto l = fs::exists(sum) ? split_lines(read_text(sum)) : std::vector<std::string>{};
     if (l.size() != 2 || l[0] != header_line) throw SweepError("missing or inconsistent '" + sum.string() + "'");
     summary += l[1] + "\n";
-    const bool ok = l[1].size() >= 3 && l[1].compare(l[1].size() - 3, 3, ",ok") == 0;
-    if (!ok) ++rep.failed;
+    const std::string status = l[1].substr(l[1].rfind(',') + 1);
+    const bool ok = status == "ok";
+    if (status == "failed") ++rep.failed;
+    else if (!ok) ++rep.errors;
     std::string msg;
     if (!ok && fs::exists(dir / (c.name + ".error.txt"))) {
       msg = read_text(dir / (c.name + ".error.txt"));
       while (!msg.empty() && (msg.back() == '\n' || msg.back() == '\r')) msg.pop_back();
     }
-    log += c.name + (ok ? " ok" : " failed: " + msg) + "\n";
+    log += c.name + " " + status + (ok ? "" : ": " + msg) + "\n";
   }
   rep.summary_path = (dir / sweep_summary_name(opts.shard_k, opts.shard_n)).string();
   rep.log_path = (dir / (opts.shard_n <= 1 ? std::string("cases.log")
@@ -706,31 +781,6 @@ double quantile_type7(const std::vector<double>& sorted, double p) {
   return sorted[lo] + (h - double(lo)) * (sorted[lo + 1] - sorted[lo]);
 }
 
-namespace {
-
-/// splits one CSV line as written by join_csv (quoted fields with doubled quotes)
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
-      else if (c == '"') quoted = false;
-      else out.back() += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else {
-      out.back() += c;
-    }
-  }
-  return out;
-}
-
-}  // namespace
-
 std::string sweep_statistics(const std::string& summary_csv, const std::string& source) {
   const auto lines = split_lines(summary_csv);
   if (lines.empty() || lines[0].rfind("case,name,", 0) != 0)
@@ -746,17 +796,22 @@ std::string sweep_statistics(const std::string& summary_csv, const std::string& 
   }
   std::vector<std::vector<double>> vals(cols.size());
   std::vector<long> nonfinite(cols.size(), 0);
-  long cases = 0, failed = 0;
+  long cases = 0, ok = 0, failed = 0, errors = 0;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto cells = split_csv(lines[i]);
     if (cells.size() != header.size())
       throw SweepError("'" + source + "' line " + std::to_string(i + 1) + ": " + std::to_string(cells.size()) +
                        " cells, header has " + std::to_string(header.size()));
     ++cases;
-    if (cells.back() != "ok") {
-      ++failed;
+    const std::string& status = cells.back();
+    if (status == "failed" || status == "error") {
+      ++(status == "failed" ? failed : errors);
       continue;
     }
+    if (status != "ok")
+      throw SweepError("'" + source + "' line " + std::to_string(i + 1) + ": status '" + status +
+                       "' (expected ok, failed or error)");
+    ++ok;
     for (std::size_t c = 0; c < cols.size(); ++c) {
       const std::string& t = cells[cols[c]];
       char* end = nullptr;
@@ -767,7 +822,7 @@ std::string sweep_statistics(const std::string& summary_csv, const std::string& 
       else ++nonfinite[c];
     }
   }
-  std::string out = "metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max\n";
+  std::string out = "metric,cases,ok,failed,error,nonfinite,n,mean,sd,min,q05,q50,q95,max\n";
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t c = 0; c < cols.size(); ++c) {
     std::vector<double>& v = vals[c];
@@ -784,7 +839,8 @@ std::string sweep_statistics(const std::string& summary_csv, const std::string& 
       for (double x : v) ss += (x - mean) * (x - mean);
       sd = std::sqrt(ss / (n - 1));
     }
-    const std::vector<std::string> row{names[c], std::to_string(cases), std::to_string(failed), std::to_string(nonfinite[c]),
+    const std::vector<std::string> row{names[c], std::to_string(cases), std::to_string(ok), std::to_string(failed),
+                                       std::to_string(errors), std::to_string(nonfinite[c]),
                                        std::to_string(v.size()), csv_number(mean), csv_number(sd),
                                        csv_number(v.empty() ? nan : v.front()), csv_number(quantile_type7(v, 0.05)),
                                        csv_number(quantile_type7(v, 0.5)), csv_number(quantile_type7(v, 0.95)),

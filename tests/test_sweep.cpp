@@ -4,10 +4,12 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -131,6 +133,58 @@ TEST(SweepSpec, BadValueIsReportedAtTheSpecLine) {
   EXPECT_NE(m.find("discretization.nodes"), std::string::npos) << m;
   EXPECT_NE(m.find("case_0001"), std::string::npos) << m;
   EXPECT_EQ(line, 4);
+}
+
+TEST(SweepSpec, BoundsAreMetricNamesWithPositiveLimits) {
+  const auto spec = parse("base: b.yaml\nbounds:\n  max_w_beam: 2.0e-4\n  atem_theta: 1e-4\n");
+  ASSERT_EQ(spec.bounds.size(), 2u);
+  EXPECT_EQ(spec.bounds[0].metric, "max_w_beam");
+  EXPECT_EQ(spec.bounds[0].max, 2.0e-4);
+  EXPECT_EQ(spec.bounds[0].line, 3);
+  EXPECT_EQ(spec.bounds[1].metric, "atem_theta");
+  EXPECT_EQ(spec.bounds[1].max, 1e-4);
+  EXPECT_TRUE(parse("base: b.yaml\n").bounds.empty());
+  // bad bounds: the message names the key (bounds.NAME) and the line
+  const std::pair<const char*, const char*> bad[] = {
+      {"base: b.yaml\nbounds:\n  max_w_tip: 1\n", "spec.yaml:3:3: bounds.max_w_tip: unknown metric 'max_w_tip'"},
+      {"base: b.yaml\nbounds:\n  max_w_beam: 0\n", "spec.yaml:3:15: bounds.max_w_beam: a bound must be > 0, got '0'"},
+      {"base: b.yaml\nbounds:\n  atem_theta: -1e-4\n", "bounds.atem_theta: a bound must be > 0"},
+      {"base: b.yaml\nbounds:\n  atem_theta: small\n", "bounds.atem_theta: expected a finite number, got 'small'"},
+      {"base: b.yaml\nbounds:\n  atem_theta: .inf\n", "bounds.atem_theta: expected a finite number"},
+      {"base: b.yaml\nbounds:\n  t_c: 1\n  t_c: 2\n", "bounds.t_c: duplicate bound"},
+      {"base: b.yaml\nbounds: [max_w_beam]\n", "spec.yaml:2:9: bounds: expected a map metric: bound"},
+  };
+  for (const auto& [text, want] : bad) {
+    try {
+      parse(text);
+      ADD_FAILURE() << "no error for " << text;
+    } catch (const flexarm::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+    }
+  }
+  // the unknown-metric message lists the summary's metric names
+  try {
+    parse("base: b.yaml\nbounds:\n  w_beam: 1\n");
+  } catch (const flexarm::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("max_w_beam"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SweepSpec, BoundViolationIsAboveTheBoundOrNotFinite) {
+  const auto spec = parse("base: b.yaml\nbounds:\n  max_w_beam: 2.0e-4\n  t_c: 1.5\n");
+  const auto names = flexarm::Metrics::names();
+  auto values = [&](double w, double tc) {
+    std::vector<double> v(names.size(), 1.0);
+    v[std::size_t(std::find(names.begin(), names.end(), "max_w_beam") - names.begin())] = w;
+    v[std::size_t(std::find(names.begin(), names.end(), "t_c") - names.begin())] = tc;
+    return v;
+  };
+  EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(1.9e-4, 1.0)), "");
+  EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(2.0e-4, 1.5)), "");  // at the bound: within
+  EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(2.5e-4, 1.0)), "max_w_beam 0.00025000000000000001 > bound 0.00020000000000000001");
+  EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(1e-4, std::nan(""))), "t_c nan, not finite (bound 1.5)");
+  EXPECT_NE(flexarm::sweep_bound_violation(spec, values(INFINITY, 2.0)).find("; t_c 2 > bound 1.5"), std::string::npos);
+  EXPECT_EQ(flexarm::sweep_bound_violation(parse("base: b.yaml\n"), values(1e9, 1e9)), "");
 }
 
 TEST(SweepMerge, RejectsDuplicatesAndHeaderMismatch) {
@@ -388,28 +442,39 @@ TEST(SweepStats, Type7QuantilesMeanAndSdAgainstHandComputedValues) {
   for (int i = 0; i < 8; ++i)
     csv += std::to_string(i) + ",case_000" + std::to_string(i) + ",4500," + std::to_string(int(v[i])) +
            ",1,1,1,1,1," + (i == 3 ? "nan" : "0.5") + ",1,100,0.01,0.01,ok\n";  // ..., samples, max_w_beam, atem_w_beam
-  csv += "8,case_0008,4500,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,failed\n";
+  csv += "8,case_0008,4500,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,nan,error\n";
+  // a case beyond a bound (finite metrics): counted as failed, left out of the statistics
+  csv += "9,case_0009,4500,1000,1,1,1,1,1,0.5,1,100,1000,0.01,failed\n";
   const std::string st = flexarm::sweep_statistics(csv);
   std::stringstream ss(st);
   std::vector<std::string> rows;
   for (std::string l; std::getline(ss, l);) rows.push_back(l);
   ASSERT_EQ(rows.size(), 1 + flexarm::Metrics::names().size());
-  EXPECT_EQ(rows[0], "metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max");
+  EXPECT_EQ(rows[0], "metric,cases,ok,failed,error,nonfinite,n,mean,sd,min,q05,q50,q95,max");
   const std::string sd = flexarm::csv_number(std::sqrt(32.0 / 7.0));
-  EXPECT_EQ(rows[1].rfind("atem_e1,9,1,0,8,5," + sd + ",2,", 0), 0u) << rows[1];
+  EXPECT_EQ(rows[1].rfind("atem_e1,10,8,1,1,0,8,5," + sd + ",2,", 0), 0u) << rows[1];
   auto cell = [&](const std::string& row, int k) {
     std::stringstream r(row);
     std::string c;
     for (int i = 0; i <= k; ++i) std::getline(r, c, ',');
     return std::stod(c);
   };
-  EXPECT_NEAR(cell(rows[1], 8), 2.7, 1e-14);
-  EXPECT_NEAR(cell(rows[1], 9), 4.5, 1e-14);
-  EXPECT_NEAR(cell(rows[1], 10), 8.3, 1e-14);
-  EXPECT_EQ(cell(rows[1], 11), 9);
+  EXPECT_NEAR(cell(rows[1], 10), 2.7, 1e-14);
+  EXPECT_NEAR(cell(rows[1], 11), 4.5, 1e-14);
+  EXPECT_NEAR(cell(rows[1], 12), 8.3, 1e-14);
+  EXPECT_EQ(cell(rows[1], 13), 9);
   // t_c: one ok case non-finite, seven values of 0.5, sd 0
-  EXPECT_EQ(rows[7], "t_c,9,1,1,7,0.5,0,0.5,0.5,0.5,0.5,0.5");
+  EXPECT_EQ(rows[7], "t_c,10,8,1,1,1,7,0.5,0,0.5,0.5,0.5,0.5,0.5");
   EXPECT_THROW(flexarm::sweep_statistics("a,b\n1,2\n"), flexarm::SweepError);
+  // a status that is none of ok, failed, error is refused, naming the line
+  std::string odd = csv;
+  odd.replace(odd.rfind(",failed\n"), 8, ",maybe\n");
+  try {
+    flexarm::sweep_statistics(odd);
+    ADD_FAILURE() << "no error for status maybe";
+  } catch (const flexarm::SweepError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 11: status 'maybe'"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SweepMerge, AMissingShardIsNamed) {
@@ -591,8 +656,9 @@ TEST_F(SweepCli, FailedCaseIsReportedInStatusAndLog) {
   EXPECT_EQ(r.code, 3) << r.err;
   const std::string s = file("out/summary.csv");
   EXPECT_NE(s.find(",ok\n"), std::string::npos) << s;
-  EXPECT_NE(s.find(",failed\n"), std::string::npos) << s;
-  EXPECT_NE(file("out/cases.log").find("case_0001 failed: "), std::string::npos);
+  EXPECT_NE(s.find(",error\n"), std::string::npos) << s;
+  EXPECT_EQ(s.find(",failed\n"), std::string::npos) << s;  // failed is for cases beyond a bound
+  EXPECT_NE(file("out/cases.log").find("case_0001 error: "), std::string::npos);
   EXPECT_FALSE(fs::exists(dir_ / "out" / "case_0001.csv"));
   EXPECT_FALSE(fs::exists(dir_ / "out" / "case_0001.csv.tmp"));
   // --resume retries the failed case (it fails again) and keeps the good one
@@ -600,6 +666,71 @@ TEST_F(SweepCli, FailedCaseIsReportedInStatusAndLog) {
   EXPECT_EQ(again.code, 3) << again.err;
   EXPECT_NE(again.out.find("1 already done, skipped"), std::string::npos) << again.out;
   EXPECT_EQ(file("out/summary.csv"), s);
+}
+
+namespace {
+// the cells of a summary row by column name
+std::map<std::string, std::string> summary_row(const std::string& summary, int index) {
+  std::stringstream ss(summary);
+  std::string h, line;
+  std::getline(ss, h);
+  std::vector<std::string> names;
+  std::stringstream hs(h);
+  for (std::string c; std::getline(hs, c, ',');) names.push_back(c);
+  std::map<std::string, std::string> out;
+  while (std::getline(ss, line)) {
+    if (line.rfind(std::to_string(index) + ",", 0) != 0) continue;
+    std::stringstream ls(line);
+    std::size_t k = 0;
+    for (std::string c; std::getline(ls, c, ',') && k < names.size(); ++k) out[names[k]] = c;
+  }
+  return out;
+}
+}  // namespace
+
+TEST_F(SweepCli, ACaseBeyondABoundFailsAndStatsCountsTheStatuses) {
+  // 2 x 2 cases: hub torque 0.5 or 2 N m (open loop), and one internal step per sample (the run
+  // throws: error). Without bounds every finished case is ok, even the one that moves 4x as far.
+  const char* grid = "grid:\n  cartesian:\n    inputs.tau: [0.5, 2.0]\n    integrator.max_steps: [500, 1]\n";
+  write_file(dir_ / "free.yaml", std::string("base: base.yaml\n") + grid);
+  EXPECT_EQ(sim("sweep free.yaml -d free").code, 3);  // the error cases
+  const std::string free = file("free/summary.csv");
+  const auto small = summary_row(free, 0), large = summary_row(free, 2);
+  ASSERT_EQ(small.at("status"), "ok");
+  ASSERT_EQ(large.at("status"), "ok");
+  EXPECT_EQ(summary_row(free, 1).at("status"), "error");
+  EXPECT_EQ(summary_row(free, 3).at("status"), "error");
+  const double w_small = std::stod(small.at("max_w_beam")), w_large = std::stod(large.at("max_w_beam"));
+  // the independent expectation: at these amplitudes the open-loop arm is linear in the torque
+  ASSERT_GT(w_small, 0);
+  EXPECT_NEAR(w_large / w_small, 4.0, 0.4);
+  // a bound between the two: the 2 N m case fails, its metrics kept; the 0.5 N m case stays ok
+  const std::string bound = flexarm::csv_number(2 * w_small);
+  write_file(dir_ / "bounded.yaml", "base: base.yaml\nbounds:\n  max_w_beam: " + bound + "\n" + grid);
+  const Result r = sim("sweep bounded.yaml -d out");
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.out.find("4 run, 1 failed (beyond the spec's bounds), 2 errors"), std::string::npos) << r.out;
+  const std::string s = file("out/summary.csv");
+  EXPECT_EQ(summary_row(s, 0).at("status"), "ok");
+  EXPECT_EQ(summary_row(s, 2).at("status"), "failed");
+  EXPECT_EQ(summary_row(s, 2).at("max_w_beam"), large.at("max_w_beam"));
+  EXPECT_EQ(summary_row(s, 1).at("status"), "error");
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "case_0002.csv"));  // the run finished
+  EXPECT_NE(file("out/cases.log").find("case_0002 failed: beyond bounds: max_w_beam " + large.at("max_w_beam") + " > bound " + bound),
+            std::string::npos) << file("out/cases.log");
+  EXPECT_NE(file("out/cases.log").find("case_0000 ok\n"), std::string::npos) << file("out/cases.log");
+  // stats: 4 cases, 1 ok, 1 failed, 2 errors; the statistics of the ok case only
+  const Result st = sim("stats out");
+  ASSERT_EQ(st.code, 0) << st.err;
+  EXPECT_NE(st.out.find("\nmax_w_beam,4,1,1,2,0,1," + small.at("max_w_beam") + ","), std::string::npos) << st.out;
+  const Result sf = sim("stats free");
+  EXPECT_NE(sf.out.find("\nmax_w_beam,4,2,0,2,0,2,"), std::string::npos) << sf.out;
+  // --resume on the unbounded sweep's directory with the bounds: the case whose status the
+  // bounds change is run again, the ok one kept; the summary is the bounded sweep's
+  const Result res = sim("sweep bounded.yaml -d free --resume");
+  EXPECT_EQ(res.code, 3) << res.err;
+  EXPECT_NE(res.out.find("(1 already done, skipped), 3 run"), std::string::npos) << res.out;
+  EXPECT_EQ(file("free/summary.csv"), s);
 }
 #endif
 

@@ -428,19 +428,22 @@ int cmd_sweep(const SweepCliOptions& o) {
       std::fprintf(stderr, "\r[%s] %d/%d cases%s, elapsed %s, ETA %s   ", bar.c_str(), p.done, p.total,
                    p.failed ? (", " + std::to_string(p.failed) + " failed").c_str() : "", hms(p.elapsed).c_str(),
                    hms(eta).c_str());
-      if (!p.ok) std::fprintf(stderr, "\n%s failed: %s\n", p.last->name.c_str(), p.message.c_str());
+      if (!p.ok) std::fprintf(stderr, "\n%s %s: %s\n", p.last->name.c_str(), p.status.c_str(), p.message.c_str());
       if (p.done == p.total) std::fprintf(stderr, "\n");
       std::fflush(stderr);
     } else {
       std::fprintf(stderr, "case %d/%d done in %.1f s (%s %s)%s%s\n", p.done, p.total, p.seconds, p.last->name.c_str(),
-                   p.ok ? "ok" : "failed", p.ok ? "" : ": ", p.ok ? "" : p.message.c_str());
+                   p.status.c_str(), p.ok ? "" : ": ", p.ok ? "" : p.message.c_str());
     }
   };
   const flexarm::SweepReport r = flexarm::run_sweep(spec, cases, configs, so, progress);
   std::cout << "flexarm-sim sweep: " << r.cases << " cases";
   if (r.skipped) std::cout << " (" << r.skipped << " already done, skipped)";
-  std::cout << ", " << r.run << " run, " << r.failed << " failed; wrote " << r.summary_path << " and " << r.log_path << "\n";
-  return r.failed ? kExitRuntime : 0;
+  std::cout << ", " << r.run << " run, " << r.failed << " failed";
+  if (!spec.bounds.empty()) std::cout << " (beyond the spec's bounds)";
+  std::cout << ", " << r.errors << (r.errors == 1 ? " error" : " errors") << "; wrote " << r.summary_path << " and "
+            << r.log_path << "\n";
+  return r.failed || r.errors ? kExitRuntime : 0;
 }
 
 // Levenshtein distance, for "did you mean" on a misspelt subcommand.
@@ -555,7 +558,8 @@ int main(int argc, char** argv) {
   sweep->add_flag("--resume", so.resume, "skip cases whose CSV and per-case summary already exist");
   sweep->add_flag("--dry-run", so.dry_run, "only load and validate the spec and every case config; run and write nothing");
   sweep->footer("Exit codes: 0 ok, 1 command line error, 2 bad spec or case config (nothing written), 3 a case failed\n"
-                "(summary.csv written, status column and cases.log say which) or I/O error.");
+                "(a metric beyond the spec's bounds) or ended in an error (summary.csv written, status column and\n"
+                "cases.log say which) or I/O error.");
 
   MergeOptions mgo;
   CLI::App* merge = app.add_subcommand("merge", "Merge the summaries of sweep shards into one summary CSV sorted by case index");
@@ -569,7 +573,8 @@ int main(int argc, char** argv) {
       "stats", "Per-metric statistics of sweep summaries: mean, sd, 5/50/95 % quantiles, failed cases (docs/sweeps.md)");
   stats->add_option("inputs", sto.inputs, "summary CSVs or sweep output directories (merged first, as `merge`)")->required();
   stats->add_option("-o,--output", sto.output, "statistics CSV (default: stdout)");
-  stats->footer("Columns: metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max over the finite values of the ok cases;\n"
+  stats->footer("Columns: metric,cases,ok,failed,error,nonfinite,n,mean,sd,min,q05,q50,q95,max over the finite values of the ok\n"
+                "cases (failed: beyond the spec's bounds, error: the run threw; both left out);\n"
                 "sd with divisor n - 1; quantiles of Hyndman-Fan type 7 (numpy's default). Exit codes: 0 ok, 1 command line\n"
                 "error, 2 inconsistent or unreadable summaries.");
 

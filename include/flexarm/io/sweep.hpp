@@ -14,6 +14,7 @@
 ///       count: 100
 ///       seed: 2026
 ///       plant.EI: {dist: uniform, min: 3600, max: 5400}
+///   bounds: {max_w_beam: 2.0e-4}      # optional: a finished case beyond a bound has status failed
 ///
 /// Case order: the axes are the cartesian keys in file order, then the zip block as one axis,
 /// then the sample block as one axis; the last axis varies fastest (as nested loops in that
@@ -78,12 +79,21 @@ std::uint64_t splitmix64(std::uint64_t x);
 /// index for choice, and the number in *x otherwise.
 std::size_t sample_draw(const SampleDistribution& d, std::uint64_t seed, const std::string& key, std::uint64_t j, double* x);
 
+/// An upper bound on a metric of the summary (spec key bounds, docs/sweeps.md): a case whose
+/// value exceeds max, or is not finite, has status failed.
+struct SweepBound {
+  std::string metric;  ///< one of Metrics::names()
+  double max = 0;      ///< > 0
+  int line = 0;
+};
+
 struct SweepSpec {
   std::string path;                     ///< spec file (messages)
   std::string base;                     ///< base config, resolved against the spec's directory
   std::vector<std::string> set;         ///< key=value overrides of every case
   std::vector<int> set_lines;           ///< line of each set entry
   std::vector<SweepAxis> axes;          ///< cartesian keys (file order), then the zip block
+  std::vector<SweepBound> bounds;       ///< bounds: metric: max, in file order (none: every finished case is ok)
   /// the swept keys in summary column order (the axes' keys in axis order)
   std::vector<std::string> keys() const;
 };
@@ -96,7 +106,8 @@ struct SweepCase {
 };
 
 /// Parses a spec file. Throws ConfigError "spec.yaml:LINE:COL: key: problem" on a bad spec
-/// (unknown key, zip lists of different lengths, empty list, non-scalar value, missing base).
+/// (unknown key, zip lists of different lengths, empty list, non-scalar value, missing base;
+/// bounds.X: an unknown metric name, a bound that is not a number > 0, a duplicate).
 SweepSpec load_sweep_spec(const std::string& path);
 /// As load_sweep_spec from text; base is resolved against base_dir.
 SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, const std::string& base_dir);
@@ -109,7 +120,13 @@ std::string sweep_case_name(int index, int count);
 /// or set key is rethrown pointing at the spec's line; otherwise it names the case.
 std::vector<SimulationConfig> load_sweep_configs(const SweepSpec& spec, const std::vector<SweepCase>& cases);
 
+/// The bounds of spec that the metric values (Metrics::values() order) violate, as
+/// "max_w_beam 0.0031 > bound 0.001; t_c nan, not finite (bound 1)"; empty when none (or no bounds).
+std::string sweep_bound_violation(const SweepSpec& spec, const std::vector<double>& values);
+
 /// summary.csv header: case,name,<swept keys>,<Metrics::names()>,status
+/// status: ok; failed (the run finished, a metric beyond its bound); error (the run threw: an
+/// integration failure, I/O; NaN metrics, no case CSV)
 std::vector<std::string> sweep_summary_header(const SweepSpec& spec);
 
 struct SweepOptions {
@@ -122,8 +139,9 @@ struct SweepOptions {
 struct SweepProgress {
   int done = 0, total = 0, failed = 0;  ///< cases finished in this invocation / to run / failed so far
   const SweepCase* last = nullptr;      ///< the case just finished
-  bool ok = true;
-  std::string message;                  ///< error message when !ok
+  bool ok = true;                       ///< status == "ok"
+  std::string status = "ok";            ///< the case's status: ok, failed or error
+  std::string message;                  ///< the violated bounds or the error message when !ok
   double seconds = 0;                   ///< wall time of that case
   double elapsed = 0;                   ///< since the start of the sweep
 };
@@ -131,7 +149,9 @@ struct SweepProgress {
 struct SweepReport {
   int cases = 0;    ///< cases of this shard
   int skipped = 0;  ///< already done (--resume)
-  int run = 0, failed = 0;
+  int run = 0;
+  int failed = 0;  ///< cases of status failed (beyond a bound)
+  int errors = 0;  ///< cases of status error (the run threw)
   std::string summary_path, log_path;
 };
 
@@ -153,8 +173,9 @@ std::string merge_sweep_summaries(const std::vector<std::string>& inputs);
 
 /// Statistics of a summary CSV (`flexarm-sim stats`, `merge --stats`): one row per metric column
 /// (Metrics::names()) over the finite values of the rows with status ok:
-///   metric,cases,failed,nonfinite,n,mean,sd,min,q05,q50,q95,max
-/// cases = rows, failed = rows with status failed, nonfinite = ok rows whose value is NaN/inf,
+///   metric,cases,ok,failed,error,nonfinite,n,mean,sd,min,q05,q50,q95,max
+/// cases = rows, ok / failed / error = rows of that status (another status is an error),
+/// nonfinite = ok rows whose value is NaN/inf,
 /// n = the values used; sd is the sample standard deviation (divisor n - 1; NaN for n < 2);
 /// quantiles are Hyndman-Fan type 7 (numpy's default "linear", R's default): with the sorted
 /// values x_0..x_{n-1} and h = (n - 1) p, q_p = x_floor(h) + (h - floor(h)) (x_floor(h)+1 - x_floor(h)).
