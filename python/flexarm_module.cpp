@@ -306,6 +306,7 @@ py::dict analyze(const py::object& config, double growth_tolerance) {
   };
   arm_at(a.worst_mode_arm_mode, "worst_mode");
   arm_at(a.disk_arm_mode, "disk");
+  arm_at(a.loaded_arm_mode, "loaded");
   py::dict ranges;
   for (const auto& r : a.ranges) ranges[py::str(r.parameter)] = py::make_tuple(scanned(r.low), scanned(r.high));
   d["ranges"] = ranges;

@@ -291,13 +291,15 @@ std::vector<LoopAnalysis::ArmMode> arm_modes_of(const LinearArm& lin) {
             [](const LoopAnalysis::ArmMode& x, const LoopAnalysis::ArmMode& y) { return x.freq_hz < y.freq_hz; });
   return modes;
 }
-// the index of the arm mode whose alias at the sampling rate 1/T is nearest to f [Hz]; -1 if none
+// the index of the arm mode below the sampling rate fs = 1/T nearest to f [Hz], a mode above
+// Nyquist by its alias fs - f_k (the modes above fs, the grid's highest, would alias anywhere); -1 if none
 int nearest_arm_mode(const std::vector<LoopAnalysis::ArmMode>& modes, double f, double T) {
   int best = -1;
   double best_d = INFINITY;
   const double fs = 1.0 / T;
   for (std::size_t k = 0; k < modes.size(); ++k) {
-    const double alias = std::abs(modes[k].freq_hz - fs * std::round(modes[k].freq_hz / fs));
+    if (!(modes[k].freq_hz < fs)) continue;
+    const double alias = modes[k].freq_hz > 0.5 * fs ? fs - modes[k].freq_hz : modes[k].freq_hz;
     const double d = std::abs(alias - f);
     if (d < best_d) best_d = d, best = static_cast<int>(k);
   }
@@ -460,6 +462,7 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
     a.loaded_spectral_radius = evl.cwiseAbs().maxCoeff();
     a.loaded_worst_mode = largest_mode(closed_loop_modes(evl, T));
     a.loaded_e_fold_s = e_fold_time(a.loaded_spectral_radius, T);
+    a.loaded_arm_mode = nearest_arm_mode(a.arm_modes, a.loaded_worst_mode.freq_hz, T);
   }
   a.margins_defined = a.spectral_radius < 1;
   a.scans_defined = a.spectral_radius < rho_max;

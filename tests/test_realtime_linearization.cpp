@@ -265,15 +265,16 @@ TEST(RealTimeLinearization, AnalyzeReportsTheArmDampingAndNoMarginsOfAnUnstableL
     EXPECT_NEAR(a.arm_modes[k].freq_hz, w / 6.283185307179586, 1e-6 * w) << k;
     EXPECT_NEAR(a.arm_modes[k].damping, ckv * w / 2, 1e-6 * ckv * w) << k;
   }
-  // the nearest arm mode (after aliasing at 1 kHz) to the worst closed-loop mode and the disk margin
+  // the nearest arm mode below 1 kHz (above 500 Hz by its alias) to the worst closed-loop mode
+  // and the disk margin: here both at 0.24 Hz, so mode 1 (72 Hz)
   ASSERT_TRUE(a.margins_defined);
-  ASSERT_GE(a.worst_mode_arm_mode, 0);
-  ASSERT_GE(a.disk_arm_mode, 0);
+  EXPECT_EQ(a.worst_mode_arm_mode, 0);
+  EXPECT_EQ(a.disk_arm_mode, 0);
   auto alias_gap = [&](std::size_t k, double f) {
     const double fk = a.arm_modes[k].freq_hz;
-    return std::abs(std::abs(fk - 1000.0 * std::round(fk / 1000.0)) - f);
+    return std::abs((fk > 500 ? 1000 - fk : fk) - f);
   };
-  for (std::size_t k = 0; k < a.arm_modes.size(); ++k) {
+  for (std::size_t k = 0; k < a.arm_modes.size() && a.arm_modes[k].freq_hz < 1000; ++k) {
     EXPECT_LE(alias_gap(std::size_t(a.worst_mode_arm_mode), a.worst_mode.freq_hz), alias_gap(k, a.worst_mode.freq_hz)) << k;
     EXPECT_LE(alias_gap(std::size_t(a.disk_arm_mode), a.multiloop_disk_freq_hz), alias_gap(k, a.multiloop_disk_freq_hz)) << k;
   }
@@ -284,6 +285,11 @@ TEST(RealTimeLinearization, AnalyzeReportsTheArmDampingAndNoMarginsOfAnUnstableL
   EXPECT_FALSE(u.margins_defined);
   EXPECT_FALSE(u.scans_defined);
   EXPECT_EQ(u.disk_arm_mode, -1);
+  // its worst mode at rest, 435.3 Hz, sits at mode 3 (433 Hz); the loaded regime's 229 Hz is the
+  // alias of mode 4 (771 Hz), not mode 2 (232 Hz)
+  EXPECT_EQ(u.worst_mode_arm_mode, 2);
+  ASSERT_TRUE(u.has_loaded);
+  EXPECT_EQ(u.loaded_arm_mode, 3);
   ASSERT_FALSE(u.arm_modes.empty());
   for (const auto& m : u.arm_modes) EXPECT_EQ(m.damping, 0.0);
   EXPECT_TRUE(a.scans_defined);

@@ -178,10 +178,12 @@ int cmd_analyze(const AnalyzeOptions& o) {
   }
   const auto* wm = arm_mode(a.worst_mode_arm_mode);
   const auto* dmm = arm_mode(a.disk_arm_mode);
+  const auto* lm = arm_mode(a.loaded_arm_mode);
   head.insert(head.end(), {"worst_mode_arm_mode", "worst_mode_arm_hz", "worst_mode_arm_damping", "disk_arm_mode",
-                           "disk_arm_hz", "disk_arm_damping"});
+                           "disk_arm_hz", "disk_arm_damping", "loaded_arm_mode", "loaded_arm_hz", "loaded_arm_damping"});
   vals.insert(vals.end(), {wm ? a.worst_mode_arm_mode + 1.0 : nan, wm ? wm->freq_hz : nan, wm ? wm->damping : nan,
-                           dmm ? a.disk_arm_mode + 1.0 : nan, dmm ? dmm->freq_hz : nan, dmm ? dmm->damping : nan});
+                           dmm ? a.disk_arm_mode + 1.0 : nan, dmm ? dmm->freq_hz : nan, dmm ? dmm->damping : nan,
+                           lm ? a.loaded_arm_mode + 1.0 : nan, lm ? lm->freq_hz : nan, lm ? lm->damping : nan});
   std::unique_ptr<flexarm::CsvWriter> csv;
   if (!o.output.empty()) csv = std::make_unique<flexarm::CsvWriter>(o.output, head);
 
@@ -198,8 +200,7 @@ int cmd_analyze(const AnalyzeOptions& o) {
   auto describe_arm_mode = [&](int k) {
     const auto* m = arm_mode(k);
     std::string d = "arm mode " + std::to_string(k + 1) + " at " + fmt("%.5g", m->freq_hz) + " Hz";
-    if (m->freq_hz > 0.5 * fs)
-      d += " (alias " + fmt("%.4g", std::abs(m->freq_hz - fs * std::round(m->freq_hz / fs))) + " Hz)";
+    if (m->freq_hz > 0.5 * fs) d += " (alias " + fmt("%.4g", fs - m->freq_hz) + " Hz)";
     return d + ", damping " + fmt("%.3g", 100 * m->damping) + " %";
   };
   std::printf("arm (simulated): plant.kelvin_voigt %g s, plant.air_damping %g N s/m^2; free-hub modes f_n (damping):",
@@ -222,6 +223,7 @@ int cmd_analyze(const AnalyzeOptions& o) {
                 a.loaded_spectral_radius, a.loaded_spectral_radius < 1 ? "stable" : "UNSTABLE", a.loaded_worst_mode.freq_hz,
                 a.loaded_worst_mode.damping);
     if (a.loaded_spectral_radius >= 1) std::printf(", grows by e in %.4g s", a.loaded_e_fold_s);
+    if (arm_mode(a.loaded_arm_mode)) std::printf("; nearest %s", describe_arm_mode(a.loaded_arm_mode).c_str());
     std::printf("\n");
   }
   if (o.growth_tolerance > 0)

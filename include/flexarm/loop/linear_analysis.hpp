@@ -92,10 +92,12 @@ struct LoopAnalysis {
   std::vector<ArmMode> arm_modes;
   double kelvin_voigt = 0, air_damping = 0;  ///< of the simulated arm
   /// index into arm_modes of the arm mode nearest to the worst closed-loop mode (worst_mode) and
-  /// to the frequency of the multiloop disk margin (only with margins_defined); the distance is
-  /// taken after aliasing at the sampling rate 1/T (a mode at f appears at |f - k/T|, the k that
-  /// brings it to [0, 1/(2T)]), since sampled-loop frequencies lie below Nyquist. -1 if none.
+  /// to the frequency of the multiloop disk margin (only with margins_defined), among the arm
+  /// modes below the sampling rate 1/T; one above Nyquist counts at its alias 1/T - f (sampled-loop
+  /// frequencies lie below Nyquist: e.g. the 771-Hz mode 4 appears at 229 Hz at 1 kHz). The
+  /// modes above 1/T (the grid's highest) are left out: their aliases fall anywhere. -1 if none.
   int worst_mode_arm_mode = -1, disk_arm_mode = -1;
+  int loaded_arm_mode = -1;  ///< the same for the loaded regime's worst mode (with has_loaded)
   int controller_states = 0;        ///< the dimension of the LinearController's state x_c
   bool finite_difference = false;   ///< the controller was linearised by linearize_realtime_path
   double growth_tolerance_s = 0;  ///< the scans' stability threshold (0 = strict)
