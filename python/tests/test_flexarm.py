@@ -115,6 +115,15 @@ def test_analyze_reports_the_loaded_regime_of_the_implicit_mpoc(tmp_path):
     assert_same([a["loaded_spectral_radius"]], ref["loaded_spectral_radius"], "loaded_spectral_radius")
     assert a["loaded_spectral_radius"] > 1
     assert 225 < a["loaded_worst_hz"] < 233
+    # unstable at rest on its undamped arm: no margin exists (NaN, as the CLI's CSV); the arm's
+    # damping is exactly zero, the loaded regime's worst mode is the alias of arm mode 4
+    assert a["spectral_radius"] > 1 and not a["margins_defined"]
+    for name in ["multiloop_disk_margin", "disk_margin", "delay_margin_s"]:
+        assert np.isnan(a[name]) and np.isnan(ref[name][0]), name
+    assert np.all(np.isnan(a["ranges"]["plant.EI"]))
+    assert a["kelvin_voigt"] == 0 and np.all(a["arm_modes"]["damping"] == 0)
+    assert a["loaded_arm_mode"] == 4
+    assert_same([a["loaded_arm_damping"]], ref["loaded_arm_damping"], "loaded_arm_damping")
 
 
 # ---- configurations and errors ---------------------------------------------------------------
