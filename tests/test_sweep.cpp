@@ -689,8 +689,8 @@ std::map<std::string, std::string> summary_row(const std::string& summary, int i
 }  // namespace
 
 TEST_F(SweepCli, ACaseBeyondABoundFailsAndStatsCountsTheStatuses) {
-  // 2 x 2 cases: hub torque 0.5 or 2 N m (open loop), and one internal step per sample (the run
-  // throws: error). Without bounds every finished case is ok, even the one that moves 4x as far.
+  // 2 x 2 cases: a constant open-loop hub torque of 0.5 or 2 N m, and one internal step per
+  // sample (the run throws: error). Without bounds every finished case is ok.
   const char* grid = "grid:\n  cartesian:\n    inputs.tau: [0.5, 2.0]\n    integrator.max_steps: [500, 1]\n";
   write_file(dir_ / "free.yaml", std::string("base: base.yaml\n") + grid);
   EXPECT_EQ(sim("sweep free.yaml -d free").code, 3);  // the error cases
@@ -700,13 +700,12 @@ TEST_F(SweepCli, ACaseBeyondABoundFailsAndStatsCountsTheStatuses) {
   ASSERT_EQ(large.at("status"), "ok");
   EXPECT_EQ(summary_row(free, 1).at("status"), "error");
   EXPECT_EQ(summary_row(free, 3).at("status"), "error");
-  const double w_small = std::stod(small.at("max_w_beam")), w_large = std::stod(large.at("max_w_beam"));
-  // the independent expectation: at these amplitudes the open-loop arm is linear in the torque
-  ASSERT_GT(w_small, 0);
-  EXPECT_NEAR(w_large / w_small, 4.0, 0.4);
-  // a bound between the two: the 2 N m case fails, its metrics kept; the 0.5 N m case stays ok
-  const std::string bound = flexarm::csv_number(2 * w_small);
-  write_file(dir_ / "bounded.yaml", "base: base.yaml\nbounds:\n  max_w_beam: " + bound + "\n" + grid);
+  // the independent truth: open loop, the command is the constant torque, so max abs(tau) is it
+  EXPECT_EQ(small.at("mim_tau"), "0.5");
+  EXPECT_EQ(large.at("mim_tau"), "2");
+  // a bound of 1 N m between them: the 2 N m case fails, its metrics kept; the 0.5 N m case stays
+  // ok; a loose whole-beam bound that neither exceeds changes nothing
+  write_file(dir_ / "bounded.yaml", std::string("base: base.yaml\nbounds:\n  mim_tau: 1.0\n  max_w_beam: 1.0\n") + grid);
   const Result r = sim("sweep bounded.yaml -d out");
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.out.find("4 run, 1 failed (beyond the spec's bounds), 2 errors"), std::string::npos) << r.out;
@@ -716,15 +715,15 @@ TEST_F(SweepCli, ACaseBeyondABoundFailsAndStatsCountsTheStatuses) {
   EXPECT_EQ(summary_row(s, 2).at("max_w_beam"), large.at("max_w_beam"));
   EXPECT_EQ(summary_row(s, 1).at("status"), "error");
   EXPECT_TRUE(fs::exists(dir_ / "out" / "case_0002.csv"));  // the run finished
-  EXPECT_NE(file("out/cases.log").find("case_0002 failed: beyond bounds: max_w_beam " + large.at("max_w_beam") + " > bound " + bound),
-            std::string::npos) << file("out/cases.log");
+  EXPECT_NE(file("out/cases.log").find("case_0002 failed: beyond bounds: mim_tau 2 > bound 1\n"), std::string::npos)
+      << file("out/cases.log");
   EXPECT_NE(file("out/cases.log").find("case_0000 ok\n"), std::string::npos) << file("out/cases.log");
   // stats: 4 cases, 1 ok, 1 failed, 2 errors; the statistics of the ok case only
   const Result st = sim("stats out");
   ASSERT_EQ(st.code, 0) << st.err;
-  EXPECT_NE(st.out.find("\nmax_w_beam,4,1,1,2,0,1," + small.at("max_w_beam") + ","), std::string::npos) << st.out;
+  EXPECT_NE(st.out.find("\nmim_tau,4,1,1,2,0,1,0.5,"), std::string::npos) << st.out;
   const Result sf = sim("stats free");
-  EXPECT_NE(sf.out.find("\nmax_w_beam,4,2,0,2,0,2,"), std::string::npos) << sf.out;
+  EXPECT_NE(sf.out.find("\nmim_tau,4,2,0,2,0,2,1.25,"), std::string::npos) << sf.out;
   // --resume on the unbounded sweep's directory with the bounds: the case whose status the
   // bounds change is run again, the ok one kept; the summary is the bounded sweep's
   const Result res = sim("sweep bounded.yaml -d free --resume");
