@@ -181,7 +181,7 @@ TEST(SweepSpec, BoundViolationIsAboveTheBoundOrNotFinite) {
   };
   EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(1.9e-4, 1.0)), "");
   EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(2.0e-4, 1.5)), "");  // at the bound: within
-  EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(2.5e-4, 1.0)), "max_w_beam 0.00025000000000000001 > bound 0.00020000000000000001");
+  EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(2.5e-4, 1.0)), "max_w_beam 0.00025 > bound 2e-04");
   EXPECT_EQ(flexarm::sweep_bound_violation(spec, values(1e-4, std::nan(""))), "t_c nan, not finite (bound 1.5)");
   EXPECT_NE(flexarm::sweep_bound_violation(spec, values(INFINITY, 2.0)).find("; t_c 2 > bound 1.5"), std::string::npos);
   EXPECT_EQ(flexarm::sweep_bound_violation(parse("base: b.yaml\n"), values(1e9, 1e9)), "");

@@ -5,8 +5,9 @@
 # M, EI, rho_A and hub inertia I_h are drawn independently and uniformly within +-20 % of
 # Table 3 through uncertainty.arm.* (the simulated arm only: the LQG is designed on the nominal
 # arm, so this is a nominal controller on mismatched arms). The LQG has its own Kalman filter
-# (observer none). The generalised-alpha plant integrator (docs/fast-plant.md) keeps a case
-# near one to two CPU seconds. (The undamped arm, plant.kelvin_voigt 0: docs/sweeps.md.)
+# (observer none). The plant is the default integrator.type auto: the exponential plant
+# (docs/fast-plant.md), a few tens of CPU ms per case (generalised-alpha before it: 1.3 CPU s).
+# (The undamped arm, plant.kelvin_voigt 0: docs/sweeps.md.)
 #   flexarm-sim sweep configs/sweeps/montecarlo_lqg.yaml -d mc_lqg --jobs 2
 #   flexarm-sim stats mc_lqg -o mc_lqg/stats.csv
 base: ../sampled/smooth_1khz.yaml
@@ -14,7 +15,6 @@ set:
   plant.kelvin_voigt: 2.2e-5
   controller.type: lqg
   observer.type: none
-  integrator.type: generalized_alpha
   simulation.t_end: 5.0
   metrics.t_from: 3.0
   metrics.t_to: 5.0
