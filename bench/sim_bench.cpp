@@ -374,14 +374,10 @@ int run_accuracy(bool quick, const std::string& csv) {
     p.modes = m;
     paths.push_back(p);
   };
-  auto ex = [&](const char* n, double rtol, double atol, int m = 0) {
-    Path p;
-    p.name = n;
-    p.type = flexarm::IntegratorType::Exponential;
-    p.rtol = rtol;
-    p.atol = atol;
-    p.modes = m;
-    paths.push_back(p);
+  auto ex = [&](const char* n, double rtol, double atol, int m = 0) {  // an IDA-like row on the exponential plant
+    ida(n, rtol, m);
+    paths.back().type = flexarm::IntegratorType::Exponential;
+    paths.back().atol = atol;
   };
   ex("exponential rtol 1e-8 atol 1e-10", 1e-8, 1e-10);
   ex("exponential rtol 1e-6 atol 1e-8", 1e-6, 1e-8);

@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "flexarm/plant/plant.hpp"
 #include "plant_exponential.hpp"
@@ -193,19 +194,32 @@ double Plant::exp_sample(double h, int k) {
   return worst;
 }
 
+// a new sample length: a new ladder, from its coarsest allowed level
+void Plant::exp_set_sample_length(double dt) {
+  PlantExponential& X = *ex_;
+  X.dt = dt;
+  X.sets.clear();
+  X.levels.clear();
+  X.finest = -1;
+  X.coarsest = 0;
+  while (dt / std::ldexp(1.0, X.coarsest) > settings_.exp_max_substep * (1 + 1e-9) && X.coarsest < settings_.exp_max_level)
+    ++X.coarsest;
+  X.level = X.coarsest;
+}
+
+void Plant::prepare(double dt) {
+  if (!(dt > 0) || !std::isfinite(dt)) throw std::invalid_argument("Plant::prepare: dt must be > 0");
+  if (!exp_mode_) return;
+  PlantExponential& X = *ex_;
+  if (!X.configured) exp_configure();
+  if (dt != X.dt) exp_set_sample_length(dt);
+  exp_ensure_level(X.level);
+}
+
 void Plant::advance_exp(double dt) {
   PlantExponential& X = *ex_;
   if (!X.configured) exp_configure();
-  if (dt != X.dt) {  // a new sample length: a new ladder, from its coarsest allowed level
-    X.dt = dt;
-    X.sets.clear();
-    X.levels.clear();
-    X.finest = -1;
-    X.coarsest = 0;
-    while (dt / std::ldexp(1.0, X.coarsest) > settings_.exp_max_substep * (1 + 1e-9) && X.coarsest < settings_.exp_max_level)
-      ++X.coarsest;
-    X.level = X.coarsest;
-  }
+  if (dt != X.dt) exp_set_sample_length(dt);
   if ((1L << X.level) > settings_.max_steps) {  // integrator.max_steps: sub-steps per sample, as IDA's steps
     std::ostringstream os;
     os << "exponential stepping failed at t = " << t_ << " s: " << (1L << X.level) << " sub-steps of at most "

@@ -17,27 +17,14 @@ using namespace flexarm;
 
 namespace {
 
-SimulationConfig open_loop(double tau, double F_b, double t_end) {
-  SimulationConfig c;
-  c.controller = ControllerKind::None;
-  c.observer.type = ObserverKind::None;
-  c.inputs.tau = tau;
-  c.inputs.F_b = F_b;
-  c.t_end = t_end;
-  return c;
-}
+using test_support::open_loop;
+constexpr auto print = test_support::print_error;
 
 // The converged plant: IDA at rtol 1e-10, atol 1e-12 with BDF orders up to 5. The plant's default
 // order cap of 2 (A-stable) is not converged to the bounds here: over 1 s of free fall it is
 // 1.4e-6 rad from the order-5 run, which agrees with the exponential plant at 62.5-us steps to
 // 6e-9 rad (docs/fast-plant.md "Exponential stepping").
-SimulationConfig reference_of(SimulationConfig c) {
-  c.integrator.type = IntegratorType::Ida;
-  c.integrator.rtol = 1e-10;
-  c.integrator.atol = 1e-12;
-  c.integrator.max_order = 5;
-  return c;
-}
+SimulationConfig reference_of(const SimulationConfig& c) { return test_support::ida_reference(c, 5); }
 
 SimulationConfig exponential(SimulationConfig c) {
   c.integrator.type = IntegratorType::Exponential;
@@ -54,10 +41,6 @@ SimulationConfig exponential_fixed(SimulationConfig c, int level) {
   return c;
 }
 
-void print(const char* what, const TrajectoryError& e) {
-  std::printf("%-38s max err theta %.3e rad, w(l) %.3e m (%.5f %% of peak %.3e), tau %.3e N m\n", what, e.theta, e.w_tip,
-              100 * e.w_tip / e.w_tip_peak, e.w_tip_peak, e.tau);
-}
 
 }  // namespace
 
@@ -130,13 +113,7 @@ TEST(ExponentialPlant, EnergyOfFreeMotionIsConserved) {
 // The sampled PDS on the hub (held inputs jump at every 1 ms sample), the paper's continuous PDS
 // (a stiff linear law folded into A), the modal plant and the extensions with a prescribed hub.
 TEST(ExponentialPlant, LoopsModalPlantAndExtensionsAgainstIda) {
-  SimulationConfig sampled;
-  sampled.observer.type = ObserverKind::None;
-  sampled.pds.continuous = false;
-  sampled.pds.kp = 200;
-  sampled.pds.kd = 5;
-  sampled.pds.kpw = sampled.pds.kdw = sampled.pds.ksw = 0;
-  sampled.t_end = 0.3;
+  const SimulationConfig sampled = test_support::sampled_hub_pds(0.3);
   TrajectoryError e = trajectory_error(record_run(exponential(sampled)), record_run(reference_of(sampled)));
   print("sampled PDS 0.3 s", e);
   // measured 2.8e-6 rad: the sub-steps pass the local error test (rtol 1e-8); their sum over 600
@@ -171,11 +148,7 @@ TEST(ExponentialPlant, LoopsModalPlantAndExtensionsAgainstIda) {
   EXPECT_LT(e.theta, 1e-6);
   EXPECT_LT(e.w_tip, 5e-4 * e.w_tip_peak);
 
-  SimulationConfig spin = open_loop(0, 0, 0.1);
-  spin.hub = HubMode::Prescribed;
-  spin.reference.type = Reference::Type::SpinUp;
-  spin.reference.spin_rate = 20.0;
-  spin.reference.spin_time = 0.2;
+  SimulationConfig spin = test_support::spin_up(0.1);
   spin.plant.geometric_stiffening = true;
   e = trajectory_error(record_run(exponential(spin)), record_run(reference_of(spin)));
   print("prescribed spin-up 0.1 s", e);
@@ -194,4 +167,25 @@ TEST(ExponentialPlant, ContinuousMpocIsRejectedNamingTheKey) {
     EXPECT_NE(std::string(e.what()).find("integrator.type"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("exponential"), std::string::npos) << e.what();
   }
+}
+
+// prepare(dt) only builds ahead what the first advance(dt) would build: the same states, bit
+// for bit, and nothing to do for IDA.
+TEST(ExponentialPlant, PrepareBuildsAheadWithoutChangingTheResult) {
+  const SimulationConfig c = exponential(open_loop(0, 0, 1.0));
+  const Model model(c.plant);
+  const auto op = make_operator(c);
+  Plant a(model, op, c.integrator), b(model, op, c.integrator);
+  for (Plant* p : {&a, &b}) {
+    p->set_state(0.0, 0.0, 0.0);
+    p->set_inputs({});
+  }
+  b.prepare(1e-3);
+  for (int k = 0; k < 20; ++k) {
+    a.advance(1e-3);
+    b.advance(1e-3);
+  }
+  EXPECT_EQ((a.state() - b.state()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(a.state().cwiseAbs().maxCoeff(), 1e-4);  // it moved
+  EXPECT_THROW(b.prepare(0.0), std::invalid_argument);
 }

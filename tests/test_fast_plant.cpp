@@ -17,34 +17,16 @@ using namespace flexarm;
 
 namespace {
 
-// open loop, gravity on, from rest at theta = 0; tau, F_b held (controller none, no observer)
-SimulationConfig open_loop(double tau, double F_b, double t_end) {
-  SimulationConfig c;
-  c.controller = ControllerKind::None;
-  c.observer.type = ObserverKind::None;
-  c.inputs.tau = tau;
-  c.inputs.F_b = F_b;
-  c.t_end = t_end;
-  return c;
-}
+using test_support::open_loop;
+constexpr auto print = test_support::print_error;
 
-SimulationConfig reference_of(SimulationConfig c) {
-  c.integrator.type = IntegratorType::Ida;
-  c.integrator.rtol = 1e-10;
-  c.integrator.atol = 1e-12;
-  return c;
-}
+SimulationConfig reference_of(const SimulationConfig& c) { return test_support::ida_reference(c); }
 
 SimulationConfig ga(SimulationConfig c, double step, double rho_inf) {
   c.integrator.type = IntegratorType::GeneralizedAlpha;
   c.integrator.step = step;
   c.integrator.rho_inf = rho_inf;
   return c;
-}
-
-void print(const char* what, const TrajectoryError& e) {
-  std::printf("%-34s max err theta %.3e rad, w(l) %.3e m (%.4f %% of peak %.3e), tau %.3e N m\n", what, e.theta, e.w_tip,
-              100 * e.w_tip / e.w_tip_peak, e.w_tip_peak, e.tau);
 }
 
 }  // namespace
@@ -116,13 +98,7 @@ TEST(FastPlant, GeneralizedAlphaContinuousPdsAgainstIda) {
 // zero-order hold at T = 1 ms is stable; the paper's gains need T of a few us,
 // docs/pds-sampling.md): the held inputs restart the generalised-alpha history at every sample.
 TEST(FastPlant, GeneralizedAlphaSampledLoopAgainstIda) {
-  SimulationConfig base;
-  base.observer.type = ObserverKind::None;
-  base.pds.continuous = false;
-  base.pds.kp = 200;
-  base.pds.kd = 5;
-  base.pds.kpw = base.pds.kdw = base.pds.ksw = 0;
-  base.t_end = 0.05;
+  const SimulationConfig base = test_support::sampled_hub_pds(0.05);
   const auto ref = record_run(reference_of(base));
   const TrajectoryError e1 = trajectory_error(record_run(ga(base, 1e-5, 0.8)), ref);
   const TrajectoryError e2 = trajectory_error(record_run(ga(base, 5e-6, 0.8)), ref);
@@ -174,11 +150,7 @@ TEST(FastPlant, GeneralizedAlphaWithExtensionsAndPrescribedHub) {
   EXPECT_LT(e.theta, 1e-6);
   EXPECT_LT(e.w_tip, 1e-3 * e.w_tip_peak);
 
-  SimulationConfig spin = open_loop(0, 0, 0.05);
-  spin.hub = HubMode::Prescribed;
-  spin.reference.type = Reference::Type::SpinUp;
-  spin.reference.spin_rate = 20.0;
-  spin.reference.spin_time = 0.2;
+  SimulationConfig spin = test_support::spin_up(0.05);
   const TrajectoryError s = trajectory_error(record_run(ga(spin, 5e-6, 1.0)), record_run(reference_of(spin)));
   print("prescribed spin-up, h = 5 us", s);
   EXPECT_LT(s.theta, 1e-8);  // theta follows the prescribed motion

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -15,9 +16,64 @@
 #include "flexarm/control/pds.hpp"
 #include "flexarm/loop/continuous_pds.hpp"
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/metrics.hpp"
+#include "flexarm/loop/simulation_config.hpp"
 #include "flexarm/plant/plant.hpp"
 
 namespace flexarm::test_support {
+
+/// The plant alone: open loop, gravity on, from rest at theta = 0, tau and F_b held (controller
+/// none, no observer), t_end simulated (the fast-plant accuracy scenarios).
+inline SimulationConfig open_loop(double tau, double F_b, double t_end) {
+  SimulationConfig c;
+  c.controller = ControllerKind::None;
+  c.observer.type = ObserverKind::None;
+  c.inputs.tau = tau;
+  c.inputs.F_b = F_b;
+  c.t_end = t_end;
+  return c;
+}
+
+/// The prescribed-hub spin-up (Kane, Ryan and Banerjee: 20 rad/s reached in 0.2 s), the plant
+/// alone, t_end simulated.
+inline SimulationConfig spin_up(double t_end) {
+  SimulationConfig c = open_loop(0, 0, t_end);
+  c.hub = HubMode::Prescribed;
+  c.reference.type = Reference::Type::SpinUp;
+  c.reference.spin_rate = 20.0;
+  c.reference.spin_time = 0.2;
+  return c;
+}
+
+/// The sampled PDS on the hub only (kp = 200, kd = 5, tip gains 0: the zero-order hold at
+/// T = 1 ms is stable; docs/pds-sampling.md), no observer, t_end simulated.
+inline SimulationConfig sampled_hub_pds(double t_end) {
+  SimulationConfig c;
+  c.observer.type = ObserverKind::None;
+  c.pds.continuous = false;
+  c.pds.kp = 200;
+  c.pds.kd = 5;
+  c.pds.kpw = c.pds.kdw = c.pds.ksw = 0;
+  c.t_end = t_end;
+  return c;
+}
+
+/// The IDA reference of a scenario: rtol 1e-10, atol 1e-12, BDF orders up to max_order (5: the
+/// converged plant of the exponential-plant tests; the plant's default cap 2 is 1.4e-6 rad off
+/// in 1 s of free fall, docs/fast-plant.md).
+inline SimulationConfig ida_reference(SimulationConfig c, int max_order = 2) {
+  c.integrator.type = IntegratorType::Ida;
+  c.integrator.rtol = 1e-10;
+  c.integrator.atol = 1e-12;
+  c.integrator.max_order = max_order;
+  return c;
+}
+
+/// One line of a trajectory comparison (loop/metrics.hpp trajectory_error).
+inline void print_error(const char* what, const TrajectoryError& e) {
+  std::printf("%-38s max err theta %.3e rad, w(l) %.3e m (%.5f %% of peak %.3e), tau %.3e N m\n", what, e.theta, e.w_tip,
+              100 * e.w_tip / e.w_tip_peak, e.w_tip_peak, e.tau);
+}
 
 /// A fresh directory under the gtest temp dir.
 inline std::filesystem::path make_temp_dir(const std::string& tag) {

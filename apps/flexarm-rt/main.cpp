@@ -146,6 +146,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
   RealTimePath<N> path = make_realtime_path(cfg, op);
   Plant plant(Model(arm_parameters(cfg)), op_dyn, cfg.integrator);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
+  plant.prepare(T);  // the exponential plant's matrix exponentials, before the first period
   const InputDisturbance disturbance = input_disturbance(cfg);
   ArmInputs<double> u;
   u.d1 = cfg.disturbance.d1;

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-#include <unsupported/Eigen/MatrixFunctions>
+#include "flexarm/numerics/eigen_decomposition.hpp"  // matrix_exponential: MatrixFunctions compiled once
 
 namespace flexarm {
 
@@ -54,7 +54,7 @@ PhiSet phi_functions(const Eigen::MatrixXd& X, int first, int p) {
     W(n + i, n + p + i) = 1.0;                 // I
     W(n + p + i, n + 2 * p + i) = 1.0;         // I
   }
-  const Eigen::MatrixXd eW = W.exp();
+  const Eigen::MatrixXd eW = matrix_exponential(W);
   PhiSet s;
   s.E = d.asDiagonal() * eW.topLeftCorner(n, n) * d.cwiseInverse().asDiagonal();
   s.P1 = d.asDiagonal() * eW.block(0, n, n, p);

@@ -6,7 +6,8 @@
 /// the plant's rate rows, docs/fast-plant.md "Exponential stepping"). Built at configure time
 /// (allocates; not real-time safe); the products with them are the integrator's hot path.
 ///
-/// phi_functions(): one scaling-and-squaring Pade exponential (Eigen's MatrixFunctions) of the
+/// phi_functions(): one scaling-and-squaring Pade exponential (matrix_exponential, Eigen's
+/// MatrixFunctions) of the balanced
 /// augmented matrix [[X, S, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]], whose first block
 /// row is [e^X, phi_1(X) S, phi_2(X) S, phi_3(X) S] (Al-Mohy and Higham 2011, Theorem 2.1).
 /// doubled(): the same set at 2X from the set at X (no new exponential),

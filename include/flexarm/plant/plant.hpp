@@ -139,6 +139,11 @@ class Plant {
   void restart_history();
   /// Integrate from time() to time() + dt. Throws IntegrationError on failure.
   void advance(double dt);
+  /// Build ahead of time what advance(dt) needs for this sample length (the exponential plant's
+  /// linearisation and matrix exponentials, ~5 ms at N = 20; nothing for IDA or generalised-alpha),
+  /// so that the first advance(dt) costs what the others do (a fixed-rate loop calls it before its
+  /// first period). Call after set_feedback() / set_prescribed_hub(). Not real-time safe.
+  void prepare(double dt);
 
   double time() const noexcept { return t_; }
   double theta() const noexcept { return y_(0); }
@@ -217,6 +222,7 @@ class Plant {
   // exponential stepping (src/plant_exponential.cpp)
   void advance_exp(double dt);
   void exp_configure();
+  void exp_set_sample_length(double dt);
   void exp_ensure_level(int j);
   double exp_sample(double h, int k);
   void exp_accelerations(double t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> acc);
