@@ -16,9 +16,8 @@
 // are dt / 2^j; a sample whose largest sub-step error exceeds 1 is redone on the next finer level,
 // and the level is coarsened again after samples with errors below 1/32 (the order-4 estimate
 // grows 16x when the step doubles).
+#include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -52,7 +51,7 @@ void Plant::exp_configure() {
   X.Minv0 = Mass.block(q, q, q, q).inverse();
   X.u0 = X.Minv0.col(0);
   for (Eigen::VectorXd* v : {&X.x0, &X.x, &X.a, &X.b, &X.c, &X.x1, &X.tmp, &X.xp}) v->setZero(s);
-  for (Eigen::VectorXd* v : {&X.Nx, &X.Na, &X.Nb, &X.Nc, &X.N1, &X.acc, &X.z, &X.e, &X.err, &X.ax}) v->setZero(q);
+  for (Eigen::VectorXd* v : {&X.Nx, &X.Na, &X.Nb, &X.Nc, &X.N1, &X.acc, &X.z, &X.e, &X.err}) v->setZero(q);
   X.stack.setZero(3 * q);
   {
     // The rate rows of A: central differences of the stepper's own accelerations f at rest, exact

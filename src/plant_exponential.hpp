@@ -32,7 +32,7 @@ struct PlantExponential {
   bool configured = false;
   // workspace (integration coordinates; N vectors on the rate rows)
   Eigen::VectorXd x0, x, a, b, c, x1, tmp, xp;
-  Eigen::VectorXd Nx, Na, Nb, Nc, N1, acc, z, e, stack, err, ax;
+  Eigen::VectorXd Nx, Na, Nb, Nc, N1, acc, z, e, stack, err;
 };
 
 }  // namespace flexarm
