@@ -79,7 +79,13 @@ def figure_overview(d, a):
     ax[0].plot(t, d["theta_r"], "--", label="theta_r")
     ax[0].set_ylabel("angle [rad]")
     ax[0].legend(loc="upper right")
-    ax[1].semilogy(t, np.abs(d["theta"] - d["theta_r"]) + 1e-16)
+    err = np.abs(d["theta"] - d["theta_r"])
+    # the log axis from the run's own error level: an exact start (error 0 at t = 0) would
+    # otherwise stretch it down to the 1e-16 offset
+    pos = err[err > 0]
+    floor = max(0.5 * pos.min(), 1e-9 * pos.max()) if pos.size else 1e-16
+    ax[1].semilogy(t, np.maximum(err, floor))
+    ax[1].set_ylim(bottom=floor)
     ax[1].set_ylabel("|theta - theta_r|")
     ax[2].plot(t, d["w_tip"])
     ax[2].set_ylabel("w(l) [m]")
@@ -88,6 +94,7 @@ def figure_overview(d, a):
     ax[3].set_ylabel("inputs")
     ax[3].legend(loc="upper right")
     finish(ax[:4])
+    fig.suptitle(a.title or os.path.splitext(os.path.basename(a.run))[0])
     if a.profile:
         ts, xs, W = profile_grid(a.profile)
         m = ax[4].pcolormesh(ts, xs, W, shading="auto", cmap="RdBu_r")
@@ -222,6 +229,7 @@ def main():
     ap.add_argument("--label", default="MPOC")
     ap.add_argument("--compare-label", default="PDS")
     ap.add_argument("--dpi", type=int, default=110, help="resolution of the PNG (default 110)")
+    ap.add_argument("--title", help="overview title (default: the run CSV's name, e.g. the scenario)")
     ap.add_argument("--length", type=float, default=1.0, help="beam length l [m] for Figure 3 (default 1)")
     a = ap.parse_args()
     d = read_csv(a.run, ("t", "theta", "theta_d", "theta_r", "w_tip", "tau", "F_b"))
