@@ -94,7 +94,11 @@ def figure_overview(d, a):
     ax[3].set_ylabel("inputs")
     ax[3].legend(loc="upper right")
     finish(ax[:4])
-    fig.suptitle(a.title or os.path.splitext(os.path.basename(a.run))[0])
+    # the scenario's name (--title, or the run CSV's name); callers passing their own namespace
+    # (examples/python/nominal_plot.py) may have neither
+    title = getattr(a, "title", None) or (os.path.splitext(os.path.basename(a.run))[0] if getattr(a, "run", None) else None)
+    if title:
+        fig.suptitle(title)
     if a.profile:
         ts, xs, W = profile_grid(a.profile)
         m = ax[4].pcolormesh(ts, xs, W, shading="auto", cmap="RdBu_r")
