@@ -171,15 +171,11 @@ Plant::~Plant() = default;
 void Plant::set_feedback(ContinuousFeedback* law) {
   if (law && hub_motion_) throw std::invalid_argument("Plant::set_feedback: not with a prescribed hub motion");
   if (law && !sens_plus_.empty()) throw std::invalid_argument("Plant::set_feedback: not with forward sensitivities");
-  if (law && ga_mode_ && law->aux_size() > 0)
-    throw std::invalid_argument(
-        "integrator.type: 'generalized_alpha' does not integrate a feedback law's own states (loop.mode continuous, or "
-        "controller.pds.continuous with controller.pds.ki != 0); use integrator.type 'ida'");
   if (auto_mode_) exp_mode_ = !(law && law->aux_size() > 0) && sens_plus_.empty();  // auto: IDA where exponential does not apply
-  if (law && exp_mode_ && law->aux_size() > 0)
-    throw std::invalid_argument(
-        "integrator.type: 'exponential' does not integrate a feedback law's own states (loop.mode continuous, or "
-        "controller.pds.continuous with controller.pds.ki != 0); use integrator.type 'ida'");
+  if (law && (ga_mode_ || exp_mode_) && law->aux_size() > 0)
+    throw std::invalid_argument(std::string("integrator.type: '") + (ga_mode_ ? "generalized_alpha" : "exponential") +
+                                "' does not integrate a feedback law's own states (loop.mode continuous, or "
+                                "controller.pds.continuous with controller.pds.ki != 0); use integrator.type 'ida' or 'auto'");
   law_ = law;
   if (ex_) ex_->configured = false;  // the law's gradient is folded into A
   const int naux = law ? law->aux_size() : 0;
@@ -325,9 +321,9 @@ void Plant::consistent_yp() {
     exp_accelerations(t_, x_, xp_.segment(q, q));
     expand(x_, y_);
     expand(xp_, yp_);
-    hub_torque_ = inputs_at(t_, y_, nullptr, nullptr).tau;
-    if (hub_motion_) {
-      ArmInputs<double> u0 = inputs_at(t_, y_, nullptr, nullptr);
+    ArmInputs<double> u0 = inputs_at(t_, y_, nullptr, nullptr);
+    hub_torque_ = u0.tau;
+    if (hub_motion_) {  // the torque the hub equation takes: its residual with tau = 0
       u0.tau = 0;
       double rth = 0;
       beam_.residual(y_(0), y_(n_ + 1), y_.segment(1, n_), y_.segment(n_ + 2, n_), yp_(n_ + 1), yp_.segment(n_ + 2, n_), u0,

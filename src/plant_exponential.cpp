@@ -35,8 +35,8 @@ constexpr int kFirstExponential = 3;    // the first ladder comes from one expon
 
 int Plant::exponential_level() const noexcept { return exp_mode_ && ex_ ? ex_->level : -1; }
 
-// A at rest: positions rows [0 I] (from the residual's Jacobian, whose dF/dx' is the mass
-// matrix: its rate block serves the modal accelerations), rate rows by central differences of f.
+// A at rest: position rows [0 I] (q' = p), rate rows by central differences of f. The rest mass
+// matrix (the rate block of dF/dx', from the residual's Jacobian) serves the modal accelerations.
 void Plant::exp_configure() {
   PlantExponential& X = *ex_;
   const int s = rsize_, q = nr_ + 1;
@@ -44,11 +44,9 @@ void Plant::exp_configure() {
   Eigen::MatrixXd J0(s, s), J1(s, s);
   jacobian(t_, 0.0, x0.data(), xp0.data(), J0.data());
   jacobian(t_, 1.0, x0.data(), xp0.data(), J1.data());
-  const Eigen::MatrixXd Mass = J1 - J0;
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(Mass);
-  X.A = -lu.solve(J0);
-  if (!X.A.allFinite()) throw IntegrationError("exponential stepping: the arm linearised at rest is not finite");
-  X.Minv0 = Mass.block(q, q, q, q).inverse();
+  X.Minv0 = (J1 - J0).block(q, q, q, q).inverse();
+  X.A = Eigen::MatrixXd::Zero(s, s);
+  X.A.block(0, q, q, q).setIdentity();
   X.u0 = X.Minv0.col(0);
   for (Eigen::VectorXd* v : {&X.x0, &X.x, &X.a, &X.b, &X.c, &X.x1, &X.tmp, &X.xp}) v->setZero(s);
   for (Eigen::VectorXd* v : {&X.Nx, &X.Na, &X.Nb, &X.Nc, &X.N1, &X.acc, &X.z, &X.e, &X.err}) v->setZero(q);
@@ -71,6 +69,7 @@ void Plant::exp_configure() {
       X.A.block(q, i, q, 1) = (fp - fm) / (2 * d);
     }
   }
+  if (!X.A.allFinite()) throw IntegrationError("exponential stepping: the arm linearised at rest is not finite");
   X.Ap = X.A.middleRows(q, q);
   X.dt = 0;
   X.sets.clear();

@@ -65,23 +65,19 @@ class Validator {
             "must be in [0, 24] (got " + std::to_string(in.exp_max_level) + ")");
     require(in.exp_max_substep > 0 && std::isfinite(in.exp_max_substep), "integrator.exp_max_substep",
             "must be > 0 (got " + format_number(in.exp_max_substep) + ")");
-    if (in.type == IntegratorType::Exponential) {
-      const bool aux = (c_.controller == ControllerKind::Mpoc && c_.loop_mode == LoopMode::Continuous) ||
-                       (c_.controller == ControllerKind::Pds && c_.pds.continuous && c_.pds.ki != 0);
-      require(!aux, "integrator.type",
-              "'exponential' does not integrate a feedback law's own states (loop.mode continuous, or "
-              "controller.pds.continuous with controller.pds.ki != 0): use 'ida'");
-    }
     if (in.type == IntegratorType::GeneralizedAlpha) {
       const double k = c_.sampling_period / in.step;
       require(in.step <= c_.sampling_period * (1 + 1e-12) && std::fabs(k - std::round(k)) <= 1e-9 * k, "integrator.step",
               "must divide sampling.period (" + format_number(c_.sampling_period) + " s) into a whole number of steps (got " +
                   format_number(in.step) + ")");
+    }
+    if (in.type == IntegratorType::GeneralizedAlpha || in.type == IntegratorType::Exponential) {
+      // these steps integrate the arm's own unknowns only (auto takes IDA for such a law)
       const bool aux = (c_.controller == ControllerKind::Mpoc && c_.loop_mode == LoopMode::Continuous) ||
                        (c_.controller == ControllerKind::Pds && c_.pds.continuous && c_.pds.ki != 0);
       require(!aux, "integrator.type",
-              "'generalized_alpha' does not integrate a feedback law's own states (loop.mode continuous, or "
-              "controller.pds.continuous with controller.pds.ki != 0): use 'ida'");
+              "'" + word("integrator.type") + "' does not integrate a feedback law's own states (loop.mode continuous, or "
+              "controller.pds.continuous with controller.pds.ki != 0): use 'ida' or 'auto'");
     }
     require(in.model == PlantModel::Full || (in.modes >= 1 && in.modes <= d.nodes), "plant.modes",
             "must be in [1, discretization.nodes = " + std::to_string(d.nodes) + "] (got " + std::to_string(in.modes) + ")");
