@@ -65,7 +65,7 @@ set(FLEXARM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 # Library
 # ---------------------------------------------------------------------------------------------
 file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/config/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/numerics/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/numerics/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/sensors/*.cpp)
 file(GLOB_RECURSE FLEXARM_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/flexarm/*.hpp)
 add_library(flexarm ${FLEXARM_SOURCES} ${FLEXARM_HEADERS})
 add_library(flexarm::flexarm ALIAS flexarm)

@@ -48,6 +48,7 @@
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/operators/finite_difference_operator.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
+#include "flexarm/sensors/analog_filter.hpp"
 #include "flexarm/sensors/measurement.hpp"
 
 namespace flexarm {
@@ -81,6 +82,16 @@ struct SensorSettings {
   double sigma_w_tip = 1e-5;             ///< sensors.noise.w_tip [m]: laser triangulation sensor at 1 kHz
   double sigma_w_tip_d = 2e-3;           ///< sensors.noise.w_tip_d [m/s]: differentiated w_tip / integrated accelerometer
   double sigma_w3 = 2e-3;                ///< sensors.noise.w3 [1/m^2]: two gauges 0.05 m apart, 1 microstrain each
+  /// sensors.filter.<channel>.*: the analog anti-alias low-pass of each channel, in Measurement
+  /// order (SensorChannel); all off by default (docs/sensors.md, "Anti-alias filters")
+  AnalogFilterSettings filter[kSensorChannels];
+  /// sensors.filter.substeps: plant sub-steps per sample at which the filters read the channels
+  int filter_substeps = 8;
+  bool filtered() const noexcept {
+    for (const auto& f : filter)
+      if (f.active()) return true;
+    return false;
+  }
 };
 
 /// A column vector of doubles with unit inner stride whose data() can be viewed as a VectorXd.
