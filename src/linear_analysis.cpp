@@ -411,12 +411,12 @@ LinearController controller_of(const SimulationConfig& cfg, const Model& nominal
     throw std::invalid_argument("controller.pds.continuous: analyze needs the sampled PDS (set it to false)");
   if (how == ControllerLinearization::FiniteDifference || cfg.controller == ControllerKind::Mpoc) {
     if (design_modes && cfg.controller == ControllerKind::Lqg)
-      *design_modes = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period).nz / 2;
+      *design_modes = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period).r;
     return linearize_realtime_path(cfg);
   }
   if (cfg.controller == ControllerKind::Lqg) {
     const LqgDesign d = design_lqg(nominal, op, lqg_settings(cfg), cfg.sampling_period);
-    if (design_modes) *design_modes = d.nz / 2;
+    if (design_modes) *design_modes = d.r;
     return lqg_linear_controller(d);
   }
   if (cfg.controller == ControllerKind::Pds) return pds_linear_controller(cfg.pds, cfg.sampling_period);
@@ -436,13 +436,21 @@ LoopAnalysis analyze_sampled_loop(const SimulationConfig& cfg, double growth_tol
   a.controller_states = static_cast<int>(c.Ac.rows());
   a.finite_difference = how == ControllerLinearization::FiniteDifference || cfg.controller == ControllerKind::Mpoc;
   const int ds = cfg.sensors.delay;
-  auto plant_of = [&](const Parameters& p) { return linearize_at_rest(Model(p), op); };
+  // the plant the sampler sees: the arm behind the sensors' anti-alias filters (sensors.filter.*)
+  auto sensed = [&](LinearArm l) {
+    append_analog_filters(cfg.sensors.filter, l.A, l.B, l.C);
+    return l;
+  };
+  auto plant_of = [&](const Parameters& p) { return sensed(linearize_at_rest(Model(p), op)); };
   const Parameters arm = arm_parameters(cfg);  // the simulated arm (uncertainty.arm.*)
-  const LinearArm lin = plant_of(arm);
+  const LinearArm bare = linearize_at_rest(Model(arm), op);
+  const LinearArm lin = sensed(bare);
   a.plant_modes = op.dofs() + 1;
   a.kelvin_voigt = arm.kelvin_voigt;
   a.air_damping = arm.air_damping;
-  a.arm_modes = arm_modes_of(lin);
+  a.arm_modes = arm_modes_of(bare);
+  for (int k = 0; k < kSensorChannels; ++k) a.filters[k] = cfg.sensors.filter[k];
+  a.filter_states = static_cast<int>(lin.A.rows() - bare.A.rows());
   a.growth_tolerance_s = growth_tolerance_s;
   const double rho_max = growth_tolerance_s > 0 ? std::exp(T / growth_tolerance_s) : 1.0;
   auto rho = [&](const LinearArm& pl, double delay) {

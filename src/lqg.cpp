@@ -58,9 +58,9 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
 
   const LinearArm lin = linearize_at_rest(model, op);
   const ArmModes md = free_hub_modes(lin);
-  const int r = 1 + s.modes, nz = 2 * r;
+  const int r = 1 + s.modes, nm = 2 * r;
   LqgDesign d;
-  d.nz = nz;
+  d.r = r;
   d.T = T;
   d.delay = s.delay;
   d.g = model.gravity();
@@ -71,22 +71,30 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
   const Eigen::FullPivLU<Eigen::MatrixXd> Mlu(lin.Mm);
   const Eigen::VectorXd G = gravity_load(model, op);
   // reduced continuous model: eta'' = -Lambda eta + Tq_inv Mm^{-1} (Bq u - g cos(theta) G)
-  Eigen::MatrixXd Ac = Eigen::MatrixXd::Zero(nz, nz), Bc = Eigen::MatrixXd::Zero(nz, 3);
+  Eigen::MatrixXd Ac = Eigen::MatrixXd::Zero(nm, nm), Bc = Eigen::MatrixXd::Zero(nm, 3);
   Ac.topRightCorner(r, r).setIdentity();
   Ac.bottomLeftCorner(r, r) = -(d.Tq_inv * Mlu.solve(lin.K) * d.Tq);  // = -diag(omega^2) up to round-off
   Ac.bottomRightCorner(r, r) = -(d.Tq_inv * Mlu.solve(lin.D) * d.Tq);  // modelled structural damping (0 by default)
   Bc.block(r, 0, r, 2) = d.Tq_inv * Mlu.solve(lin.Bq);
   Bc.block(r, 2, r, 1) = -(d.Tq_inv * Mlu.solve(G));
+  // outputs on the reduced state: y = C [Tq eta; Tq eta']
+  Eigen::MatrixXd Tz = Eigen::MatrixXd::Zero(2 * (n + 1), nm);
+  Tz.topLeftCorner(n + 1, r) = d.Tq;
+  Tz.bottomRightCorner(n + 1, r) = d.Tq;
+  const Eigen::MatrixXd Cphys = lin.C * Tz;
+  // the modelled anti-alias filters: their states follow [eta, eta'], driven by the physical
+  // outputs; Cmeas reads a filtered channel from its filter (docs/lqg.md, "Anti-alias filters")
+  Eigen::MatrixXd Cmeas = Cphys;
+  d.nf = append_analog_filters(s.filter, Ac, Bc, Cmeas, &d.F_rest);
+  const int nz = nm + d.nf;
+  d.nz = nz;
   Eigen::MatrixXd Phi, Gam;
   zoh_discretize(Ac, Bc, T, Phi, Gam);
   d.Ad = Phi;
   d.Bd = Gam.leftCols(2);
   d.Bg = Gam.col(2);
-  // outputs on the reduced state: y = C [Tq eta; Tq eta']
-  Eigen::MatrixXd Tz = Eigen::MatrixXd::Zero(2 * (n + 1), nz);
-  Tz.topLeftCorner(n + 1, r) = d.Tq;
-  Tz.bottomRightCorner(n + 1, r) = d.Tq;
-  d.Cy = lin.C * Tz;
+  d.Cy = Eigen::MatrixXd::Zero(5, nz);
+  d.Cy.leftCols(nm) = Cphys;
   std::vector<int> rows;
   for (int k = 0; k < 5; ++k)
     if (s.outputs & (1u << k)) rows.push_back(k);
@@ -96,16 +104,25 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
   Eigen::VectorXd V(d.ny);
   for (int k = 0; k < d.ny; ++k) {
     d.out_index(k) = rows[static_cast<std::size_t>(k)];
-    d.Cm.row(k) = d.Cy.row(rows[static_cast<std::size_t>(k)]);
+    d.Cm.row(k) = Cmeas.row(rows[static_cast<std::size_t>(k)]);
     V(k) = sg[rows[static_cast<std::size_t>(k)]] * sg[rows[static_cast<std::size_t>(k)]];
   }
+  // a reduced state z of the modes, completed with its filters at rest (f = F_rest y)
+  auto with_filters_at_rest = [&](Eigen::VectorXd zm) {
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(nz);
+    z.head(nm) = zm.head(nm);
+    if (d.nf > 0) z.tail(d.nf) = d.F_rest * (Cphys * zm.head(nm));
+    return z;
+  };
   // reference states: theta = 1 and thd = 1 on the rigid mode
   Eigen::VectorXd e0 = Eigen::VectorXd::Zero(n + 1);
   e0(0) = 1;
-  d.z_angle = Eigen::VectorXd::Zero(nz);
+  d.z_angle = Eigen::VectorXd::Zero(nm);
   d.z_angle.head(r) = d.Tq_inv * e0;
-  d.z_rate = Eigen::VectorXd::Zero(nz);
+  d.z_angle = with_filters_at_rest(d.z_angle);
+  d.z_rate = Eigen::VectorXd::Zero(nm);
   d.z_rate.tail(r) = d.Tq_inv * e0;
+  d.z_rate = with_filters_at_rest(d.z_rate);
   // quasi-static feed-forward: with the hub accelerating at rdd (and gravity g cos(theta_r)), the
   // node rows give EI S w = e_N F_b - mu xi rdd - G_w g cos; F_b chosen so that w(l) = 0; the hub
   // row then gives tau = Mm_00 rdd + G_0 g cos - l F_b (docs/lqg.md).
@@ -121,8 +138,9 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
     u << load_hub - model.length() * F, F;
     Eigen::VectorXd q = Eigen::VectorXd::Zero(n + 1);
     q.tail(n) = wq;
-    z = Eigen::VectorXd::Zero(nz);
+    z = Eigen::VectorXd::Zero(nm);
     z.head(r) = d.Tq_inv * q;
+    z = with_filters_at_rest(z);
   };
   quasi_static(lin.Mm.block(1, 0, n, 1), lin.Mm(0, 0), d.zff_acc, d.uff_acc);
   quasi_static(G.tail(n), G(0), d.zff_grav, d.uff_grav);
@@ -141,7 +159,7 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
   d.Ax.block(0, nz, nz, 2) = d.Bd;
   d.Ax.block(nz, nz, 2, 2).setIdentity();
   for (int k = 0; k < d.ni; ++k) {
-    d.Ax.block(nz + 2 + k, 0, 1, nz) = T * d.Cy.row(ints[static_cast<std::size_t>(k)]);
+    d.Ax.block(nz + 2 + k, 0, 1, nz) = T * Cmeas.row(ints[static_cast<std::size_t>(k)]);  // step() integrates the measured value
     d.Ax(nz + 2 + k, nz + 2 + k) = 1;
   }
   if (s.delay == 0) d.Bx.topRows(nz) = d.Bd;

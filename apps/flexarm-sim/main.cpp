@@ -176,6 +176,16 @@ int cmd_analyze(const AnalyzeOptions& o) {
     vals.push_back(m ? m->freq_hz : nan);
     vals.push_back(m ? m->damping : nan);
   }
+  // the sensors' anti-alias filters in the analysed loop: type code (0 none, 1 butterworth,
+  // 2 bessel), order and cut-off per channel (NaN for none)
+  head.push_back("filter_states");
+  vals.push_back(a.filter_states);
+  for (int k = 0; k < flexarm::kSensorChannels; ++k) {
+    const auto& f = a.filters[k];
+    const std::string ch = std::string("filter_") + flexarm::sensor_channel_name(k);
+    head.insert(head.end(), {ch + "_type", ch + "_order", ch + "_hz"});
+    vals.insert(vals.end(), {double(static_cast<int>(f.type)), f.active() ? double(f.order) : nan, f.active() ? f.cutoff_hz : nan});
+  }
   const auto* wm = arm_mode(a.worst_mode_arm_mode);
   const auto* dmm = arm_mode(a.disk_arm_mode);
   const auto* lm = arm_mode(a.loaded_arm_mode);
@@ -205,9 +215,20 @@ int cmd_analyze(const AnalyzeOptions& o) {
   };
   std::printf("arm (simulated): plant.kelvin_voigt %g s, plant.air_damping %g N s/m^2; free-hub modes f_n (damping):",
               a.kelvin_voigt, a.air_damping);
-  for (int k = 0; k < 4 && arm_mode(k); ++k)
+  for (int k = 0; k < 6 && arm_mode(k); ++k)
     std::printf("%s %.5g Hz (%.3g %%)", k ? "," : "", a.arm_modes[std::size_t(k)].freq_hz,
                 100 * a.arm_modes[std::size_t(k)].damping);
+  std::printf("\n");
+  std::printf("sensors: ");
+  if (a.filter_states == 0) std::printf("ideal samplers (no anti-alias filter)");
+  for (int k = 0, first = 1; k < flexarm::kSensorChannels; ++k) {
+    const auto& f = a.filters[k];
+    if (!f.active()) continue;
+    std::printf("%s%s behind a %s order-%d low-pass at %g Hz", first ? "" : ", ", flexarm::sensor_channel_name(k),
+                f.type == flexarm::AnalogFilterType::Bessel ? "Bessel" : "Butterworth", f.order, f.cutoff_hz);
+    first = 0;
+  }
+  if (a.filter_states > 0) std::printf(" (%d filter states in the loop)", a.filter_states);
   std::printf("\n");
   std::printf("closed-loop spectral radius  %.9f  (%s)\n", a.spectral_radius, a.spectral_radius < 1 ? "stable" : "UNSTABLE");
   if (a.spectral_radius >= 1) std::printf("  worst mode grows by e in %.4g s\n", a.e_fold_s);

@@ -154,6 +154,7 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("controller.lqg.outputs", String, lqg_outputs),
       FLEXARM_FIELD("controller.lqg.tau_max", Real, lqg.tau_max),
       FLEXARM_FIELD("controller.lqg.F_max", Real, lqg.F_max),
+      FLEXARM_FIELD("controller.lqg.model_filters", Bool, lqg.model_filters),
       FLEXARM_FIELD("controller.mpoc.lambda_theta", Real, mpoc.settings.lambda_theta),
       FLEXARM_FIELD("controller.mpoc.lambda_omega", Real, mpoc.settings.lambda_omega),
       FLEXARM_FIELD("controller.mpoc.c_f", Real, mpoc.settings.c_f),

@@ -141,6 +141,40 @@ std::complex<double> analog_filter_response(const AnalogFilterSettings& s, doubl
   return h;
 }
 
+int append_analog_filters(const AnalogFilterSettings* filters, Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::MatrixXd& C,
+                          Eigen::MatrixXd* rest) {
+  if (C.rows() != kSensorChannels || A.rows() != A.cols() || B.rows() != A.rows() || C.cols() != A.cols())
+    throw std::invalid_argument("append_analog_filters: A, B, C do not form a five-output system");
+  AnalogFilterModel m[kSensorChannels];
+  int nf = 0;
+  for (int k = 0; k < kSensorChannels; ++k) {
+    m[k] = analog_filter_model(filters[k], std::string("sensors.filter.") + sensor_channel_name(k));
+    nf += m[k].n;
+  }
+  const Eigen::Index nx = A.rows(), nu = B.cols();
+  Eigen::MatrixXd Aa = Eigen::MatrixXd::Zero(nx + nf, nx + nf), Ba = Eigen::MatrixXd::Zero(nx + nf, nu);
+  Eigen::MatrixXd Ca = Eigen::MatrixXd::Zero(kSensorChannels, nx + nf), R = Eigen::MatrixXd::Zero(nf, kSensorChannels);
+  Aa.topLeftCorner(nx, nx) = A;
+  Ba.topRows(nx) = B;
+  Ca.leftCols(nx) = C;
+  Eigen::Index o = nx;
+  for (int k = 0; k < kSensorChannels; ++k) {
+    const int n = m[k].n;
+    if (n == 0) continue;
+    Aa.block(o, o, n, n) = m[k].A.topLeftCorner(n, n);
+    Aa.block(o, 0, n, nx) = m[k].B.head(n) * C.row(k);  // z' = A_f z + B_f (C_k x)
+    Ca.row(k).setZero();
+    Ca.block(k, o, 1, n) = m[k].C.head(n);
+    R.block(o - nx, k, n, 1) = m[k].steady.head(n);
+    o += n;
+  }
+  A = std::move(Aa);
+  B = std::move(Ba);
+  C = std::move(Ca);
+  if (rest) *rest = std::move(R);
+  return nf;
+}
+
 void AnalogFilter::configure(const AnalogFilterSettings& s, double h, const std::string& key) {
   AnalogFilterModel m = analog_filter_model(s, key);
   if (m.n > 0 && (!std::isfinite(h) || !(h > 0)))

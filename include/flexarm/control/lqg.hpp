@@ -21,6 +21,7 @@
 #include "flexarm/control/controller.hpp"
 #include "flexarm/model/parameters.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
+#include "flexarm/sensors/analog_filter.hpp"
 
 namespace flexarm {
 
@@ -49,26 +50,34 @@ struct LqgSettings {
   /// and the increment state see the clamped command (no wind-up of u_a) and the integrators
   /// are held while a limit is active (conditional integration)
   double tau_max = 100, F_max = 400;  ///< the issue-15 actuator bounds (docs/lqg.md)
+  /// controller.lqg.model_filters: the design models the sensors' anti-alias filters
+  /// (sensors.filter.*; lqg_settings() copies them into `filter`): their states join the Kalman
+  /// filter's model and the LQR's state (docs/lqg.md, "Anti-alias filters")
+  bool model_filters = true;
+  AnalogFilterSettings filter[kSensorChannels];  ///< the filters the design assumes (all none by default)
 };
 
-/// The designed LQG (plain matrices; built by design_lqg, not RT). Estimator state z = [eta, eta']
-/// over the rigid + flexible modes; LQR state X = [z - z_ref; u_a - u_ff; integrators].
+/// The designed LQG (plain matrices; built by design_lqg, not RT). Estimator state
+/// z = [eta, eta', f] over the r = 1 + modes rigid + flexible modes and the nf states f of the
+/// modelled anti-alias filters (none by default); LQR state X = [z - z_ref; u_a - u_ff; integrators].
 struct LqgDesign {
   int nz = 0, ni = 0, ny = 0, delay = 1;
+  int r = 0, nf = 0;          ///< modes (rigid + flexible) and filter states: nz = 2 r + nf
   double T = 0, g = 0;
   Eigen::MatrixXd Ad, Bd;     ///< nz x nz, nz x 2 (exact ZOH)
   Eigen::VectorXd Bg;         ///< nz: the ZOH image of the gravity load per unit g cos(theta)
-  Eigen::MatrixXd Cy;         ///< 5 x nz: all five outputs of LinearArm::C on the reduced state
+  Eigen::MatrixXd Cy;         ///< 5 x nz: all five physical outputs of LinearArm::C on the reduced state (the filters' inputs)
   Eigen::MatrixXi out_index;  ///< ny x 1: the rows of Cy the filter uses
-  Eigen::MatrixXd Cm;         ///< ny x nz
+  Eigen::MatrixXd Cm;         ///< ny x nz: the measured outputs (a filtered channel reads its filter's output)
   Eigen::MatrixXd L;          ///< nz x ny: Kalman measurement-update gain
   Eigen::MatrixXd K;          ///< 2 x (nz + 2 + ni): LQR gain on X (du = -K X)
   Eigen::MatrixXd Qx, Rx, Ax, Bx;  ///< the augmented LQR problem (for tests and analysis)
   /// feed-forward per unit rdd and per unit g cos(theta_r): reduced reference state and command
-  Eigen::VectorXd zff_acc, zff_grav;  ///< nz (the eta part; eta' of the reference = [rd, 0...])
+  Eigen::VectorXd zff_acc, zff_grav;  ///< nz (the eta part; eta' of the reference = [rd, 0...]; f at rest)
   Eigen::Vector2d uff_acc, uff_grav;
   Eigen::VectorXd z_rate;     ///< nz: reduced state of the rigid rate thd = 1 (eta' part)
-  Eigen::VectorXd z_angle;    ///< nz: reduced state of theta = 1, w = 0
+  Eigen::VectorXd z_angle;    ///< nz: reduced state of theta = 1, w = 0 (the filters at rest on it)
+  Eigen::MatrixXd F_rest;     ///< nf x 5: the filter states at rest under constant outputs y (f = F_rest y)
   Eigen::VectorXd omega;      ///< the design's modal frequencies [rad/s] (rigid first)
   Eigen::MatrixXd Tq;         ///< (N + 1) x r: q = Tq eta (the kept mode shapes)
   Eigen::MatrixXd Tq_inv;     ///< r x (N + 1): eta = Tq_inv q (rows of the modal inverse)
@@ -139,9 +148,11 @@ class LqgController {
       q(j + 1) = double(w(j));
       qd(j + 1) = double(v(j));
     }
-    const int r = d_.nz / 2;
+    const int r = d_.r;
     zp_.head(r) = d_.Tq_inv * q;
-    zp_.tail(r) = d_.Tq_inv * qd;
+    zp_.segment(r, r) = d_.Tq_inv * qd;
+    // the filters at rest on the initial outputs
+    if (d_.nf > 0) zp_.tail(d_.nf) = d_.F_rest * (d_.Cy * zp_);
   }
 
   /// One sample: measurement update, LQR on the deviation from the reference, prediction.
@@ -155,7 +166,7 @@ class LqgController {
                         std::isfinite(m.w_tip_d) && std::isfinite(m.w3_tip) && std::isfinite(ref.r) &&
                         std::isfinite(ref.rd) && std::isfinite(ref.rdd);
     if (!finite) return safe(ControllerFault::NonFiniteInput);
-    const int nz = d_.nz, r = nz / 2;
+    const int nz = d_.nz, r = d_.r;
     yall_ << m.theta, m.theta_d, m.w_tip, m.w_tip_d, m.w3_tip;
     for (int k = 0; k < d_.ny; ++k) innov_(k) = yall_(d_.out_index(k)) - d_.Cm.row(k).dot(zp_);
     zf_ = zp_;

@@ -7,6 +7,7 @@
 /// Not real-time.
 #include <Eigen/Dense>
 #include "flexarm/loop/simulation_config.hpp"
+#include "flexarm/sensors/analog_filter.hpp"
 #include "flexarm/beam/linear_arm.hpp"
 #include "flexarm/control/lqg.hpp"
 #include <string>
@@ -91,6 +92,11 @@ struct LoopAnalysis {
   };
   std::vector<ArmMode> arm_modes;
   double kelvin_voigt = 0, air_damping = 0;  ///< of the simulated arm
+  /// The sensors' anti-alias filters in the loop (sensors.filter.*, SensorChannel order): the
+  /// analysed plant is the arm with these filters between it and the sampler
+  /// (append_analog_filters); filter_states counts their states (0: ideal samplers).
+  AnalogFilterSettings filters[kSensorChannels];
+  int filter_states = 0;
   /// index into arm_modes of the arm mode nearest to the worst closed-loop mode (worst_mode) and
   /// to the frequency of the multiloop disk margin (only with margins_defined), among the arm
   /// modes below the sampling rate 1/T; one above Nyquist counts at its alias 1/T - f (sampled-loop

@@ -160,6 +160,9 @@ struct SimulationConfig {
 inline LqgSettings lqg_settings(const SimulationConfig& cfg) {
   LqgSettings s = cfg.lqg;
   s.outputs = parse_lqg_outputs(cfg.lqg_outputs);
+  // the design's model of the sensors' anti-alias filters: those of the config's sensors
+  // (controller.lqg.model_filters false: the ideal samplers of the design without them)
+  for (int k = 0; k < kSensorChannels; ++k) s.filter[k] = cfg.lqg.model_filters ? cfg.sensors.filter[k] : AnalogFilterSettings{};
   return s;
 }
 

@@ -64,6 +64,16 @@ Eigen::VectorXcd analog_filter_poles(const AnalogFilterSettings& s);
 /// H(j 2 pi f) of `s` (1 for type none): the product of the sections' responses. Not RT.
 std::complex<double> analog_filter_response(const AnalogFilterSettings& s, double f_hz);
 
+/// Appends the active filters (filters[k] on output row k of C, k in SensorChannel order; C has
+/// kSensorChannels rows) to x' = A x + B u, y = C x: each filter is driven by its channel's row,
+/// and that row of C then reads the filter's output, so that the sampler of the augmented system
+/// sees the filtered channel. The filter states follow x, channel by channel. With `rest`, also
+/// the (n_f x kSensorChannels) map from constant outputs y to the filter states at rest under
+/// them (z = rest y). Returns n_f. Throws as analog_filter_model (naming sensors.filter.<channel>).
+/// Not RT (the design models: the LQG, flexarm-sim analyze).
+int append_analog_filters(const AnalogFilterSettings* filters, Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::MatrixXd& C,
+                          Eigen::MatrixXd* rest = nullptr);
+
 /// One channel's filter, stepped at a fixed sub-step h.
 class AnalogFilter {
  public:
