@@ -181,7 +181,9 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
   // small floor on every state so that the filter equation is well posed.
   Eigen::MatrixXd W = d.Bd * Eigen::Vector2d(s.process_tau * s.process_tau, s.process_F * s.process_F).asDiagonal() *
                       d.Bd.transpose();
-  W += 1e-9 * W.diagonal().maxCoeff() * Eigen::MatrixXd::Identity(nz, nz);
+  // (on the modes only: a filter's states are driven by the arm, and noise of their own would
+  // let the filter explain the arm's outputs away)
+  W.topLeftCorner(nm, nm) += 1e-9 * W.diagonal().maxCoeff() * Eigen::MatrixXd::Identity(nm, nm);
   W = 0.5 * (W + W.transpose());
   const KalmanGain kg = kalman_gain(d.Ad, d.Cm, W, V.asDiagonal());
   d.L = kg.L;
