@@ -295,6 +295,17 @@ if(FLEXARM_BUILD_TESTS)
     add_test(NAME layer_rule COMMAND ${FLEXARM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers.py ${CMAKE_CURRENT_SOURCE_DIR})
     add_test(NAME layer_rule_self_test COMMAND ${FLEXARM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers.py --self-test)
     set_tests_properties(layer_rule layer_rule_self_test PROPERTIES LABELS unit TIMEOUT 30)
+    # Documented numbers stay true (tools/docs_check.py): the marked examples of README.md and
+    # docs/*.md re-run with this build's flexarm-sim and Python module, the printed digits against
+    # the quoted ones. Label `docs` only (`make docs-check`, about a minute), not part of `make
+    # test`; its self test (a wrong number is caught; no build needed) is a unit test.
+    add_test(NAME docs_check_self_test COMMAND ${FLEXARM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/docs_check.py --self-test)
+    set_tests_properties(docs_check_self_test PROPERTIES LABELS unit TIMEOUT 30)
+    if(TARGET flexarm-sim)
+      add_test(NAME docs_check COMMAND ${FLEXARM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/docs_check.py -v
+        --root ${CMAKE_CURRENT_SOURCE_DIR} --build ${CMAKE_BINARY_DIR})
+      set_tests_properties(docs_check PROPERTIES LABELS docs TIMEOUT 900)
+    endif()
   endif()
   # Second compiler: clang++ -fsyntax-only with FLEXARM_WARNINGS and -Werror over every .cpp of
   # src/, apps/ and fuzz/ (tools/clang_syntax_check.sh, docs/hardening.md). g++ builds everything

@@ -7,6 +7,8 @@
 #   make test-long  build, run the long tests (ctest label `long`)
 #   make test-slurm build flexarm-sim, install slurm-wlm + munge if missing, run the Slurm test
 #                   (ctest label `slurm`: a one-node cluster on this machine; root; docs/sweeps.md)
+#   make docs-check build flexarm-sim + the Python module, re-run the examples README and docs/ mark
+#                   and compare the quoted numbers (ctest label `docs`, tools/docs_check.py; ~1 min)
 #   make paper      build, reproduce every table and figure of the paper into out/paper (~25 min)
 #   make test-sanitize  ASan + UBSan build in ./build-sanitize (CMake preset asan-ubsan), unit tests under it
 #   make fuzz       libFuzzer targets (clang) in ./build-fuzz, each run FUZZ_SECONDS (default 60) s
@@ -35,7 +37,7 @@ FUZZ_SECONDS ?= 60
 
 export DEBIAN_FRONTEND := noninteractive
 
-.PHONY: all deps configure build build-cli test test-long test-slurm slurm-deps demo paper clean test-sanitize fuzz fuzz-deps validate
+.PHONY: all deps configure build build-cli docs-check test test-long test-slurm slurm-deps demo paper clean test-sanitize fuzz fuzz-deps validate
 
 all: build
 
@@ -82,6 +84,15 @@ test-long: build
 	  echo "==> make test-long: PASSED (all ctest tests labelled 'long')"; \
 	else \
 	  echo "==> make test-long: FAILED (see the ctest output above)"; exit 1; \
+	fi
+
+# only what the marked examples run: flexarm-sim and the Python module (docs/python.md's tuning example)
+docs-check: configure
+	cmake --build $(BUILD_DIR) -j$(JOBS) --target flexarm-sim flexarm_python
+	@if ctest --test-dir $(BUILD_DIR) --output-on-failure -L docs; then \
+	  echo "==> make docs-check: PASSED (the numbers README.md and docs/ quote match a re-run)"; \
+	else \
+	  echo "==> make docs-check: FAILED (see FILE:LINE above; fix the doc to the measured value)"; exit 1; \
 	fi
 
 # the Slurm test: only flexarm-sim is needed; the test's setup installs Debian's slurm-wlm and munge

@@ -66,7 +66,9 @@ import tempfile
 import time
 
 # a number, not part of a word (smooth_1khz, e1, N_b) but possibly a factor (x0.95)
-NUMBER = re.compile(r"(?<![\w.])x?([-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?)(?![\w]|\.\d)")
+# (a lone '.' before it makes it part of another number, a range's '..' does not: x0.39..9.9)
+BEFORE = r"(?<!\w)(?<!(?<!\.)\.)"
+NUMBER = re.compile(BEFORE + r"x?([-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?)(?![\w]|\.\d)")
 WALL_BEFORE = re.compile(r"wall(?:[- ]clock)?(?: time)?\s*[:=]?\s*$", re.I)
 WALL_AFTER = re.compile(r"^\s*(?:s|ms|us|min)?\s*(?:wall|of wall)", re.I)
 MARKER_ONE = re.compile(r"^\s*<!--\s*docs-check:\s*(.*?)\s*-->\s*$")
@@ -257,7 +259,7 @@ def check_expect(mk, out):
         except (ValueError, decimal.InvalidOperation):
             problems.append((mk.line, f"expect item '{item}' is not [LABEL[#N]=]NUMBER[*SCALE]"))
             continue
-        if not re.search(r"(?<![\w.])x?" + re.escape(value) + r"(?![\w]|\.\d)", text):
+        if not re.search(BEFORE + r"x?" + re.escape(value) + r"(?![\w]|\.\d)", text):
             problems.append((mk.line, f"expect {value}: not in the paragraph at line {first} "
                                       "(marker and text disagree)"))
             continue
