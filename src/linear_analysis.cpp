@@ -81,6 +81,14 @@ LinearController lqg_linear_controller(const LqgDesign& d) {
 
 LinearController pds_linear_controller(const PdsSettings& g, double T) {
   LinearController c;
+  if (g.ki == 0) {  // no integrator: a state at z = 1 that nothing reads would read as a marginal loop
+    c.Ac = c.Bc = c.Cc = Eigen::MatrixXd();
+    c.Ac.resize(0, 0);
+    c.Bc.resize(0, 5);
+    c.Cc.resize(2, 0);
+    c.Dc = -pds_output_gain(g);
+    return c;
+  }
   c.Ac = Eigen::MatrixXd::Identity(1, 1);
   c.Bc = Eigen::MatrixXd::Zero(1, 5);
   c.Bc(0, 0) = T;

@@ -1,0 +1,31 @@
+# The honest comparison of issue 28 (docs/sweeps.md, "MPOC, LQG and PDS on 1000 realistic arms"):
+# the PDS of configs/realistic/lqg_smooth_1khz.yaml (Table 3 arm with measured-like damping,
+# 2nd-order Butterworth anti-alias filters at 200 Hz on w(l), w_t(l), w''', 1 kHz, smooth start,
+# sensor noise, 17-bit encoder) on 1000 arms whose M, EI, rho_A and I_h are drawn independently
+# and uniformly within +-20 % of Table 3 (uncertainty.arm.*: the simulated arm only; the
+# controllers keep the nominal design). The same seed in the three specs: the same 1000 arms.
+#   flexarm-sim sweep configs/sweeps/realistic_pds.yaml -d mc_real_pds --jobs 2
+#   flexarm-sim stats mc_real_pds -o mc_real_pds/stats.csv
+base: ../realistic/lqg_smooth_1khz.yaml
+set:
+  controller.type: pds            # the sampled PD + strain law (docs/pds-sampling.md): the highest stable gains found at 1 kHz
+  controller.pds.continuous: false
+  controller.pds.kp: 300
+  controller.pds.kd: 6
+  controller.pds.kpw: 0
+  controller.pds.kdw: 50
+  controller.pds.ksw: 0
+  simulation.t_end: 5.0
+  metrics.t_from: 3.0
+  metrics.t_to: 5.0
+bounds:                     # the issue's per-arm targets on [3, 5] s: beyond them a case is 'failed'
+  atem_theta: 1.0e-4        # [rad] mean |theta - theta_r|
+  max_w_beam: 2.0e-4        # [m] max over xi and t of |w|
+grid:
+  sample:
+    count: 1000
+    seed: 28
+    uncertainty.arm.tip_mass: {dist: uniform, min: 0.8, max: 1.2}
+    uncertainty.arm.EI: {dist: uniform, min: 0.8, max: 1.2}
+    uncertainty.arm.rho_A: {dist: uniform, min: 0.8, max: 1.2}
+    uncertainty.arm.hub_inertia: {dist: uniform, min: 0.8, max: 1.2}
