@@ -10,6 +10,7 @@
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/loop/continuous_pds.hpp"
+#include "flexarm/loop/plant_sensing.hpp"
 #include "flexarm/numerics/eigen_decomposition.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
@@ -132,7 +133,7 @@ class ClosedLoopRun {
     on_sample(make_record(), view);
     for (long k = 1; k <= steps; ++k) {
       estimate();
-      plant_.advance(cfg_.sampling_period);
+      advance_sample(plant_, path_.sensor(), cfg_.sampling_period);  // with the sensors' analog front end
       command(plant_.time());
       if (k % std::max(1, cfg_.output_every) == 0 || k == steps) on_sample(make_record(), view);
     }

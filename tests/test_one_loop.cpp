@@ -11,6 +11,7 @@
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/closed_loop.hpp"
+#include "flexarm/loop/plant_sensing.hpp"
 
 using namespace flexarm;
 
@@ -63,7 +64,7 @@ Trace embed(const SimulationConfig& cfg) {
     dist.apply(o.u.tau, o.u.F_b, u.tau, u.F_b);
     plant.set_inputs(u);
     if (k == 0) plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
-    if (k < steps) plant.advance(cfg.sampling_period);
+    if (k < steps) advance_sample(plant, path.sensor(), cfg.sampling_period);  // with the sensors' analog front end
   }
   return tr;
 }

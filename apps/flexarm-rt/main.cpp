@@ -44,6 +44,7 @@
 #include "flexarm/io/csv_writer.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/assembly.hpp"
+#include "flexarm/loop/plant_sensing.hpp"
 #include "flexarm/loop/realtime_path.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/plant/plant.hpp"
@@ -146,7 +147,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
   RealTimePath<N> path = make_realtime_path(cfg, op);
   Plant plant(Model(arm_parameters(cfg)), op_dyn, cfg.integrator);
   plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
-  plant.prepare(T);  // the exponential plant's matrix exponentials, before the first period
+  plant.prepare(plant_substep(path.sensor(), T));  // the exponential plant's matrix exponentials, before the first period
   const InputDisturbance disturbance = input_disturbance(cfg);
   ArmInputs<double> u;
   u.d1 = cfg.disturbance.d1;
@@ -165,7 +166,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
     // --- deadline-critical part: measurement -> command -> (actuate) -> observer ---
     const double t = plant.time();
     const ReferenceSample rs = ref.evaluate(t);
-    const Measurement m = path.measure(plant.theta(), plant.theta_d(), plant.w(), plant.w_t());
+    const Measurement m = path.measure(plant.theta(), plant.theta_d(), plant.w(), plant.w_t(), plant.theta_dd());
     const auto c = path.command(t, m, rs);  // NaN-guarded, within the actuator limits
     disturbance.apply(c.tau, c.F_b, u.tau, u.F_b);
     clock_gettime(CLOCK_MONOTONIC, &t_cmd);
@@ -173,7 +174,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
     clock_gettime(CLOCK_MONOTONIC, &t_rt);
     // --- not real-time: the simulated arm, in lock-step ---
     plant.set_inputs(u);
-    plant.advance(T);
+    advance_sample(plant, path.sensor(), T);  // with the sensors' anti-alias filters (loop/plant_sensing.hpp)
     clock_gettime(CLOCK_MONOTONIC, &t_plant);
 
     r.wake_latency.push_back(1e-3 * ns_between(next, wake));

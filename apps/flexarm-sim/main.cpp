@@ -71,14 +71,14 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
+// the configuration's warnings (config_warnings), one line each on stderr
+void print_warnings(const flexarm::SimulationConfig& cfg) {
+  for (const std::string& w : flexarm::config_warnings(cfg)) std::cerr << "flexarm-sim: warning: " << w << "\n";
+}
+
 int cmd_run(const RunOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
-  if (cfg.controller == flexarm::ControllerKind::Mpoc && cfg.loop_mode == flexarm::LoopMode::Sampled &&
-      cfg.mpoc.discretization == flexarm::MpocDiscretizationChoice::Explicit &&
-      cfg.sampling_period > 5e-6)
-    std::cerr << "flexarm-sim: warning: MPOC sampled with T = " << fmt("%g", cfg.sampling_period)
-              << " s and discretization explicit; with the light hub the Table 2 law diverges for T above a few microseconds "
-                 "(docs/mpoc-sampling.md); discretization implicit (docs/mpoc-implicit.md) or loop.mode continuous\n";
+  print_warnings(cfg);
   // the outputs are opened before the (possibly long) run, so that a bad path fails at once
   const flexarm::RunOutcome r = flexarm::run_to_csv(cfg, {o.output, o.profile, o.summary});
   const flexarm::Metrics& m = r.metrics;
@@ -279,6 +279,7 @@ struct ValidateOptions {
 
 int cmd_validate(const ValidateOptions& o) {
   const flexarm::SimulationConfig cfg = flexarm::load_config(o.config, o.overrides);
+  print_warnings(cfg);
   std::cout << flexarm::dump_config(cfg);
   std::cerr << "flexarm-sim validate: " << o.config << " is valid\n";
   return 0;

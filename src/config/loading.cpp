@@ -285,6 +285,8 @@ SimulationConfig load_config_string(const std::string& yaml, const std::vector<s
 
 void validate_config(const SimulationConfig& cfg) { validate(cfg, nullptr, "config"); }
 
+std::vector<std::string> config_warnings(const SimulationConfig& cfg) { return warnings(cfg); }
+
 std::string config_key_suggestion(const std::string& unknown_key) { return suggestion(unknown_key); }
 
 void set_config_value(SimulationConfig& cfg, const std::string& key, const std::string& value) {

@@ -72,6 +72,8 @@ struct Location {
 /// of each key that was set (nullptr for a programmatic configuration); source: the text for
 /// keys without a location. Throws ConfigError naming the first offending key.
 void validate(const SimulationConfig& c, const std::map<std::string, Location>* where, const std::string& source);
+/// The warnings of a valid configuration (config_warnings, io/config_loader.hpp).
+std::vector<std::string> warnings(const SimulationConfig& c);
 /// Throws the ConfigError for `key` at its location (or at source).
 [[noreturn]] void fail_key(const std::map<std::string, Location>* where, const std::string& source, const std::string& key,
                            const std::string& msg);

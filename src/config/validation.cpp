@@ -2,6 +2,7 @@
 // only place they live. The enumerated options arrive as enums (the loader rejects other words),
 // so the rules below compare enums. Blocks keep only their own invariants (their configure()).
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -243,6 +244,21 @@ class Validator {
                                                   {"sensors.quantisation.w_tip_d", se.lsb_w_tip_d},
                                                   {"sensors.quantisation.w3", se.lsb_w3}};
     for (const auto& [key, v] : lsb) require(v >= 0, key, "must be >= 0 (0: no quantisation) (got " + format_number(v) + ")");
+    // sensors.filter.* (docs/sensors.md, "Anti-alias filters"): ranges of every channel's keys
+    // (used or not); a filter is simulated between the samples of a sampled loop only
+    const bool sampled = c_.loop_mode == LoopMode::Sampled && !(c_.controller == ControllerKind::Pds && c_.pds.continuous);
+    for (int ch = 0; ch < kSensorChannels; ++ch) {
+      const std::string key = std::string("sensors.filter.") + sensor_channel_name(ch);
+      const AnalogFilterSettings& f = se.filter[ch];
+      require(f.order >= 1 && f.order <= 4, key + ".order", "must be 1, 2, 3 or 4 (got " + std::to_string(f.order) + ")");
+      require(std::isfinite(f.cutoff_hz) && f.cutoff_hz > 0, key + ".cutoff",
+              "must be finite and > 0 Hz (got " + format_number(f.cutoff_hz) + ")");
+      require(!f.active() || sampled, key + ".type",
+              "an anti-alias filter needs a sampled loop: not with a law inside the plant residual (loop.mode continuous, "
+              "controller.pds.continuous); use 'none'");
+    }
+    require(se.filter_substeps >= 1 && se.filter_substeps <= 1024, "sensors.filter.substeps",
+            "must be in [1, 1024] (got " + std::to_string(se.filter_substeps) + ")");
     if (c_.loop_mode == LoopMode::Continuous && c_.controller == ControllerKind::Mpoc) {
       require(se.delay == 0, "sensors.delay", "the continuous loop reads the plant's exact outputs: use 0 (or loop.mode sampled)");
       for (const auto& [key, v] : lsb)
@@ -391,6 +407,29 @@ class Validator {
 
 void validate(const SimulationConfig& c, const std::map<std::string, Location>* where, const std::string& source) {
   Validator(c, where, source).run();
+}
+
+std::vector<std::string> warnings(const SimulationConfig& c) {
+  std::vector<std::string> out;
+  auto number = [](const char* f, double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, f, v);
+    return std::string(b);
+  };
+  if (c.controller == ControllerKind::Mpoc && c.loop_mode == LoopMode::Sampled &&
+      c.mpoc.discretization == MpocDiscretizationChoice::Explicit && c.sampling_period > 5e-6)
+    out.push_back("MPOC sampled with T = " + number("%g", c.sampling_period) +
+                  " s and discretization explicit; with the light hub the Table 2 law diverges for T above a few microseconds "
+                  "(docs/mpoc-sampling.md); discretization implicit (docs/mpoc-implicit.md) or loop.mode continuous");
+  const double nyquist = 0.5 / c.sampling_period;
+  for (int ch = 0; ch < kSensorChannels; ++ch) {
+    const AnalogFilterSettings& f = c.sensors.filter[ch];
+    if (f.active() && f.cutoff_hz > nyquist)
+      out.push_back(std::string("sensors.filter.") + sensor_channel_name(ch) + ".cutoff = " + format_number(f.cutoff_hz) +
+                    " Hz is above the Nyquist frequency 1 / (2 sampling.period) = " + format_number(nyquist) +
+                    " Hz: the filter lets through what the sampler aliases (docs/sensors.md, \"Anti-alias filters\")");
+  }
+  return out;
 }
 
 void fail_key(const std::map<std::string, Location>* where, const std::string& source, const std::string& key,

@@ -46,6 +46,12 @@ SimulationConfig load_config_string(const std::string& yaml, const std::vector<s
 /// naming the key. Does not read inputs.file.
 void validate_config(const SimulationConfig& cfg);
 
+/// What is allowed but probably not meant in a valid configuration (an anti-alias cut-off above
+/// the Nyquist frequency, the explicit MPOC at a sampling period it diverges at), one sentence
+/// each, without a prefix; empty when there is nothing to say. flexarm-sim run and validate print
+/// them to stderr as "flexarm-sim: warning: ...".
+std::vector<std::string> config_warnings(const SimulationConfig& cfg);
+
 /// Fully resolved YAML (every key, numbers printed so that they read back bit-identically);
 /// load_config_string(dump_config(c)) == c.
 std::string dump_config(const SimulationConfig& cfg);

@@ -18,7 +18,7 @@ RealTimePath<N>::RealTimePath(const Model& observer_model, const Model& controll
 
 template <int N>
 void RealTimePath<N>::configure(const RealTimePathSettings& s, double T) {
-  sensor_.configure(op_dyn_, s.sensors);
+  sensor_.configure(op_dyn_, s.sensors, T);
   switch (s.observer) {
     case ObserverKind::Pde:
       observer_.template emplace<PdeObserver<double, N>>(observer_model_, op_);

@@ -84,6 +84,19 @@ class AnalogFilter {
     u_ = u;
     return output();
   }
+  /// The same with a second input n held constant over the sub-step and added to the interpolated
+  /// one (the sensor element's wideband noise, drawn once per sub-step: docs/sensors.md,
+  /// "Anti-alias filters"): exact for u(t) = FOH(u_prev, u) + n on the sub-step. An inactive
+  /// filter returns u + n. RT-safe.
+  double step(double u, double n) noexcept {
+    if (model_.n == 0) {
+      u_ = u;
+      return u + n;
+    }
+    x_ = Phi_ * x_ + G0_ * (u_ + n) + G1_ * (u - u_);
+    u_ = u;
+    return output();
+  }
   /// The output y = C x (the last input for an inactive filter). RT-safe.
   double output() const noexcept { return model_.n == 0 ? u_ : model_.C.dot(x_); }
   bool active() const noexcept { return model_.n > 0; }

@@ -16,12 +16,18 @@
 ///    seeded with `seed` (runs are reproducible). Applied after the w''' estimate.
 ///  - additive noise (sensors.noise.*): q + sigma_q n per channel, its own seeded generator, after
 ///    the multiplicative model (off by default);
+///  - anti-alias filters (sensors.filter.*): an analog low-pass per channel (AnalogFilter), fed
+///    by the plant side at sub-steps T / sensors.filter.substeps (feed_filters()); measure()
+///    returns the filter's output for a filtered channel. The additive noise of a filtered channel
+///    enters before its filter (drawn per sub-step with std sigma_q sqrt(substeps)), the
+///    multiplicative noise, quantisation and delay after it (docs/sensors.md, "Anti-alias filters");
 ///  - quantisation (sensors.quantisation.*): q = lsb round(q / lsb) per channel (0 = none), after
 ///    the noise; delay (sensors.delay = k samples): the k-th previous processed measurement is
 ///    returned (a ring buffer allocated in configure()); until k measurements were taken, the
 ///    first one is held. Both off by default (the code path is then the one without them).
 ///
-/// Block: input = plant state (theta, thd, w, v), output = Measurement; state = the generator.
+/// Block: input = plant state (theta, thd, w, v), output = Measurement; state = the generators,
+/// the delay line and the filters' states.
 ///
 /// Real-time: configure() allocates and may throw (not real-time). measure(theta, ...) is
 /// noexcept and allocation-free after configure() (tests/test_sensors.cpp checks it with
@@ -104,15 +110,18 @@ struct is_contiguous_vector
 class SensorModel {
  public:
   using RowVector = Eigen::Matrix<double, 1, Eigen::Dynamic>;
+  EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 
   SensorModel() = default;
-  SensorModel(const SpatialOperator<double>& op, const SensorSettings& s) { configure(op, s); }
+  SensorModel(const SpatialOperator<double>& op, const SensorSettings& s, double T = 0) { configure(op, s, T); }
 
-  /// Validates the settings, precomputes the evaluation rows and seeds the generator.
-  /// Throws std::invalid_argument naming the offending key (e.g. "sensors.gauge_spacing must
-  /// be in (0, l) = (0, 1) m (got 2)"). On a throw the previous configuration is kept.
-  /// Not real-time (allocates).
-  void configure(const SpatialOperator<double>& op, const SensorSettings& s) {
+  /// Validates the settings, precomputes the evaluation rows, seeds the generators and builds the
+  /// anti-alias filters for the sampling period T (their sub-step is T / s.filter_substeps; T is
+  /// needed only with a filter active). Throws std::invalid_argument naming the offending key
+  /// (e.g. "sensors.gauge_spacing must be in (0, l) = (0, 1) m (got 2)",
+  /// "sensors.filter.w_tip.cutoff must be finite and > 0 Hz (got 0)"). On a throw the previous
+  /// configuration is kept. Not real-time (allocates).
+  void configure(const SpatialOperator<double>& op, const SensorSettings& s, double T = 0) {
     const double l = op.length;
     const int n = op.dofs();
     if (n < 1 || !(l > 0)) throw std::invalid_argument("SensorModel: the spatial operator is empty");
@@ -144,6 +153,20 @@ class SensorModel {
     if (!std::isfinite(s.difference_spacing) || !(s.difference_spacing > 0) || !(s.difference_spacing < lmax_d))
       throw std::invalid_argument("sensors.difference_spacing must be in (0, l/3) = (0, " + fmt(l / 3) + ") m (got " +
                                   fmt(s.difference_spacing) + ")");
+
+    // sensors.filter.*: the anti-alias filters, stepped at h = T / substeps (docs/sensors.md)
+    AnalogFilter filters[kSensorChannels];
+    double h = 0;
+    if (s.filtered()) {
+      if (s.filter_substeps < 1 || s.filter_substeps > 1024)
+        throw std::invalid_argument("sensors.filter.substeps must be in [1, 1024] (got " + std::to_string(s.filter_substeps) + ")");
+      if (!std::isfinite(T) || !(T > 0))
+        throw std::invalid_argument("sensors.filter: the anti-alias filters need the sampling period: configure(op, s, T) with T > 0 (got " +
+                                    fmt(T) + ")");
+      h = T / s.filter_substeps;
+    }
+    for (int c = 0; c < kSensorChannels; ++c)
+      filters[c].configure(s.filter[c], h, std::string("sensors.filter.") + sensor_channel_name(c));
 
     // Evaluation rows of the operator's reconstruction.
     RowVector g_tip, g_in, b0, b1, b2, b3;
@@ -193,6 +216,17 @@ class SensorModel {
     quantised_ = s.lsb_theta > 0 || s.lsb_theta_d > 0 || s.lsb_w_tip > 0 || s.lsb_w_tip_d > 0 || s.lsb_w3 > 0;
     ring_.assign(static_cast<std::size_t>(s.delay) + 1, Measurement{});
     taken_ = 0;
+    filtered_ = s.filtered();
+    substeps_ = filtered_ ? s.filter_substeps : 1;
+    T_ = T;
+    h_ = h;
+    const double sigmas[kSensorChannels] = {s.sigma_theta, s.sigma_theta_d, s.sigma_w_tip, s.sigma_w_tip_d, s.sigma_w3};
+    for (int c = 0; c < kSensorChannels; ++c) {
+      filter_[c] = filters[c];
+      // the same noise density as sigma over the sampler's Nyquist band, held over h (docs/sensors.md)
+      sub_sigma_[c] = sigmas[c] * std::sqrt(static_cast<double>(substeps_));
+    }
+    primed_ = false;
     configured_ = true;
   }
 
@@ -202,7 +236,7 @@ class SensorModel {
   /// of the measured quantities and stays NaN.
   Measurement measure(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
                       const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
-    Measurement m = noise_free(theta, theta_d, w, v);
+    Measurement m = front_end(theta, theta_d, w, v);
     // no draw when misconfigured (all NaN), as before: the sequence depends on valid samples only
     if (noisy_ && configured_ && w.size() == n_ && v.size() == n_) apply_noise(m, draw_noise());
     if (configured_ && w.size() == n_ && v.size() == n_) add_noise(m);
@@ -235,6 +269,33 @@ class SensorModel {
         break;
     }
     return m;
+  }
+  // what reaches the sampler: the noise-free values, a filtered channel replaced by its filter's
+  // output (the filters are primed at rest on this state if nothing fed them yet)
+  Measurement front_end(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
+                        const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
+    Measurement m = noise_free(theta, theta_d, w, v);
+    if (filtered_ && configured_ && w.size() == n_ && v.size() == n_) {
+      if (!primed_) prime(m);
+      for (int c = 0; c < kSensorChannels; ++c)
+        if (filter_[c].active()) channel(m, c) = filter_[c].output();
+    }
+    return m;
+  }
+  static double& channel(Measurement& m, int c) noexcept {
+    switch (c) {
+      case ChannelTheta: return m.theta;
+      case ChannelThetaD: return m.theta_d;
+      case ChannelWTip: return m.w_tip;
+      case ChannelWTipD: return m.w_tip_d;
+      default: return m.w3_tip;
+    }
+  }
+  // every active filter at rest on its channel's value in m (a filter powered on long ago)
+  void prime(Measurement& m) noexcept {
+    for (int c = 0; c < kSensorChannels; ++c)
+      if (filter_[c].active()) filter_[c].reset(channel(m, c));
+    primed_ = true;
   }
   Measurement quantised(Measurement m) const noexcept {
     if (quantised_) {
@@ -282,7 +343,7 @@ class SensorModel {
   /// option. RT-safe.
   Measurement measure(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
                       const Eigen::Ref<const Eigen::VectorXd>& v, double theta_dd) noexcept {
-    Measurement m = noise_free(theta, theta_d, w, v);
+    Measurement m = front_end(theta, theta_d, w, v);
     if (noisy_ && configured_ && w.size() == n_ && v.size() == n_) apply_noise(m, draw_noise());
     add_noise(m);
     m = quantised(m);
@@ -296,13 +357,45 @@ class SensorModel {
   Measurement measure_with_noise(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
                                  const Eigen::Ref<const Eigen::VectorXd>& v, double theta_dd,
                                  const NoiseFactors& f) noexcept {
-    Measurement m = noise_free(theta, theta_d, w, v);
+    Measurement m = front_end(theta, theta_d, w, v);
     apply_noise(m, f);
     add_noise(m);
     m = quantised(m);
     m.theta_dd = theta_dd;
     return m;
   }
+
+  /// One sub-step of the analog front end (sensors.filter.*, docs/sensors.md, "Anti-alias
+  /// filters"): the plant side calls it after each of its sensors.filter.substeps advances of
+  /// filter_substep() within a sample, with the arm's state at the end of the sub-step. The
+  /// noise-free channel values (with the w''' estimate) drive the active filters, interpolated
+  /// linearly from the last call; with sensors.noise.enabled each filtered channel gets a draw of
+  /// std sigma_q sqrt(substeps) from the additive generator, held over the sub-step, in the order
+  /// theta, theta_d, w_tip, w_tip_d, w3. The first call after configure() / reset_filters() (or
+  /// the first measurement, whichever comes first) only sets the filters at rest on the state.
+  /// No effect without an active filter. RT-safe: noexcept, allocation-free.
+  void feed_filters(double theta, double theta_d, const Eigen::Ref<const Eigen::VectorXd>& w,
+                    const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
+    if (!filtered_ || !configured_ || w.size() != n_ || v.size() != n_) return;
+    Measurement m = noise_free(theta, theta_d, w, v);
+    if (!primed_) {
+      prime(m);
+      return;
+    }
+    for (int c = 0; c < kSensorChannels; ++c)
+      if (filter_[c].active()) filter_[c].step(channel(m, c), settings_.additive ? sub_sigma_[c] * add_normal_(add_rng_) : 0.0);
+  }
+  /// The contiguous-vector form of feed_filters() (viewed in place, as measure()). RT-safe.
+  template <typename V1, typename V2,
+            typename = std::enable_if_t<is_contiguous_vector<V1>::value && is_contiguous_vector<V2>::value>>
+  void feed_filters(double theta, double theta_d, const Eigen::MatrixBase<V1>& w, const Eigen::MatrixBase<V2>& v) noexcept {
+    feed_filters(theta, theta_d,
+                 Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(w.derived().data(), w.size())),
+                 Eigen::Ref<const Eigen::VectorXd>(Eigen::Map<const Eigen::VectorXd>(v.derived().data(), v.size())));
+  }
+  /// The filters forget their state: the next feed_filters() or measurement sets them at rest
+  /// again. RT-safe.
+  void reset_filters() noexcept { primed_ = false; }
 
   /// The next sample's noise factors (all ones for sensors.type exact, no draw then), in the
   /// fixed order theta, theta_d, w_tip, w_tip_d, w3 that measure() uses: measure() is
@@ -331,6 +424,16 @@ class SensorModel {
   void reset_delay() noexcept { taken_ = 0; }
 
   bool configured() const noexcept { return configured_; }
+  /// Whether an anti-alias filter is active (the plant side must then call feed_filters()).
+  bool filtered() const noexcept { return filtered_; }
+  /// Sub-steps per sample at which feed_filters() is called (1 without a filter).
+  int filter_substeps() const noexcept { return substeps_; }
+  /// The filters' sub-step T / filter_substeps() [s] (0 without a filter).
+  double filter_substep() const noexcept { return h_; }
+  /// The sampling period given to configure() (0 if none was given).
+  double sampling_period() const noexcept { return T_; }
+  /// The filter of a channel (SensorChannel order); inactive ones pass their input.
+  const AnalogFilter& filter(int channel) const noexcept { return filter_[channel]; }
   /// Unknown nodes of the configured operator (0 before configure()).
   int dofs() const noexcept { return n_; }
   const SensorSettings& settings() const noexcept { return settings_; }
@@ -339,13 +442,17 @@ class SensorModel {
 
   double factor() noexcept { return settings_.bias + settings_.sigma * normal_(rng_); }
   // sensors.noise.*: one draw per channel in the order theta, theta_d, w_tip, w_tip_d, w3 (none when off)
+  // for the unfiltered channels; a filtered channel's additive noise entered before its filter (feed_filters)
   void add_noise(Measurement& m) noexcept {
     if (!settings_.additive) return;
-    m.theta += settings_.sigma_theta * add_normal_(add_rng_);
-    m.theta_d += settings_.sigma_theta_d * add_normal_(add_rng_);
-    m.w_tip += settings_.sigma_w_tip * add_normal_(add_rng_);
-    m.w_tip_d += settings_.sigma_w_tip_d * add_normal_(add_rng_);
-    m.w3_tip += settings_.sigma_w3 * add_normal_(add_rng_);
+    add(m.theta, ChannelTheta, settings_.sigma_theta);
+    add(m.theta_d, ChannelThetaD, settings_.sigma_theta_d);
+    add(m.w_tip, ChannelWTip, settings_.sigma_w_tip);
+    add(m.w_tip_d, ChannelWTipD, settings_.sigma_w_tip_d);
+    add(m.w3_tip, ChannelW3, settings_.sigma_w3);
+  }
+  void add(double& q, int c, double sigma) noexcept {
+    if (!filter_[c].active()) q += sigma * add_normal_(add_rng_);
   }
 
   /// Same expression as SpatialOperator::tip_third_derivative (a row block of a dynamic
@@ -384,6 +491,11 @@ class SensorModel {
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::mt19937_64 add_rng_{2};                             ///< sensors.noise.* generator
   std::normal_distribution<double> add_normal_{0.0, 1.0};
+  AnalogFilter filter_[kSensorChannels];  ///< sensors.filter.*, SensorChannel order (inactive: pass-through)
+  double sub_sigma_[kSensorChannels] = {}; ///< additive-noise std per sub-step of a filtered channel
+  bool filtered_ = false, primed_ = false;
+  int substeps_ = 1;
+  double T_ = 0, h_ = 0;
 };
 
 }  // namespace flexarm
