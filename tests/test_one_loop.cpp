@@ -88,6 +88,25 @@ TEST(OneLoop, SimulationAndEmbeddingGiveIdenticalCommandsSampleBySample) {
   EXPECT_EQ(a.saturated, b.saturated);
 }
 
+// With anti-alias filters (sensors.filter.*: the plant sub-stepped, the filters fed after each
+// sub-step, the additive noise drawn before them) the simulation and the embedding still run the
+// same sample (advance_sample, loop/plant_sensing.hpp): identical commands, and not those of the
+// unfiltered loop.
+TEST(OneLoop, SimulationAndEmbeddingAgreeWithAntiAliasFilters) {
+  const SimulationConfig cfg =
+      load_config_string(kScenario, {"sensors.filter.w_tip.type=butterworth", "sensors.filter.w3.type=bessel",
+                                     "sensors.filter.w3.order=4", "sensors.noise.enabled=true"});
+  const Trace a = simulate(cfg), b = embed(cfg), plain = simulate(load_config_string(kScenario, {"sensors.noise.enabled=true"}));
+  ASSERT_EQ(a.tau.size(), b.tau.size());
+  double diff = 0;
+  for (std::size_t k = 0; k < a.tau.size(); ++k) {
+    ASSERT_EQ(a.tau[k], b.tau[k]) << "sample " << k;
+    ASSERT_EQ(a.F[k], b.F[k]) << "sample " << k;
+    diff = std::max(diff, std::abs(a.tau[k] - plain.tau[k]));
+  }
+  EXPECT_GT(diff, 1e-3);
+}
+
 // flexarm-rt used to ignore the rate limits; the path applies them for every caller: the command
 // never moves by more than rate * T per sample, from rest.
 TEST(OneLoop, RealTimePathAppliesTheRateLimits) {

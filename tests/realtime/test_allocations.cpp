@@ -189,6 +189,47 @@ TEST(RealTime, ModelExtensionsAndSensorDelayDoNotAllocate) {
   EXPECT_TRUE(std::isfinite(sum));
 }
 
+// The anti-alias filters (sensors.filter.*): feed_filters() at the sub-steps and measure() with a
+// filter on every channel, the additive noise drawn per sub-step, noisy, delayed, quantised.
+TEST(RealTime, SensorWithAntiAliasFiltersDoesNotAllocate) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+  SensorSettings ss;
+  ss.type = SensorType::Noisy;
+  ss.additive = true;
+  ss.delay = 2;
+  ss.lsb_w_tip = 1e-6;
+  ss.w3 = W3Source::StrainGauge;
+  for (int c = 0; c < kSensorChannels; ++c) {
+    ss.filter[c].type = c % 2 ? AnalogFilterType::Bessel : AnalogFilterType::Butterworth;
+    ss.filter[c].order = 1 + c % 4;
+  }
+  const ChebyshevOperator<double, 20> op_fixed(1.0);
+  SensorModel sensor(SpatialOperator<double>(ChebyshevOperator<double>(1.0, 20)), ss, 1e-3);
+  ASSERT_TRUE(sensor.filtered());
+  Eigen::Matrix<double, 20, 1> w = op_fixed.xi.cwiseAbs2() * 0.01, v = op_fixed.xi * 0.02;
+  const Eigen::VectorXd wd = w, vd = v;
+  long allocs = 0;
+  double sum = 0;
+  {
+    flexarm_test::MallocArmed a;
+    for (int k = 0; k < 100; ++k) {
+      for (int j = 0; j < sensor.filter_substeps(); ++j) {
+        if (j % 2) sensor.feed_filters(0.1 + 1e-4 * k, 0.4, w, v);
+        else sensor.feed_filters(0.1 + 1e-4 * k, 0.4, wd, vd);
+      }
+      const Measurement m = sensor.measure(0.1 + 1e-4 * k, 0.4, w, v);
+      sum += m.theta + m.w_tip + m.w3_tip;
+    }
+    sensor.reset_filters();
+    sum += sensor.measure(0.1, 0.4, wd, vd, 0.0).theta;
+    allocs = a.count();
+  }
+  EXPECT_EQ(allocs, 0);
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
 // The LQG block (control/lqg.hpp): step() allocation-free and noexcept, fixed and dynamic size
 // giving the same command; a non-finite measurement returns the held command without allocating.
 TEST(RealTime, LqgStepDoesNotAllocate) {
