@@ -84,6 +84,16 @@ sensors:                    # what the observer and a sampled controller measure
     w_tip: 1.0e-5           # [m] optical tip sensor
     w_tip_d: 2.0e-3         # [m/s]
     w3: 2.0e-3              # [1/m^2] strain gauges
+  filter:                   # analog anti-alias low-pass per channel, before the sampler (docs/sensors.md)
+    theta:
+      type: none            # none | butterworth | bessel (both -3 dB at the cut-off)
+      order: 2              # 1-4
+      cutoff: 200           # [Hz] -3 dB frequency
+    theta_d: {type: none, order: 2, cutoff: 200}
+    w_tip: {type: none, order: 2, cutoff: 200}
+    w_tip_d: {type: none, order: 2, cutoff: 200}
+    w3: {type: none, order: 2, cutoff: 200}
+    substeps: 8             # plant sub-steps per sample at which the filters read the channels
 
 reference:                  # joint-angle reference theta_r(t)
   type: cosine              # cosine | constant | quintic | spin_up
