@@ -67,6 +67,10 @@ loop:
 
 controller:
   type: lqg                 # its own Kalman filter; the design models the anti-alias filters (controller.lqg.model_filters)
-  lqg:
-    process_F: 16           # the margin design of docs/lqg.md
-    r_F: 1.0e-5
+  lqg:                      # the robust design (issue 28): the margin design of docs/lqg.md (process_F, r_F)
+    process_F: 16           # with the flexible modes' energy hardly weighted (mode 3 near 433 Hz is left to its own
+    r_F: 1.0e-5             # damping: designed on the nominal arm, actively damping it goes unstable when EI / rho_A
+    q_energy: 1.0e+3        # move it by +-10 %), more hub-rate weight (q_theta_d) and a slower torque rate (r_tau) for
+    q_theta_d: 6.0e+3       # the margin, and a strong hub integrator (q_int_theta) against the feed-forward's error on
+    r_tau: 1.0e-3           # a +-20 % arm; tools/robust_corners.py checks the 16 corners of that box
+    q_int_theta: 6.0e+9
