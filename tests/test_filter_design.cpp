@@ -7,6 +7,8 @@
 
 #include "flexarm/beam/linear_arm.hpp"
 #include "flexarm/control/lqg.hpp"
+#include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/linear_analysis.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/sensors/analog_filter.hpp"
@@ -144,4 +146,34 @@ TEST(AntiAliasDesign, TheLqgThatModelsTheFilterKeepsItsTorqueLoop) {
   EXPECT_GT(a.loop_disk_margin[0], b.loop_disk_margin[0] + 0.3);
   EXPECT_GT(a.delay_margin, 1.5 * b.delay_margin);
   EXPECT_GE(a.delay_margin, 5e-4);
+}
+
+TEST(AntiAliasDesign, TheMpocLoopGrowsAtTheRateAnalyzeGivesWhenItsTipRateIsFiltered) {
+  // the time-domain truth of the analysed loop with filters: design D of the implicit MPOC with a
+  // 200-Hz 2nd-order filter on w_t(l) (configs/realistic/mpoc_design_d_filtered_1khz.yaml) is
+  // unstable by analyze (a 99.8-Hz mode, e-folding in 6.2 ms); the nonlinear, sub-stepped run
+  // grows at that rate until the actuator bounds stop it (measured 5.8 ms between the envelopes
+  // of [10, 15) and [25, 30) ms); with the w_t(l) filter off analyze calls it stable and the run
+  // stays small
+  const std::string path = std::string(FLEXARM_SOURCE_DIR) + "/configs/realistic/mpoc_design_d_filtered_1khz.yaml";
+  auto envelopes = [](const SimulationConfig& c, double& early, double& late) {
+    early = late = 0;
+    run_closed_loop(c, [&](const SampleRecord& r, const Plant&) {
+      if (r.t >= 0.010 && r.t < 0.015) early = std::max(early, std::abs(r.w_tip));
+      if (r.t >= 0.025 && r.t < 0.030) late = std::max(late, std::abs(r.w_tip));
+    });
+  };
+  const SimulationConfig cfg = load_config(path, {"simulation.t_end=0.03"});
+  const LoopAnalysis a = analyze_sampled_loop(cfg);
+  ASSERT_GT(a.spectral_radius, 1.1);
+  EXPECT_NEAR(a.worst_mode.freq_hz, 100, 5);
+  double early = 0, late = 0;
+  envelopes(cfg, early, late);
+  const double e_fold = 0.015 / std::log(late / early);
+  EXPECT_NEAR(e_fold, a.e_fold_s, 0.25 * a.e_fold_s) << "envelopes " << early << " -> " << late;
+  const SimulationConfig stable = load_config(path, {"simulation.t_end=0.03", "sensors.filter.w_tip_d.type=none"});
+  EXPECT_LT(analyze_sampled_loop(stable).spectral_radius, 1.0);
+  envelopes(stable, early, late);
+  EXPECT_LT(late, 3e-4);
+  EXPECT_LT(late, 0.1 * 1.7e-3);  // a tenth of the unstable run's late envelope (measured 1.7e-3 m)
 }

@@ -1,6 +1,6 @@
 # The realistic arm (issue 28): the smooth start at 2 kHz with the implicit MPOC, on the Table 3 arm with
-# measured-like damping and 2nd-order Butterworth anti-alias filters at fs/5 = 400 Hz on w(l),
-# w_t(l) and w'''(l) (docs/sampled-control.md, "The realistic arm"; docs/sensors.md).
+# measured-like damping and 2nd-order Butterworth anti-alias filters at fs/5 = 400 Hz on w(l)
+# and w'''(l); the tip rate w_t(l) from a digital sensor, unfiltered (design E2 of the MPOC) (docs/sampled-control.md, "The realistic arm"; docs/sensors.md).
 #   flexarm-sim run configs/realistic/mpoc_smooth_2khz.yaml -o mpoc_smooth_2khz.csv
 #   flexarm-sim analyze configs/realistic/mpoc_smooth_2khz.yaml
 
@@ -31,8 +31,8 @@ initial:
 
 observer:
   type: pde
-  kp: 140                 # design D (soft tip injection, as configs/sampled/)
-  kd: 13
+  kp: 13.4                # design E (docs/mpoc-implicit.md, "Anti-alias filters"): a soft tip injection
+  kd: 3.7
 
 sensors:
   noise:
@@ -45,10 +45,8 @@ sensors:
       type: butterworth
       order: 2
       cutoff: 400
-    w_tip_d:
-      type: butterworth
-      order: 2
-      cutoff: 400
+    w_tip_d:                # the tip rate is read from a digital sensor (an accelerometer's own integrator):
+      type: none            # no MPOC design holds a 2nd-order filter on it (docs/mpoc-implicit.md, "Anti-alias filters")
     w3:
       type: butterworth
       order: 2
@@ -70,17 +68,17 @@ loop:
 controller:
   type: mpoc
   mpoc:
-    discretization: implicit  # docs/mpoc-implicit.md; design D
-    reach_min1: 17.5
-    reach_min2: 14
+    discretization: implicit  # docs/mpoc-implicit.md; design E (tools/mpoc_design_search.py)
+    reach_min1: 11.7
+    reach_min2: 6.1
     reach_max1: 0
     reach_max2: 0
-    equivalent_bandwidth: 30
-    drift_bandwidth: 18
+    equivalent_bandwidth: 35
+    drift_bandwidth: 14.6
     root_damping: 0
-    layer_gain_max: 0.2        # g/(1+g) = 333 1/s x T, as configs/sampled/ (docs/mpoc-implicit.md)
-    lambda_theta: 2.6
-    lambda_omega: 5.5
+    layer_gain_max: 0.0445
+    lambda_theta: 3.1
+    lambda_omega: 1.18
     c_f: 0.05
     c_delta1: 0.95
     c_delta2: 0.9
