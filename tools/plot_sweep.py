@@ -231,10 +231,40 @@ def scatter(a):
     return fig
 
 
+def compare(a):
+    """Several sweeps over the same cases (e.g. one per controller): the case's tracking error
+    against its whole-beam deflection, every finished case (ok and failed), the spec's target box
+    from --bound (atem_theta and max_w_beam by default, docs/sweeps.md)."""
+    mx, my = (a.metric or ["atem_theta", "max_w_beam"])[:2] if a.metric and len(a.metric) >= 2 else ("atem_theta", "max_w_beam")
+    bx, by = (a.bound or [1e-4, 2e-4])[:2]
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for k, (sweep, label) in enumerate(zip([a.sweep] + (a.also or []), a.label or [])):
+        path, rows = read_summary(sweep)
+        done = [r for r in rows if r.get("status") in ("ok", "failed")]
+        x, y = column(done, path, mx), column(done, path, my)
+        keep = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+        inside = int(np.sum((x <= bx) & (y <= by) & keep))
+        ax.plot(x[keep], y[keep], "o", ms=2.5, alpha=0.6, color=f"C{k}",
+                label=f"{label}: {inside} of {len(rows)} inside, {len(rows) - len(done)} did not finish")
+    ax.axvline(bx, color="k", lw=1, ls="--")
+    ax.axhline(by, color="k", lw=1, ls="--")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"{mx} (mean |theta - theta_r| on the metrics window) [rad]")
+    ax.set_ylabel(f"{my} (max over xi and t of |w|) [m]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"{len(rows)} arms, one point per arm and controller; dashed: the targets", fontsize=9)
+    return fig
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("kind", choices=["table4", "figure6", "figure8", "hist", "scatter"])
+    ap.add_argument("kind", choices=["table4", "figure6", "figure8", "hist", "scatter", "compare"])
     ap.add_argument("sweep", help="sweep output directory (or summary CSV for table4 / figure6)")
+    ap.add_argument("--also", action="append", help="compare: further sweep directories (same cases)")
+    ap.add_argument("--label", action="append", help="compare: one legend label per sweep, in order")
+    ap.add_argument("--bound", action="append", type=float, help="compare: the x and y targets (default 1e-4, 2e-4)")
     ap.add_argument("-o", "--output", required=True)
     ap.add_argument("--dpi", type=int, default=110, help="resolution of the PNG (default 110)")
     ap.add_argument("--text", help="table4: also write Table 4 (paper beside flexarm) as Markdown to this file")
@@ -243,7 +273,10 @@ def main():
     ap.add_argument("--key", action="append", help="scatter: drawn / swept key for the x axis (repeatable; default all)")
     ap.add_argument("--log", action="store_true", help="hist, scatter: logarithmic metric axis")
     a = ap.parse_args()
-    fig = {"table4": table4, "figure6": figure6, "figure8": figure8, "hist": hist, "scatter": scatter}[a.kind](a)
+    if a.kind == "compare" and len(a.label or []) != 1 + len(a.also or []):
+        sys.exit("plot_sweep.py: compare: give one --label per sweep (the first and each --also)")
+    fig = {"table4": table4, "figure6": figure6, "figure8": figure8, "hist": hist, "scatter": scatter,
+           "compare": compare}[a.kind](a)
     fig.tight_layout()
     fig.savefig(a.output, dpi=a.dpi)
     print(f"plot_sweep.py: wrote {a.output}")

@@ -1,6 +1,7 @@
 # The honest comparison of issue 28 (docs/sweeps.md, "MPOC, LQG and PDS on 1000 realistic arms"):
 # the MPOC of configs/realistic/mpoc_smooth_1khz.yaml (Table 3 arm with measured-like damping,
-# 2nd-order Butterworth anti-alias filters at 200 Hz on w(l), w_t(l), w''', 1 kHz, smooth start,
+# 2nd-order Butterworth anti-alias filters at 200 Hz on w(l) and w''' (w_t(l) digital: design E),
+# 1 kHz, smooth start,
 # sensor noise, 17-bit encoder) on 1000 arms whose M, EI, rho_A and I_h are drawn independently
 # and uniformly within +-20 % of Table 3 (uncertainty.arm.*: the simulated arm only; the
 # controllers keep the nominal design). The same seed in the three specs: the same 1000 arms.
