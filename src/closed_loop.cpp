@@ -257,9 +257,8 @@ Eigen::MatrixXd beam_interpolation_rows(const SpatialOperator<double>& op, Eigen
   auto fill = [&](const auto& built) {
     for (int i = 0; i < kBeamMaxPoints; ++i) E.row(i) = built.evaluation_row(xi(i), 0);
   };
-  if (op.method == "chebyshev") fill(ChebyshevOperator<double>(op.length, n));
-  else if (op.method == "fd") fill(FiniteDifferenceOperator<double>(op.length, n));
-  else throw std::invalid_argument("the whole-beam metric needs a 'chebyshev' or 'fd' operator (got '" + op.method + "')");
+  if (op.method == SpatialMethod::Chebyshev) fill(ChebyshevOperator<double>(op.length, n));
+  else fill(FiniteDifferenceOperator<double>(op.length, n));
   return E;
 }
 

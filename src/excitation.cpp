@@ -30,9 +30,7 @@ std::vector<double> multisine_frequencies(const MultisineConfig& c) {
 Excitation Excitation::chirp(const ChirpConfig& c, double tau0, double F0) {
   require(finite_all({c.amplitude_tau, c.amplitude_F_b, c.f0, c.f1, c.duration, tau0, F0}),
           "inputs.chirp: all values must be finite");
-  require(c.f0 >= 0, "inputs.chirp.f0 must be >= 0");
-  require(c.f1 >= 0, "inputs.chirp.f1 must be >= 0");
-  require(c.duration > 0, "inputs.chirp.duration must be > 0");
+  visit_ranges(c, CheckRange{});
   Excitation e;
   e.type_ = Type::Chirp;
   e.tau0_ = tau0;
@@ -49,8 +47,7 @@ Excitation Excitation::multisine(const MultisineConfig& c, double tau0, double F
   require(finite_all({c.amplitude_tau, c.amplitude_F_b, c.f_min, c.f_max, tau0, F0}),
           "inputs.multisine: all values must be finite");
   if (c.frequencies.empty()) {
-    require(c.count >= 1, "inputs.multisine.count must be >= 1");
-    require(c.f_min > 0, "inputs.multisine.f_min must be > 0");
+    visit_ranges(c, CheckRange{});
     require(c.f_max >= c.f_min, "inputs.multisine.f_max must be >= inputs.multisine.f_min");
   }
   for (double f : c.frequencies)

@@ -38,22 +38,8 @@ void require(bool ok, const char* key, const std::string& what) {
 
 LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, const LqgSettings& s, double T) {
   const int n = op.dofs();
-  require(s.modes >= 0 && s.modes <= n, "controller.lqg.modes", "must be in [0, " + std::to_string(n) + "] (the unknown nodes)");
-  require(s.delay == 0 || s.delay == 1, "controller.lqg.delay", "must be 0 or 1");
-  const double w[] = {s.q_theta, s.q_theta_d, s.q_w_tip, s.q_w_tip_d, s.q_energy, s.q_int_theta, s.q_int_w_tip};
-  const char* wk[] = {"controller.lqg.q_theta", "controller.lqg.q_theta_d", "controller.lqg.q_w_tip", "controller.lqg.q_w_tip_d",
-                      "controller.lqg.q_energy", "controller.lqg.q_int_theta", "controller.lqg.q_int_w_tip"};
-  for (int i = 0; i < 7; ++i) require(std::isfinite(w[i]) && w[i] >= 0, wk[i], "must be finite and >= 0");
-  require(std::isfinite(s.r_tau) && s.r_tau > 0, "controller.lqg.r_tau", "must be finite and > 0");
-  require(std::isfinite(s.r_F) && s.r_F > 0, "controller.lqg.r_F", "must be finite and > 0");
-  const double sg[] = {s.sigma_theta, s.sigma_theta_d, s.sigma_w_tip, s.sigma_w_tip_d, s.sigma_w3_tip};
-  const char* sk[] = {"controller.lqg.sigma_theta", "controller.lqg.sigma_theta_d", "controller.lqg.sigma_w_tip",
-                      "controller.lqg.sigma_w_tip_d", "controller.lqg.sigma_w3_tip"};
-  for (int i = 0; i < 5; ++i) require(std::isfinite(sg[i]) && sg[i] > 0, sk[i], "must be finite and > 0");
-  require(std::isfinite(s.process_tau) && s.process_tau > 0, "controller.lqg.process_tau", "must be finite and > 0");
-  require(std::isfinite(s.process_F) && s.process_F > 0, "controller.lqg.process_F", "must be finite and > 0");
-  require(std::isfinite(s.tau_max) && s.tau_max >= 0, "controller.lqg.tau_max", "must be finite and >= 0");
-  require(std::isfinite(s.F_max) && s.F_max >= 0, "controller.lqg.F_max", "must be finite and >= 0");
+  check_range(lqg_modes_range(n), s.modes);
+  visit_ranges(s, CheckRange{});
   require((s.outputs & LqgTheta) && s.outputs < 32u, "controller.lqg.outputs", "must include theta");
 
   const LinearArm lin = linearize_at_rest(model, op);
@@ -98,6 +84,7 @@ LqgDesign design_lqg(const Model& model, const SpatialOperator<double>& op, cons
   std::vector<int> rows;
   for (int k = 0; k < 5; ++k)
     if (s.outputs & (1u << k)) rows.push_back(k);
+  const double sg[] = {s.sigma_theta, s.sigma_theta_d, s.sigma_w_tip, s.sigma_w_tip_d, s.sigma_w3_tip};  // per output
   d.ny = static_cast<int>(rows.size());
   d.out_index.resize(d.ny, 1);
   d.Cm.resize(d.ny, nz);

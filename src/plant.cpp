@@ -127,30 +127,21 @@ void check_flag(int flag, const char* what) {
 
 Plant::Plant(const Model& model, const Op& op, const IntegratorSettings& settings)
     : beam_(model, op), settings_(settings), ida_(std::make_unique<Ida>()) {
-  if (!(settings.rtol > 0) || !(settings.atol > 0)) throw std::invalid_argument("integrator.rtol and integrator.atol must be > 0");
-  if (settings.max_order < 1 || settings.max_order > 5) throw std::invalid_argument("integrator.max_order must be in [1, 5]");
+  visit_ranges(settings, CheckRange{});
   if (model.tip_mass() <= 0) throw ParameterError("plant.tip_mass must be > 0 for time simulation");
   ga_mode_ = settings.type == IntegratorType::GeneralizedAlpha;
   auto_mode_ = settings.type == IntegratorType::Auto;
   exp_mode_ = settings.type == IntegratorType::Exponential || auto_mode_;
   if (exp_mode_) {
-    if (settings.exp_max_level < 0 || settings.exp_max_level > 24)
-      throw std::invalid_argument("integrator.exp_max_level must be in [0, 24]");
-    if (!(settings.exp_max_substep > 0) || !std::isfinite(settings.exp_max_substep))
-      throw std::invalid_argument("integrator.exp_max_substep must be > 0 and finite");
+    visit_exponential_ranges(settings, CheckRange{});
     ex_ = std::make_unique<PlantExponential>();
   }
-  if (ga_mode_ && (!(settings.step > 0) || !std::isfinite(settings.step)))
-    throw std::invalid_argument("integrator.step must be > 0 and finite");
-  if (ga_mode_ && !(settings.rho_inf >= 0 && settings.rho_inf <= 1))
-    throw std::invalid_argument("integrator.rho_inf must be in [0, 1]");
+  if (ga_mode_) visit_generalized_alpha_ranges(settings, CheckRange{});
   n_ = op.dofs();
   modal_ = settings.model == PlantModel::Modal;
   nr_ = n_;
   if (modal_) {
-    if (settings.modes < 1 || settings.modes > n_)
-      throw std::invalid_argument("plant.modes must be in [1, " + std::to_string(n_) + "] (the number of unknown nodes), got " +
-                                  std::to_string(settings.modes));
+    check_range(plant_modes_range(n_), settings.modes);
     nr_ = settings.modes;
     Eigen::MatrixXd all;
     Eigen::VectorXd om;

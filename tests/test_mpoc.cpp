@@ -95,7 +95,7 @@ TEST(MpocLaw, SolvesTheCorrectedTwoByTwoSystem) {
       const Eigen::Vector2d kappa(-d1sq - e1 * v1 - xid1, -d2sq - xi0 - xid2);
       const Eigen::Vector2d u(o.tau, o.F_b);
       const Eigen::Vector2d res = Mcal * u - kappa;
-      EXPECT_LT(res.norm(), 1e-9 * (kappa.norm() + (Mcal * u).norm())) << op.method << " a=" << a;
+      EXPECT_LT(res.norm(), 1e-9 * (kappa.norm() + (Mcal * u).norm())) << method_name(op.method) << " a=" << a;
       EXPECT_NEAR(o.e1, e1, 1e-12);
       EXPECT_NEAR(o.e2, e2, 1e-12);
       EXPECT_NEAR(o.xi0, xi0, 1e-9 * std::abs(xi0));

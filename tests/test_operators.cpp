@@ -57,8 +57,8 @@ TEST(SpatialOperators, ClampedSpectrumIsRealAndPositiveForAllSizes) {
                                                : SpatialOperator<double>(FiniteDifferenceOperator<double>(kL, n));
       const Eigen::VectorXcd ev = clamped_spectrum(op, kRhoA, kEI, 2.0);
       for (int i = 0; i < ev.size(); ++i) {
-        EXPECT_GT(ev(i).real(), 0.0) << op.method << " N=" << n;
-        EXPECT_LE(std::abs(ev(i).imag()), 1e-12 * std::abs(ev(i))) << op.method << " N=" << n << " eigenvalue " << ev(i);
+        EXPECT_GT(ev(i).real(), 0.0) << method_name(op.method) << " N=" << n;
+        EXPECT_LE(std::abs(ev(i).imag()), 1e-12 * std::abs(ev(i))) << method_name(op.method) << " N=" << n << " eigenvalue " << ev(i);
       }
     }
   }

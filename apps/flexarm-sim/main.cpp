@@ -366,8 +366,7 @@ CLI::App* add_identify_command(CLI::App& app, IdentifyOptions& io) {
   c->add_option("--data", io.data, "recorded run: CSV with t,tau,F_b,theta,w_tip (the output of flexarm-sim run)")->required();
   c->add_option("-o,--output", io.output, "fitted configuration (YAML; the input config with plant.* replaced)")->required();
   c->add_option("--fit", io.fit,
-                "parameters to fit, comma-separated subset of EI,rho_A,tip_mass,hub_inertia,kv (kelvin_voigt),air (air_damping) "
-                "(identify.fit)");
+                "parameters to fit, comma-separated subset of " + flexarm::identifiable_parameter_list() + " (identify.fit)");
   c->add_option("--init", io.init, "start: frequency (from the measured modal frequencies) | config (identify.init)");
   c->add_option("--starts", io.starts, "number of starts, the best minimum is kept (identify.starts)");
   c->add_option("-j,--jobs", io.jobs, "starts fitted in parallel threads (identify.jobs)");

@@ -328,18 +328,7 @@ std::string suggestion(const std::string& unknown) {
   return "";
 }
 
-std::string format_number(double v) {
-  char buf[64];
-  if (v == std::floor(v) && std::fabs(v) < 1e15) {  // integral values as integers: 4500, not 4.5e+03
-    std::snprintf(buf, sizeof buf, "%.0f", v);
-    return buf;
-  }
-  for (int p = 1; p <= 17; ++p) {
-    std::snprintf(buf, sizeof buf, "%.*g", p, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
-}
+std::string format_number(double v) { return shortest_number(v); }
 
 std::string yaml_quote(const std::string& s) {
   std::string out = "\"";

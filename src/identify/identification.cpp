@@ -45,13 +45,7 @@ double rms(const std::vector<double>& v, std::size_t from = 0) {
 }
 
 const std::vector<double>& bounds_of(const IdentifyBounds& b, const std::string& name) {
-  if (name == "EI") return b.EI;
-  if (name == "rho_A") return b.rho_A;
-  if (name == "tip_mass") return b.tip_mass;
-  if (name == "hub_inertia") return b.hub_inertia;
-  if (name == "kelvin_voigt") return b.kelvin_voigt;
-  if (name == "air_damping") return b.air_damping;
-  throw std::invalid_argument("unknown parameter '" + name + "'");
+  return b.*identifiable_parameter(name).bounds;
 }
 
 struct Channel {
@@ -232,15 +226,7 @@ RunData read_run_data(const std::string& path, bool with_w3) {
   return d;
 }
 
-double& plant_parameter(Parameters& p, const std::string& name) {
-  if (name == "EI") return p.EI;
-  if (name == "rho_A") return p.rho_A;
-  if (name == "tip_mass") return p.tip_mass;
-  if (name == "hub_inertia") return p.hub_inertia;
-  if (name == "kelvin_voigt") return p.kelvin_voigt;
-  if (name == "air_damping") return p.air_damping;
-  throw std::invalid_argument("unknown plant parameter '" + name + "'");
-}
+double& plant_parameter(Parameters& p, const std::string& name) { return p.*identifiable_parameter(name).value; }
 
 namespace {
 

@@ -21,11 +21,7 @@ std::string number(double v) {
 }
 
 void check(const AnalogFilterSettings& s, const std::string& key) {
-  if (!s.active()) return;
-  if (s.order < 1 || s.order > 4)
-    throw std::invalid_argument(key + ".order must be 1, 2, 3 or 4 (got " + std::to_string(s.order) + ")");
-  if (!std::isfinite(s.cutoff_hz) || !(s.cutoff_hz > 0))
-    throw std::invalid_argument(key + ".cutoff must be finite and > 0 Hz (got " + number(s.cutoff_hz) + ")");
+  if (s.active()) visit_ranges(s, key, CheckRange{});
 }
 
 // |H(j w)|^2 of the all-pole prototype with poles p and unit DC gain

@@ -52,7 +52,7 @@ TEST(RealTime, ObserverStepDoesNotAllocateDynamicSize) {
       s.thdd_from_model = model_thdd;
       s.substeps = 2;
       obs.configure(s, 1e-3);
-      EXPECT_EQ(steps_allocations(obs, op), 0) << op.method << " model_thdd=" << model_thdd;
+      EXPECT_EQ(steps_allocations(obs, op), 0) << method_name(op.method) << " model_thdd=" << model_thdd;
     }
   }
 }
@@ -159,7 +159,7 @@ TEST(RealTime, ModelExtensionsAndSensorDelayDoNotAllocate) {
                                                    : SpatialOperator<double>(FiniteDifferenceOperator<double>(1.0, 32));
     PdeObserver<double> obs(model, op);
     obs.configure(ObserverSettings{}, 1e-3);
-    EXPECT_EQ(steps_allocations(obs, op), 0) << op.method;
+    EXPECT_EQ(steps_allocations(obs, op), 0) << method_name(op.method);
   }
   const ChebyshevOperator<double, 20> op_fixed(1.0);
   PdeObserver<double, 20> obs_fixed(model, op_fixed);

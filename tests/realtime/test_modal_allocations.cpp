@@ -77,7 +77,7 @@ TEST(RealTimeModal, ModalObserverStepDoesNotAllocateDynamicSize) {
         s.thdd_from_model = model_thdd;
         s.substeps = 2;
         obs.configure(s, modes, 1e-3);
-        EXPECT_EQ(modal_step_mallocs(obs, op), 0) << op.method << " modes=" << modes << " model_thdd=" << model_thdd;
+        EXPECT_EQ(modal_step_mallocs(obs, op), 0) << method_name(op.method) << " modes=" << modes << " model_thdd=" << model_thdd;
       }
     }
   }

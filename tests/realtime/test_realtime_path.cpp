@@ -217,8 +217,8 @@ TEST(RealTimePath, WholePathDoesNotAllocateAndNeverCommandsNaN) {
         RealTimePath<> path(model, op);
         path.configure(ObserverSettings{}, mpoc(), sensors(w3, noisy), kT);
         const RunResult r = run(path, op);
-        EXPECT_EQ(r.heap_events, 0) << op.method << " dynamic, " << what;
-        EXPECT_EQ(r.eigen_asserts, 0) << op.method << " dynamic, " << what;
+        EXPECT_EQ(r.heap_events, 0) << method_name(op.method) << " dynamic, " << what;
+        EXPECT_EQ(r.eigen_asserts, 0) << method_name(op.method) << " dynamic, " << what;
         EXPECT_EQ(r.nonfinite_commands, 0) << what;
         EXPECT_GE(r.faults_seen, 2) << what;
         EXPECT_GE(r.rejected_seen, 2) << what;

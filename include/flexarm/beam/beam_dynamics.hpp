@@ -279,7 +279,7 @@ class BeamDynamics {
       // p(x) = rho A (l^2 - x^2) / 2 + M l: the centrifugal tension per thd^2
       auto p = [&](Scalar x) { return rhoA * (l_ * l_ - x * x) / Scalar(2) + M_ * l_; };
       const int nn = op.nodes();
-      if (op.method == "fd") {
+      if (op.method == SpatialMethod::FiniteDifference) {
         // energy form: Phi = 1/2 sum_cells h p(x_{i+1/2}) ((w_{i+1} - w_i) / h)^2, G = C^T diag(h p) C
         const Scalar h = l_ / Scalar(n);
         Dphi_.setZero(n, n);

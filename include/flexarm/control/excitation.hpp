@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "flexarm/numerics/ranges.hpp"
+
 namespace flexarm {
 
 struct ChirpConfig {
@@ -36,6 +38,23 @@ struct MultisineConfig {
   int count = 8;                     ///< inputs.multisine.count
   std::uint64_t seed = 1;            ///< inputs.multisine.seed (random phases)
 };
+
+/// The declared range of the chirp's frequencies and duration (inputs.chirp.*; the Nyquist bound
+/// depends on sampling.period: the configuration validator checks it): f(range, value) for each.
+template <class F>
+void visit_ranges(const ChirpConfig& c, F&& f) {
+  f(at_least("inputs.chirp.f0", 0), c.f0);
+  f(at_least("inputs.chirp.f1", 0), c.f1);
+  f(above("inputs.chirp.duration", 0), c.duration);
+}
+
+/// The declared range of the generated frequency set's keys (inputs.multisine.f_min, count; used
+/// when inputs.multisine.frequencies is empty).
+template <class F>
+void visit_ranges(const MultisineConfig& c, F&& f) {
+  f(at_least("inputs.multisine.count", 1), c.count);
+  f(above("inputs.multisine.f_min", 0), c.f_min);
+}
 
 class Excitation {
  public:

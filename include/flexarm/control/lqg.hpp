@@ -20,6 +20,7 @@
 
 #include "flexarm/control/controller.hpp"
 #include "flexarm/model/parameters.hpp"
+#include "flexarm/numerics/ranges.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
 #include "flexarm/sensors/analog_filter.hpp"
 
@@ -56,6 +57,28 @@ struct LqgSettings {
   bool model_filters = true;
   AnalogFilterSettings filter[kSensorChannels];  ///< the filters the design assumes (all none by default)
 };
+
+/// The declared range of each numeric controller.lqg.* key (controller.lqg.modes depends on the
+/// grid: design_lqg checks it): f(range, value) for every one.
+template <class F>
+void visit_ranges(const LqgSettings& s, F&& f) {
+  f(closed("controller.lqg.delay", 0, 1, "0 or 1"), s.delay);
+  const char* q[] = {"controller.lqg.q_theta", "controller.lqg.q_theta_d", "controller.lqg.q_w_tip", "controller.lqg.q_w_tip_d",
+                     "controller.lqg.q_energy", "controller.lqg.q_int_theta", "controller.lqg.q_int_w_tip"};
+  const double qv[] = {s.q_theta, s.q_theta_d, s.q_w_tip, s.q_w_tip_d, s.q_energy, s.q_int_theta, s.q_int_w_tip};
+  for (int i = 0; i < 7; ++i) f(at_least(q[i], 0), qv[i]);
+  const char* p[] = {"controller.lqg.r_tau",        "controller.lqg.r_F",           "controller.lqg.sigma_theta",
+                     "controller.lqg.sigma_theta_d", "controller.lqg.sigma_w_tip",   "controller.lqg.sigma_w_tip_d",
+                     "controller.lqg.sigma_w3_tip",  "controller.lqg.process_tau",   "controller.lqg.process_F"};
+  const double pv[] = {s.r_tau, s.r_F, s.sigma_theta, s.sigma_theta_d, s.sigma_w_tip, s.sigma_w_tip_d, s.sigma_w3_tip,
+                       s.process_tau, s.process_F};
+  for (int i = 0; i < 9; ++i) f(above(p[i], 0), pv[i]);
+  f(at_least("controller.lqg.tau_max", 0, "0: no limit"), s.tau_max);
+  f(at_least("controller.lqg.F_max", 0, "0: no limit"), s.F_max);
+}
+
+/// controller.lqg.modes: the flexible modes, 0 to the grid's unknown nodes.
+inline Range lqg_modes_range(int nodes) { return closed("controller.lqg.modes", 0, nodes, "the unknown nodes"); }
 
 /// The designed LQG (plain matrices; built by design_lqg, not RT). Estimator state
 /// z = [eta, eta', f] over the r = 1 + modes rigid + flexible modes and the nf states f of the

@@ -47,6 +47,7 @@
 #include "flexarm/control/controller.hpp"
 #include "flexarm/control/reference.hpp"
 #include "flexarm/sensors/measurement.hpp"
+#include "flexarm/numerics/ranges.hpp"
 #include "flexarm/sensors/measurement_limits.hpp"
 
 namespace flexarm {
@@ -112,44 +113,54 @@ struct MpocSettings {
   double layer_gain_max = 0.5;
 };
 
+/// The declared range of each numeric controller.mpoc.* key used by both forms of the law:
+/// f(range, value) for every one.
+template <class F>
+void visit_ranges(const MpocSettings& s, F&& f) {
+  f(above("controller.mpoc.lambda_theta", 0), s.lambda_theta);
+  f(above("controller.mpoc.lambda_omega", 0), s.lambda_omega);
+  f(at_least("controller.mpoc.c_f", 0), s.c_f);
+  f(at_least("controller.mpoc.c_delta1", 0), s.c_delta1);
+  f(at_least("controller.mpoc.c_delta2", 0), s.c_delta2);
+  f(at_least("controller.mpoc.zeta1", 0), s.zeta1);
+  f(at_least("controller.mpoc.zeta2", 0), s.zeta2);
+  f(at_least("controller.mpoc.d_tau_bound", 0), s.d_tau_bound);
+  f(at_least("controller.mpoc.d_F_bound", 0), s.d_F_bound);
+  const char* gain_keys[4] = {"controller.mpoc.adaptation.gain_M", "controller.mpoc.adaptation.gain_s1",
+                              "controller.mpoc.adaptation.gain_s2", "controller.mpoc.adaptation.gain_m"};
+  for (int i = 0; i < 4; ++i) f(at_least(gain_keys[i], 0), s.adaptation.gain[i]);
+  f(Range{"controller.mpoc.adaptation.lower", 0, 1, true, false, "a fraction of the nominal value"}, s.adaptation.lower);
+  f(at_least("controller.mpoc.adaptation.upper", 1, "a multiple of the nominal value"), s.adaptation.upper);
+}
+
+/// The declared range of each key that acts only in the implicit form (docs/mpoc-implicit.md).
+template <class F>
+void visit_implicit_ranges(const MpocSettings& s, F&& f) {
+  f(at_least("controller.mpoc.reach_min1", 0, "0: none"), s.reach_min1);
+  f(at_least("controller.mpoc.reach_min2", 0, "0: none"), s.reach_min2);
+  f(at_least("controller.mpoc.reach_max1", 0, "0: unbounded"), s.reach_max1);
+  f(at_least("controller.mpoc.reach_max2", 0, "0: unbounded"), s.reach_max2);
+  f(at_least("controller.mpoc.equivalent_bandwidth", 0, "0: unfiltered"), s.equivalent_bandwidth);
+  f(at_least("controller.mpoc.drift_bandwidth", 0, "0: no drift correction"), s.drift_bandwidth);
+  f(finite("controller.mpoc.root_damping"), s.root_damping);
+  f(at_least("controller.mpoc.layer_gain_max", 0, "0: unbounded"), s.layer_gain_max);
+}
+
 /// Throws std::invalid_argument naming the config key.
 inline void validate_mpoc_settings(const MpocSettings& s) {
-  auto finite_pos = [](double x) { return std::isfinite(x) && x > 0; };
-  auto finite_nonneg = [](double x) { return std::isfinite(x) && x >= 0; };
-  if (!finite_pos(s.lambda_theta)) throw std::invalid_argument("controller.mpoc.lambda_theta must be finite and > 0");
-  if (!finite_pos(s.lambda_omega)) throw std::invalid_argument("controller.mpoc.lambda_omega must be finite and > 0");
-  if (!finite_nonneg(s.c_f)) throw std::invalid_argument("controller.mpoc.c_f must be finite and >= 0");
-  if (!finite_nonneg(s.c_delta1)) throw std::invalid_argument("controller.mpoc.c_delta1 must be finite and >= 0");
-  if (!finite_nonneg(s.c_delta2)) throw std::invalid_argument("controller.mpoc.c_delta2 must be finite and >= 0");
-  if (!finite_nonneg(s.zeta1)) throw std::invalid_argument("controller.mpoc.zeta1 must be finite and >= 0");
-  if (!finite_nonneg(s.zeta2)) throw std::invalid_argument("controller.mpoc.zeta2 must be finite and >= 0");
+  visit_ranges(s, CheckRange{});
   if (s.regularization == Regularization::Tanh && (s.zeta1 == 0 || s.zeta2 == 0))
     throw std::invalid_argument("controller.mpoc.zeta1 and zeta2 must be > 0 with regularization 'tanh'");
-  if (!finite_nonneg(s.d_tau_bound)) throw std::invalid_argument("controller.mpoc.d_tau_bound must be finite and >= 0");
-  if (!finite_nonneg(s.d_F_bound)) throw std::invalid_argument("controller.mpoc.d_F_bound must be finite and >= 0");
-  const auto& a = s.adaptation;
-  for (double g : a.gain)
-    if (!finite_nonneg(g)) throw std::invalid_argument("controller.mpoc.adaptation.gain_* must be finite and >= 0");
-  if (!(a.lower > 0 && a.lower <= 1)) throw std::invalid_argument("controller.mpoc.adaptation.lower must be in (0, 1]");
-  if (!(a.upper >= 1 && std::isfinite(a.upper))) throw std::invalid_argument("controller.mpoc.adaptation.upper must be finite and >= 1");
   validate_fault_limits(s.limits);
   if (s.discretization == MpocDiscretization::Implicit) {
     if (s.regularization == Regularization::Tanh)
       throw std::invalid_argument("controller.mpoc.regularization 'tanh' needs controller.mpoc.discretization 'explicit' "
                                   "(the implicit layer is the saturation or the set-valued sign)");
-    if (!finite_nonneg(s.reach_min1)) throw std::invalid_argument("controller.mpoc.reach_min1 must be finite and >= 0");
-    if (!finite_nonneg(s.reach_min2)) throw std::invalid_argument("controller.mpoc.reach_min2 must be finite and >= 0");
+    visit_implicit_ranges(s, CheckRange{});
     if (s.reach_max1 > 0 && s.reach_max1 < s.reach_min1)
       throw std::invalid_argument("controller.mpoc.reach_max1 must be 0 or >= reach_min1");
     if (s.reach_max2 > 0 && s.reach_max2 < s.reach_min2)
       throw std::invalid_argument("controller.mpoc.reach_max2 must be 0 or >= reach_min2");
-    if (!finite_nonneg(s.reach_max1)) throw std::invalid_argument("controller.mpoc.reach_max1 must be finite and >= 0");
-    if (!finite_nonneg(s.reach_max2)) throw std::invalid_argument("controller.mpoc.reach_max2 must be finite and >= 0");
-    if (!finite_nonneg(s.equivalent_bandwidth))
-      throw std::invalid_argument("controller.mpoc.equivalent_bandwidth must be finite and >= 0");
-    if (!finite_nonneg(s.drift_bandwidth)) throw std::invalid_argument("controller.mpoc.drift_bandwidth must be finite and >= 0");
-    if (!std::isfinite(s.root_damping)) throw std::invalid_argument("controller.mpoc.root_damping must be finite");
-    if (!finite_nonneg(s.layer_gain_max)) throw std::invalid_argument("controller.mpoc.layer_gain_max must be finite and >= 0");
   }
 }
 

@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "flexarm/numerics/ranges.hpp"
+
 namespace flexarm {
 
 struct ReferenceSample {
@@ -18,6 +20,9 @@ struct ReferenceSample {
 class Reference {
  public:
   enum class Type { Cosine, Constant, Quintic, SpinUp };
+  /// The declared ranges of reference.duration (quintic) and reference.spin_time (spin_up).
+  static Range duration_range() { return above("reference.duration", 0); }
+  static Range spin_time_range() { return above("reference.spin_time", 0); }
   /// theta_r = offset + amplitude cos(omega t) (offset 0: the paper's; offset = -amplitude: a start at rest)
   static Reference cosine(double amplitude, double omega, double offset = 0.0) {
     return Reference(Type::Cosine, amplitude, omega, offset, 0, 0, 1);
@@ -25,12 +30,12 @@ class Reference {
   static Reference constant(double value) { return Reference(Type::Constant, 0, 0, value, 0, 0, 1); }
   /// move from `start` to `target` during [t0, t0 + duration]
   static Reference quintic(double start, double target, double t0, double duration) {
-    if (!(duration > 0)) throw std::invalid_argument("reference.duration must be > 0");
+    check_range(duration_range(), duration);
     return Reference(Type::Quintic, 0, 0, start, target, t0, duration);
   }
   /// spin up to the rate `rate` [rad/s] during [0, duration] (Kane, Ryan and Banerjee 1987)
   static Reference spin_up(double rate, double duration) {
-    if (!(duration > 0)) throw std::invalid_argument("reference.spin_time must be > 0");
+    check_range(spin_time_range(), duration);
     return Reference(Type::SpinUp, 0, rate, 0, 0, 0, duration);
   }
   Type type() const noexcept { return type_; }

@@ -10,9 +10,11 @@
 /// `--set key=value` overrides are applied on top of the file before validation.
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "flexarm/loop/simulation_config.hpp"
+#include "flexarm/numerics/ranges.hpp"
 
 namespace flexarm {
 
@@ -45,6 +47,12 @@ SimulationConfig load_config_string(const std::string& yaml, const std::vector<s
 /// Range checks on a configuration (what load_config does after parsing). Throws ConfigError
 /// naming the key. Does not read inputs.file.
 void validate_config(const SimulationConfig& cfg);
+
+/// Every declared range of a single key that validate_config checks whatever the other keys say
+/// (the blocks' declarations, e.g. visit_ranges in control/mpoc.hpp, and the loader's own), each
+/// with cfg's value, in validation order. Ranges that depend on other keys (plant.modes, the
+/// Nyquist bounds, ...) are not here. For tools and the test against docs/config.md.
+std::vector<std::pair<Range, double>> config_ranges(const SimulationConfig& cfg);
 
 /// What is allowed but probably not meant in a valid configuration (an anti-alias cut-off above
 /// the Nyquist frequency, the explicit MPOC at a sampling period it diverges at), one sentence

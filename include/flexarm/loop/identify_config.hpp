@@ -3,10 +3,13 @@
 /// Settings of `flexarm-sim identify` (config keys identify.*, docs/identification.md): which
 /// plant parameters are fitted, their bounds, the loss and the solver tolerances. Plain data;
 /// the fit itself is flexarm/identify/identification.hpp (needs Ceres).
+#include <array>
 #include <cctype>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "flexarm/model/parameters.hpp"
 
 namespace flexarm {
 
@@ -51,13 +54,55 @@ struct IdentifyConfig {
   int jobs = 1;                    ///< identify.jobs (--jobs): starts fitted in parallel
 };
 
-/// The parameters `identify` can fit (keys under plant.).
+/// One parameter `identify` can fit: its name (the key under plant.), the short name identify.fit
+/// also accepts, the member of Parameters it is, and its identify.bounds.<name>.
+struct IdentifiableParameter {
+  const char* name;
+  const char* alias;  ///< nullptr: none
+  double Parameters::*value;
+  std::vector<double> IdentifyBounds::*bounds;
+};
+
+/// The parameters `identify` can fit, the one table of their names.
+inline const std::array<IdentifiableParameter, 6>& identifiable_parameters() {
+  static const std::array<IdentifiableParameter, 6> p = {{{"EI", nullptr, &Parameters::EI, &IdentifyBounds::EI},
+                                                          {"rho_A", nullptr, &Parameters::rho_A, &IdentifyBounds::rho_A},
+                                                          {"tip_mass", nullptr, &Parameters::tip_mass, &IdentifyBounds::tip_mass},
+                                                          {"hub_inertia", nullptr, &Parameters::hub_inertia, &IdentifyBounds::hub_inertia},
+                                                          {"kelvin_voigt", "kv", &Parameters::kelvin_voigt, &IdentifyBounds::kelvin_voigt},
+                                                          {"air_damping", "air", &Parameters::air_damping, &IdentifyBounds::air_damping}}};
+  return p;
+}
+
+/// The entry of `name` (not an alias); throws std::invalid_argument for another name.
+inline const IdentifiableParameter& identifiable_parameter(const std::string& name) {
+  for (const auto& p : identifiable_parameters())
+    if (name == p.name) return p;
+  throw std::invalid_argument("unknown plant parameter '" + name + "'");
+}
+
+/// The names of identifiable_parameters(), in order.
 inline const std::vector<std::string>& identifiable_parameter_names() {
-  static const std::vector<std::string> n = {"EI", "rho_A", "tip_mass", "hub_inertia", "kelvin_voigt", "air_damping"};
+  static const std::vector<std::string> n = [] {
+    std::vector<std::string> out;
+    for (const auto& p : identifiable_parameters()) out.emplace_back(p.name);
+    return out;
+  }();
   return n;
 }
 
-/// Splits "EI, rho_A" into names (aliases: kv = kelvin_voigt, air = air_damping); throws std::invalid_argument (naming `what`) on an unknown
+/// "EI,rho_A,tip_mass,hub_inertia,kelvin_voigt (kv),air_damping (air)": the names and aliases, for messages.
+inline std::string identifiable_parameter_list() {
+  std::string out;
+  for (const auto& p : identifiable_parameters()) {
+    if (!out.empty()) out += ',';
+    out += p.name;
+    if (p.alias) out += std::string(" (") + p.alias + ")";
+  }
+  return out;
+}
+
+/// Splits "EI, rho_A" into names (the aliases of identifiable_parameters() become names); throws std::invalid_argument (naming `what`) on an unknown
 /// name, a duplicate or an empty list.
 inline std::vector<std::string> parse_parameter_list(const std::string& list, const std::string& what) {
   std::vector<std::string> out;
@@ -68,13 +113,15 @@ inline std::vector<std::string> parse_parameter_list(const std::string& list, co
       if (!std::isspace(static_cast<unsigned char>(c))) s += c;
     cur.clear();
     if (s.rfind("plant.", 0) == 0) s = s.substr(6);
-    if (s == "kv") s = "kelvin_voigt";
-    if (s == "air") s = "air_damping";
     if (s.empty()) throw std::invalid_argument(what + ": empty parameter name in '" + list + "'");
     bool known = false;
-    for (const auto& n : identifiable_parameter_names()) known = known || n == s;
+    for (const auto& p : identifiable_parameters()) {
+      if (p.alias && s == p.alias) s = p.name;
+      known = known || s == p.name;
+    }
     if (!known)
-      throw std::invalid_argument(what + ": unknown parameter '" + s + "' (expected a comma-separated subset of EI,rho_A,tip_mass,hub_inertia,kelvin_voigt (kv),air_damping (air))");
+      throw std::invalid_argument(what + ": unknown parameter '" + s + "' (expected a comma-separated subset of " +
+                                  identifiable_parameter_list() + ")");
     for (const auto& o : out)
       if (o == s) throw std::invalid_argument(what + ": parameter '" + s + "' given twice");
     out.push_back(s);

@@ -22,8 +22,6 @@
 
 namespace flexarm {
 
-/// discretization.method: chebyshev | fd (operators/).
-enum class SpatialMethod { Chebyshev, FiniteDifference };
 /// inputs.type: auto (file if inputs.file is set, else constant) | constant | file | chirp | multisine.
 enum class InputsType { Auto, Constant, File, Chirp, Multisine };
 /// controller.mpoc.discretization: auto (implicit when loop.mode is sampled; the continuous loop

@@ -124,9 +124,7 @@ class ModalObserver {
     validate_observer_settings(s, double(T));
     if (s.paper_injection)
       throw std::invalid_argument("observer.injection: the modal observer supports only pd (u_ob = -kp z(l) - kd z_t(l))");
-    if (modes < 1 || modes > n)
-      throw std::invalid_argument("observer.modes must be in [1, " + std::to_string(n) +
-                                  "] (the number of unknown nodes), got " + std::to_string(modes));
+    check_range(observer_modes_range(n), modes);
     s_ = s;
     m_ = modes;
     ga_.configure(Scalar(s.rho_inf), T / Scalar(s.substeps));

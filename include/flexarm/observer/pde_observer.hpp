@@ -31,6 +31,7 @@
 #include "flexarm/beam/beam_dynamics.hpp"
 #include "flexarm/beam/generalized_alpha.hpp"
 #include "flexarm/sensors/measurement.hpp"
+#include "flexarm/numerics/ranges.hpp"
 #include "flexarm/sensors/measurement_limits.hpp"
 
 namespace flexarm {
@@ -50,14 +51,24 @@ struct ObserverSettings {
   int modes = 4;                 ///< observer.modes: mode shapes of the modal observer (Remark 7); unused by the PDE observer
 };
 
+/// The declared range of each numeric observer.* key (observer.modes depends on the grid: the
+/// modal observer checks it): f(range, value) for every one.
+template <class F>
+void visit_ranges(const ObserverSettings& s, F&& f) {
+  f(at_least("observer.kp", 0), s.kp);
+  f(at_least("observer.kd", 0), s.kd);
+  f(closed("observer.rho_inf", 0, 1), s.rho_inf);
+  f(closed("observer.substeps", 1, 1000), s.substeps);
+  f(above("observer.epsilon", 0), s.epsilon);
+}
+
+/// observer.modes: 1 to the grid's unknown nodes.
+inline Range observer_modes_range(int nodes) { return closed("observer.modes", 1, nodes, "the unknown nodes"); }
+
 /// Checks shared by the observers' configure(); throws std::invalid_argument naming the key.
 inline void validate_observer_settings(const ObserverSettings& s, double T) {
   if (!(T > 0) || !std::isfinite(T)) throw std::invalid_argument("sampling.period must be > 0");
-  if (!(s.kp >= 0) || !std::isfinite(s.kp)) throw std::invalid_argument("observer.kp must be finite and >= 0");
-  if (!(s.kd >= 0) || !std::isfinite(s.kd)) throw std::invalid_argument("observer.kd must be finite and >= 0");
-  if (!(s.rho_inf >= 0 && s.rho_inf <= 1)) throw std::invalid_argument("observer.rho_inf must be in [0, 1]");
-  if (s.substeps < 1 || s.substeps > 1000) throw std::invalid_argument("observer.substeps must be in [1, 1000]");
-  if (!(s.epsilon > 0)) throw std::invalid_argument("observer.epsilon must be > 0");
+  visit_ranges(s, CheckRange{});
   validate_fault_limits(s.limits);
 }
 

@@ -71,15 +71,12 @@ template <typename Scalar = double, int N = Eigen::Dynamic>
 class ChebyshevOperator : public SpatialOperator<Scalar, N> {
  public:
   using Base = SpatialOperator<Scalar, N>;
-  static constexpr int kMinNodes = 4;
-  static constexpr int kMaxNodes = 64;
 
   /// @param length beam length (> 0); @param n unknown nodes (must equal N when N is fixed).
   /// Throws std::invalid_argument on a bad size or length.
   explicit ChebyshevOperator(double beam_length, int n = (N == Eigen::Dynamic ? 16 : N)) {
     if (N != Eigen::Dynamic && n != N) throw std::invalid_argument("ChebyshevOperator: n must equal the compile-time size");
-    if (n < kMinNodes || n > kMaxNodes)
-      throw std::invalid_argument("discretization.nodes must be in [4, 64] for chebyshev (got " + std::to_string(n) + ")");
+    check_range(nodes_range(SpatialMethod::Chebyshev), n);
     if (!(beam_length > 0) || !std::isfinite(beam_length)) throw std::invalid_argument("beam length must be > 0");
     static_cast<Base&>(*this) = build(static_cast<detail::LD>(beam_length), n).template cast<Scalar, N>();
     cc_weights_ = cc_.template cast<Scalar>();
@@ -114,7 +111,7 @@ class ChebyshevOperator : public SpatialOperator<Scalar, N> {
   SpatialOperator<detail::LD, Eigen::Dynamic> build(detail::LD l, int n) {
     using namespace detail;
     SpatialOperator<LD, Eigen::Dynamic> o;
-    o.method = "chebyshev";
+    o.method = SpatialMethod::Chebyshev;
     o.length = l;
     const LD pi = pi_ld();
     VecLD t(n + 1);

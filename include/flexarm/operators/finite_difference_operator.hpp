@@ -23,19 +23,16 @@ template <typename Scalar = double, int N = Eigen::Dynamic>
 class FiniteDifferenceOperator : public SpatialOperator<Scalar, N> {
  public:
   using Base = SpatialOperator<Scalar, N>;
-  static constexpr int kMinNodes = 4;
-  static constexpr int kMaxNodes = 4096;
 
   explicit FiniteDifferenceOperator(double beam_length, int n = (N == Eigen::Dynamic ? 64 : N)) {
     if (N != Eigen::Dynamic && n != N) throw std::invalid_argument("FiniteDifferenceOperator: n must equal the compile-time size");
-    if (n < kMinNodes || n > kMaxNodes)
-      throw std::invalid_argument("discretization.nodes must be in [4, 4096] for fd (got " + std::to_string(n) + ")");
+    check_range(nodes_range(SpatialMethod::FiniteDifference), n);
     if (!(beam_length > 0) || !std::isfinite(beam_length)) throw std::invalid_argument("beam length must be > 0");
     using LD = long double;
     using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
     using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
     SpatialOperator<LD, Eigen::Dynamic> o;
-    o.method = "fd";
+    o.method = SpatialMethod::FiniteDifference;
     const LD l = beam_length, h = l / n;
     o.length = l;
     o.xi_all = VecLD::LinSpaced(n + 1, 0, l);

@@ -16,7 +16,21 @@
 #include <array>
 #include <string>
 
+#include "flexarm/numerics/ranges.hpp"
+
 namespace flexarm {
+
+/// The spatial discretisation (discretization.method): chebyshev | fd.
+enum class SpatialMethod { Chebyshev, FiniteDifference };
+
+/// The config word of a method ("chebyshev", "fd"), for messages.
+constexpr const char* method_name(SpatialMethod m) noexcept { return m == SpatialMethod::Chebyshev ? "chebyshev" : "fd"; }
+
+/// discretization.nodes: the unknown nodes each method's operator accepts (its constructor
+/// checks them; so does the configuration validator).
+inline Range nodes_range(SpatialMethod m) {
+  return m == SpatialMethod::Chebyshev ? closed("discretization.nodes", 4, 64, "chebyshev") : closed("discretization.nodes", 4, 4096, "fd");
+}
 
 template <int N>
 struct NodeCount {
@@ -34,7 +48,7 @@ struct SpatialOperator {
   using DofMatrix = Eigen::Matrix<Scalar, Dofs, Dofs>;
   using NodeDofMatrix = Eigen::Matrix<Scalar, Nodes, Dofs>;
 
-  std::string method;      ///< "chebyshev" or "fd"
+  SpatialMethod method = SpatialMethod::Chebyshev;  ///< the discretisation that built it
   Scalar length{1};        ///< beam length l
   NodeVector xi_all;       ///< all grid nodes xi_0 = 0 .. xi_N = l
   DofVector xi;            ///< unknown nodes xi_1..xi_N

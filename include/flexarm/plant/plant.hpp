@@ -29,6 +29,7 @@
 #include <vector>
 #include "flexarm/beam/beam_dynamics.hpp"
 #include "flexarm/beam/generalized_alpha.hpp"
+#include "flexarm/numerics/ranges.hpp"
 
 namespace flexarm {
 
@@ -71,6 +72,34 @@ struct IntegratorSettings {
   /// while the positions (and through them the velocities) stay accurate.
   bool error_test_positions_only = true;
 };
+
+/// The declared range of each numeric integrator.* key every integrator uses (plant.modes
+/// depends on the grid: the Plant checks it): f(range, value) for every one.
+template <class F>
+void visit_ranges(const IntegratorSettings& s, F&& f) {
+  f(Range{"integrator.rtol", 1e-14, 1, false, true, "IDA cannot meet a tolerance below round-off"}, s.rtol);
+  f(Range{"integrator.atol", 0, 1, true, true, "an absolute error below 1 m or 1 rad"}, s.atol);
+  f(closed("integrator.max_order", 1, 5), s.max_order);
+  f(at_least("integrator.max_steps", 1), double(s.max_steps));
+  f(above("integrator.velocity_atol_scale", 0), s.velocity_atol_scale);
+}
+
+/// plant.modes (plant.model modal): 1 to the grid's unknown nodes.
+inline Range plant_modes_range(int nodes) { return closed("plant.modes", 1, nodes, "the unknown nodes"); }
+
+/// The declared range of the keys of integrator.type exponential (and auto).
+template <class F>
+void visit_exponential_ranges(const IntegratorSettings& s, F&& f) {
+  f(closed("integrator.exp_max_level", 0, 24), s.exp_max_level);
+  f(above("integrator.exp_max_substep", 0), s.exp_max_substep);
+}
+
+/// The declared range of the keys of integrator.type generalized_alpha.
+template <class F>
+void visit_generalized_alpha_ranges(const IntegratorSettings& s, F&& f) {
+  f(above("integrator.step", 0), s.step);
+  f(closed("integrator.rho_inf", 0, 1), s.rho_inf);
+}
 
 /// Raised when IDA fails; what() gives the simulated time and IDA's cause.
 class IntegrationError : public std::runtime_error {

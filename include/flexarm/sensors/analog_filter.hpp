@@ -24,6 +24,8 @@
 #include <complex>
 #include <string>
 
+#include "flexarm/numerics/ranges.hpp"
+
 namespace flexarm {
 
 /// sensors.filter.<channel>.type: none | butterworth | bessel
@@ -36,6 +38,14 @@ struct AnalogFilterSettings {
   double cutoff_hz = 200;                          ///< sensors.filter.<channel>.cutoff [Hz]: the -3 dB frequency, > 0
   bool active() const noexcept { return type != AnalogFilterType::None; }
 };
+
+/// The declared range of a filter's numeric keys (prefix: "sensors.filter.<channel>"):
+/// f(range, value) for each.
+template <class F>
+void visit_ranges(const AnalogFilterSettings& s, const std::string& prefix, F&& f) {
+  f(closed(prefix + ".order", 1, 4, "1, 2, 3 or 4"), s.order);
+  f(above(prefix + ".cutoff", 0), s.cutoff_hz);
+}
 
 /// The measured channels in Measurement order (theta, theta_d, w(l), w_t(l), w'''(l)).
 enum SensorChannel : int { ChannelTheta = 0, ChannelThetaD, ChannelWTip, ChannelWTipD, ChannelW3, kSensorChannels };

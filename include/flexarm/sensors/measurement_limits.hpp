@@ -14,6 +14,7 @@
 #include <string>
 #include <utility>
 
+#include "flexarm/numerics/ranges.hpp"
 #include "flexarm/sensors/measurement.hpp"
 
 namespace flexarm {
@@ -26,16 +27,19 @@ struct FaultLimits {
   double estimate_max = 0.5;   ///< faults.estimate_max: largest |w_hat| over the nodes, fraction of plant.length
 };
 
-/// Each limit finite and >= 0; throws std::invalid_argument naming the config key. Not RT.
-inline void validate_fault_limits(const FaultLimits& f) {
-  const std::pair<const char*, double> v[] = {{"faults.theta_max", f.theta_max},
-                                              {"faults.theta_d_max", f.theta_d_max},
-                                              {"faults.w_tip_max", f.w_tip_max},
-                                              {"faults.w_tip_d_max", f.w_tip_d_max},
-                                              {"faults.estimate_max", f.estimate_max}};
-  for (const auto& [key, x] : v)
-    if (!(std::isfinite(x) && x >= 0)) throw std::invalid_argument(std::string(key) + " must be finite and >= 0 (0: unchecked)");
+/// The declared range of each limit (faults.*): f(range, value) for every one.
+template <class F>
+void visit_ranges(const FaultLimits& l, F&& f) {
+  const char* unchecked = "0: unchecked";
+  f(at_least("faults.theta_max", 0, unchecked), l.theta_max);
+  f(at_least("faults.theta_d_max", 0, unchecked), l.theta_d_max);
+  f(at_least("faults.w_tip_max", 0, unchecked), l.w_tip_max);
+  f(at_least("faults.w_tip_d_max", 0, unchecked), l.w_tip_d_max);
+  f(at_least("faults.estimate_max", 0, unchecked), l.estimate_max);
 }
+
+/// Each limit in its range; throws std::invalid_argument naming the config key. Not RT.
+inline void validate_fault_limits(const FaultLimits& f) { visit_ranges(f, CheckRange{}); }
 
 /// |x| <= limit (limit 0: unchecked); false for NaN. RT-safe.
 inline bool within_limit(double x, double limit) noexcept { return limit == 0 || std::fabs(x) <= limit; }

@@ -100,6 +100,31 @@ struct SensorSettings {
   }
 };
 
+/// The declared range of each numeric sensors.* key (the spacings depend on the beam length and
+/// the w3 estimator: configure() checks them): f(range, value) for every one.
+template <class F>
+void visit_ranges(const SensorSettings& s, F&& f) {
+  f(closed("sensors.delay", 0, 100000, "samples"), s.delay);
+  f(finite("sensors.bias"), s.bias);
+  f(at_least("sensors.sigma", 0), s.sigma);
+  const char* lsb[] = {"sensors.quantisation.theta", "sensors.quantisation.theta_d", "sensors.quantisation.w_tip",
+                       "sensors.quantisation.w_tip_d", "sensors.quantisation.w3"};
+  const double lsb_v[] = {s.lsb_theta, s.lsb_theta_d, s.lsb_w_tip, s.lsb_w_tip_d, s.lsb_w3};
+  const char* sigma[] = {"sensors.noise.theta", "sensors.noise.theta_d", "sensors.noise.w_tip", "sensors.noise.w_tip_d",
+                         "sensors.noise.w3"};
+  const double sigma_v[] = {s.sigma_theta, s.sigma_theta_d, s.sigma_w_tip, s.sigma_w_tip_d, s.sigma_w3};
+  for (int i = 0; i < 5; ++i) f(at_least(lsb[i], 0, "0: no quantisation"), lsb_v[i]);
+  for (int i = 0; i < 5; ++i) f(at_least(sigma[i], 0), sigma_v[i]);
+}
+
+/// The declared range of the anti-alias filters' keys (sensors.filter.*, every channel's, used
+/// or not): f(range, value) for every one.
+template <class F>
+void visit_filter_ranges(const SensorSettings& s, F&& f) {
+  for (int ch = 0; ch < kSensorChannels; ++ch) visit_ranges(s.filter[ch], std::string("sensors.filter.") + sensor_channel_name(ch), f);
+  f(closed("sensors.filter.substeps", 1, 1024), s.filter_substeps);
+}
+
 /// A column vector of doubles with unit inner stride whose data() can be viewed as a VectorXd.
 template <typename V>
 struct is_contiguous_vector
@@ -119,7 +144,7 @@ class SensorModel {
   /// anti-alias filters for the sampling period T (their sub-step is T / s.filter_substeps; T is
   /// needed only with a filter active). Throws std::invalid_argument naming the offending key
   /// (e.g. "sensors.gauge_spacing must be in (0, l) = (0, 1) m (got 2)",
-  /// "sensors.filter.w_tip.cutoff must be finite and > 0 Hz (got 0)"). On a throw the previous
+  /// "sensors.filter.w_tip.cutoff must be > 0 (got 0)"). On a throw the previous
   /// configuration is kept. Not real-time (allocates).
   void configure(const SpatialOperator<double>& op, const SensorSettings& s, double T = 0) {
     const double l = op.length;
@@ -127,22 +152,7 @@ class SensorModel {
     if (n < 1 || !(l > 0)) throw std::invalid_argument("SensorModel: the spatial operator is empty");
     const bool noisy = s.type == SensorType::Noisy;
     const W3Source mode = s.w3;
-    if (s.delay < 0 || s.delay > 100000) throw std::invalid_argument("sensors.delay must be in [0, 100000] samples");
-    for (const auto& [key, v] : {std::pair<const char*, double>{"sensors.quantisation.theta", s.lsb_theta},
-                                 {"sensors.quantisation.theta_d", s.lsb_theta_d},
-                                 {"sensors.quantisation.w_tip", s.lsb_w_tip},
-                                 {"sensors.quantisation.w_tip_d", s.lsb_w_tip_d},
-                                 {"sensors.quantisation.w3", s.lsb_w3}})
-      if (!std::isfinite(v) || v < 0) throw std::invalid_argument(std::string(key) + " must be finite and >= 0 (got " + fmt(v) + ")");
-    for (const auto& [key, v] : {std::pair<const char*, double>{"sensors.noise.theta", s.sigma_theta},
-                                 {"sensors.noise.theta_d", s.sigma_theta_d},
-                                 {"sensors.noise.w_tip", s.sigma_w_tip},
-                                 {"sensors.noise.w_tip_d", s.sigma_w_tip_d},
-                                 {"sensors.noise.w3", s.sigma_w3}})
-      if (!std::isfinite(v) || v < 0) throw std::invalid_argument(std::string(key) + " must be finite and >= 0 (got " + fmt(v) + ")");
-    if (!std::isfinite(s.bias)) throw std::invalid_argument("sensors.bias must be finite (got " + fmt(s.bias) + ")");
-    if (!std::isfinite(s.sigma) || s.sigma < 0)
-      throw std::invalid_argument("sensors.sigma must be finite and >= 0 (got " + fmt(s.sigma) + ")");
+    visit_ranges(s, CheckRange{});
     // The spacings must be positive whether used or not; the bound in terms of l applies only
     // to the estimator in use (a short beam with w3 = exact must not trip on the other one).
     const double lmax_g = mode == W3Source::StrainGauge ? l : std::numeric_limits<double>::infinity();
@@ -158,8 +168,7 @@ class SensorModel {
     AnalogFilter filters[kSensorChannels];
     double h = 0;
     if (s.filtered()) {
-      if (s.filter_substeps < 1 || s.filter_substeps > 1024)
-        throw std::invalid_argument("sensors.filter.substeps must be in [1, 1024] (got " + std::to_string(s.filter_substeps) + ")");
+      visit_filter_ranges(s, CheckRange{});
       if (!std::isfinite(T) || !(T > 0))
         throw std::invalid_argument("sensors.filter: the anti-alias filters need the sampling period: configure(op, s, T) with T > 0 (got " +
                                     fmt(T) + ")");
@@ -173,7 +182,7 @@ class SensorModel {
     if (mode != W3Source::Exact) {
       auto rows = [&](const auto& built) {
         if (built.dofs() != n || !same(built.xi_all, op.xi_all) || !same(built.stiffness, op.stiffness))
-          throw std::invalid_argument("SensorModel: the spatial operator is not a standard '" + op.method +
+          throw std::invalid_argument(std::string("SensorModel: the spatial operator is not a standard '") + method_name(op.method) +
                                       "' operator (cannot evaluate it off the grid)");
         if (mode == W3Source::StrainGauge) {
           g_tip = built.evaluation_row(l, 2);
@@ -186,13 +195,10 @@ class SensorModel {
           b3 = built.evaluation_row(std::max(0.0, l - 3 * d), 0);
         }
       };
-      if (op.method == "chebyshev")
+      if (op.method == SpatialMethod::Chebyshev)
         rows(ChebyshevOperator<double>(l, n));
-      else if (op.method == "fd")
-        rows(FiniteDifferenceOperator<double>(l, n));
       else
-        throw std::invalid_argument("SensorModel: sensors.w3 (gauge or difference) needs a 'chebyshev' or 'fd' operator (got '" +
-                                    op.method + "')");
+        rows(FiniteDifferenceOperator<double>(l, n));
     }
 
     // Commit (nothing below throws except allocation).

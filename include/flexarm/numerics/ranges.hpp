@@ -1,0 +1,100 @@
+#pragma once
+/// @file ranges.hpp
+/// The declared range of one numeric setting, written once: next to the settings struct of the
+/// block that owns it (e.g. control/mpoc.hpp, observer/pde_observer.hpp). The block checks the
+/// declaration at configure() (a library user without the YAML loader gets the same named
+/// error), the configuration validator checks the same declaration with the file's value, and a
+/// test compares every declaration with the "valid" column of docs/config.md (docs/config.md,
+/// "Checking"). Not real-time (a Range holds its key as a string; the checks build messages).
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace flexarm {
+
+/// key (the config key) in lo..hi; an open side excludes its bound, an infinite bound is always
+/// open, so a declared range also requires a finite value. note: what a special value means
+/// ("0: unchecked"), part of the message.
+struct Range {
+  std::string key;
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = true, hi_open = true;
+  const char* note = nullptr;
+
+  bool above_lo(double v) const noexcept { return lo_open ? v > lo : v >= lo; }
+  bool below_hi(double v) const noexcept { return hi_open ? v < hi : v <= hi; }
+  /// false for NaN and, with an infinite bound, for that infinity
+  bool contains(double v) const noexcept { return above_lo(v) && below_hi(v); }
+  bool has_lo() const noexcept { return lo > -std::numeric_limits<double>::infinity(); }
+  bool has_hi() const noexcept { return hi < std::numeric_limits<double>::infinity(); }
+};
+
+/// key >= lo
+inline Range at_least(std::string key, double lo, const char* note = nullptr) {
+  return {std::move(key), lo, std::numeric_limits<double>::infinity(), false, true, note};
+}
+/// key > lo
+inline Range above(std::string key, double lo, const char* note = nullptr) {
+  return {std::move(key), lo, std::numeric_limits<double>::infinity(), true, true, note};
+}
+/// key in [lo, hi]
+inline Range closed(std::string key, double lo, double hi, const char* note = nullptr) {
+  return {std::move(key), lo, hi, false, false, note};
+}
+/// any finite value
+inline Range finite(std::string key) { return {std::move(key)}; }
+
+/// The shortest text that reads back as v (integral values as integers: 4500, not 4.5e+03).
+inline std::string shortest_number(double v) {
+  char buf[64];
+  if (v == std::floor(v) && std::fabs(v) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int p = 1; p <= 17; ++p) {
+    std::snprintf(buf, sizeof buf, "%.*g", p, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+/// "> 0", ">= 1", "< 1", "in (0, 1]", "finite": the range as docs/config.md writes it.
+inline std::string range_text(const Range& r) {
+  const std::string lo = shortest_number(r.lo), hi = shortest_number(r.hi);
+  if (r.has_lo() && r.has_hi()) return std::string("in ") + (r.lo_open ? "(" : "[") + lo + ", " + hi + (r.hi_open ? ")" : "]");
+  if (r.has_lo()) return (r.lo_open ? "> " : ">= ") + lo;
+  if (r.has_hi()) return (r.hi_open ? "< " : "<= ") + hi;
+  return "finite";
+}
+
+/// "must be in [1, 5] (got 6, not <= 5)", "must be >= 0 (0: unchecked) (got -1)": the message
+/// for a value outside r, without the key (the caller names it).
+inline std::string range_message(const Range& r, double v) {
+  std::string m = "must be " + range_text(r);
+  if (r.note) m += std::string(" (") + r.note + ")";
+  m += " (got " + shortest_number(v);
+  if (r.has_lo() && r.has_hi() && !std::isnan(v)) {
+    if (!r.above_lo(v))
+      m += std::string(", not ") + (r.lo_open ? "> " : ">= ") + shortest_number(r.lo);
+    else if (!r.below_hi(v))
+      m += std::string(", not ") + (r.hi_open ? "< " : "<= ") + shortest_number(r.hi);
+  }
+  return m + ")";
+}
+
+/// Throws std::invalid_argument "KEY must be ..." for a value outside r.
+inline void check_range(const Range& r, double v) {
+  if (!r.contains(v)) throw std::invalid_argument(r.key + " " + range_message(r, v));
+}
+
+/// The callback of a block's visit_ranges(settings, f) that throws for the first value outside.
+struct CheckRange {
+  void operator()(const Range& r, double v) const { check_range(r, v); }
+};
+
+}  // namespace flexarm
