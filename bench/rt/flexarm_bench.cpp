@@ -80,7 +80,7 @@ SimulationConfig bench_config(const SpatialOperator<double>& op) {
   c.observer.type = ObserverKind::Pde;
   c.sampling_period = kT;
   c.w_tip_hat0 = 0.0;
-  set_config_value(c, "discretization.method", op.method);  // the operator's word for its method
+  c.discretization.method = op.method;
   c.discretization.nodes = op.dofs();
   return c;
 }

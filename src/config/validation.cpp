@@ -272,7 +272,7 @@ std::vector<std::pair<Range, double>> config_ranges(const SimulationConfig& c) {
   visit_ranges(c.integrator, add);  // every integrator's keys, used or not
   visit_exponential_ranges(c.integrator, add);
   visit_generalized_alpha_ranges(c.integrator, add);
-  add(above("sampling.period", 0), c.sampling_period);
+  add(sampling_period_range(), c.sampling_period);
   add(above("simulation.t_end", 0), c.t_end);
   add(at_least("simulation.output_every", 1), c.output_every);
   add(at_least("simulation.profile_every", 1), c.profile_every);

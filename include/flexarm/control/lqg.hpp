@@ -23,6 +23,7 @@
 #include "flexarm/numerics/ranges.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
 #include "flexarm/sensors/analog_filter.hpp"
+#include "flexarm/sensors/measurement.hpp"
 
 namespace flexarm {
 
@@ -134,7 +135,7 @@ class LqgController {
 
   /// Designs the gains for period T (see design_lqg) and allocates the workspace. Not RT; throws.
   void configure(const LqgSettings& s, double T) {
-    if (!(T > 0) || !std::isfinite(T)) throw std::invalid_argument("sampling.period must be > 0");
+    check_range(sampling_period_range(), T);
     d_ = design_lqg(model_, op_, s, T);
     zp_.setZero(d_.nz);
     zf_.setZero(d_.nz);

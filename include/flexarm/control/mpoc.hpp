@@ -230,7 +230,7 @@ class MpocController {
   /// Validate, allocate and reset for the sample period T. Throws std::invalid_argument. Not RT.
   void configure(const MpocSettings& s, Scalar T) {
     validate_mpoc_settings(s);
-    if (!(T > 0) || !std::isfinite(double(T))) throw std::invalid_argument("sampling.period must be > 0");
+    check_range(sampling_period_range(), double(T));
     s_ = s;
     T_ = T;
     nominal_ = ReducedParameters<Scalar>::from_model(model_);

@@ -72,10 +72,10 @@ inline std::string range_text(const Range& r) {
   return "finite";
 }
 
-/// "must be in [1, 5] (got 6, not <= 5)", "must be >= 0 (0: unchecked) (got -1)": the message
-/// for a value outside r, without the key (the caller names it).
+/// "must be in [1, 5] (got 6, not <= 5)", "must be finite and >= 0 (0: unchecked) (got -1)": the
+/// message for a value outside r, without the key (the caller names it).
 inline std::string range_message(const Range& r, double v) {
-  std::string m = "must be " + range_text(r);
+  std::string m = std::string("must be ") + (r.has_lo() != r.has_hi() ? "finite and " : "") + range_text(r);
   if (r.note) m += std::string(" (") + r.note + ")";
   m += " (got " + shortest_number(v);
   if (r.has_lo() && r.has_hi() && !std::isnan(v)) {

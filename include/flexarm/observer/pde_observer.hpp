@@ -67,7 +67,7 @@ inline Range observer_modes_range(int nodes) { return closed("observer.modes", 1
 
 /// Checks shared by the observers' configure(); throws std::invalid_argument naming the key.
 inline void validate_observer_settings(const ObserverSettings& s, double T) {
-  if (!(T > 0) || !std::isfinite(T)) throw std::invalid_argument("sampling.period must be > 0");
+  check_range(sampling_period_range(), T);
   visit_ranges(s, CheckRange{});
   validate_fault_limits(s.limits);
 }

@@ -5,9 +5,13 @@
 /// side, loop/plant_sensing.hpp).
 #include <cmath>
 
+#include "flexarm/numerics/ranges.hpp"
 #include "flexarm/operators/spatial_operator.hpp"
 
 namespace flexarm {
+
+/// sampling.period T [s]: one measurement, one observer and one controller step every T.
+inline Range sampling_period_range() { return above("sampling.period", 0); }
 
 struct Measurement {
   double theta = 0, theta_d = 0, w_tip = 0, w_tip_d = 0, w3_tip = 0;

@@ -144,7 +144,7 @@ class SensorModel {
   /// anti-alias filters for the sampling period T (their sub-step is T / s.filter_substeps; T is
   /// needed only with a filter active). Throws std::invalid_argument naming the offending key
   /// (e.g. "sensors.gauge_spacing must be in (0, l) = (0, 1) m (got 2)",
-  /// "sensors.filter.w_tip.cutoff must be > 0 (got 0)"). On a throw the previous
+  /// "sensors.filter.w_tip.cutoff must be finite and > 0 (got 0)"). On a throw the previous
   /// configuration is kept. Not real-time (allocates).
   void configure(const SpatialOperator<double>& op, const SensorSettings& s, double T = 0) {
     const double l = op.length;
