@@ -2,11 +2,15 @@
 // validation ranges, inputs.file resolution and the dump/load round trip.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -398,4 +402,141 @@ TEST(ConfigOptions, EveryWordRoundTripsAndUnknownWordsNameTheChoices) {
     EXPECT_NE(msg.find("(got 'bogus')"), std::string::npos) << msg;
     for (const std::string& w : words) EXPECT_NE(msg.find("'" + w + "'"), std::string::npos) << msg << " lacks " << w;
   }
+}
+
+namespace {
+
+// The key tables of docs/config.md ("| key | meaning | unit | default | valid |"): each documented
+// key (a row may name several: "`a.b.c`, `.d`" or "`a.b.c`, `d`" is a.b.c and a.b.d) and its
+// "valid" cell. Cells split at unescaped '|'.
+std::map<std::string, std::string> documented_keys() {
+  std::ifstream in(std::string(FLEXARM_SOURCE_DIR) + "/docs/config.md");
+  EXPECT_TRUE(in.good()) << "docs/config.md not readable";
+  std::map<std::string, std::string> out;
+  bool in_table = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("| key | meaning | unit | default | valid |", 0) == 0) {
+      in_table = true;
+      continue;
+    }
+    if (line.rfind("|", 0) != 0) {
+      in_table = false;
+      continue;
+    }
+    if (!in_table || line.rfind("| -", 0) == 0 || line.rfind("|-", 0) == 0) continue;
+    std::vector<std::string> cells;
+    std::string cur;
+    for (std::size_t i = 1; i < line.size(); ++i) {
+      if (line[i] == '|' && line[i - 1] != '\\') {
+        cells.push_back(cur);
+        cur.clear();
+      } else {
+        cur += line[i];
+      }
+    }
+    EXPECT_EQ(cells.size(), 5u) << "docs/config.md: a key row without 5 cells: " << line;
+    if (cells.size() != 5) continue;
+    std::vector<std::string> names;
+    for (std::size_t b = cells[0].find('`'); b != std::string::npos; b = cells[0].find('`', b + 1)) {
+      const std::size_t e = cells[0].find('`', b + 1);
+      names.push_back(cells[0].substr(b + 1, e - b - 1));
+      b = e;
+    }
+    EXPECT_FALSE(names.empty()) << line;
+    if (names.empty()) continue;
+    const std::string parent = names[0].substr(0, names[0].rfind('.') + 1);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      std::string key = names[i];
+      if (i > 0) key = parent + (key[0] == '.' ? key.substr(1) : key);
+      EXPECT_EQ(out.count(key), 0u) << "docs/config.md documents " << key << " twice";
+      out[key] = cells[4];
+    }
+  }
+  return out;
+}
+
+// The numbers written in a "valid" cell.
+std::vector<double> numbers_in(const std::string& text) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < text.size();) {
+    const bool starts = std::isdigit(static_cast<unsigned char>(text[i])) ||
+                        (text[i] == '-' && i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1])));
+    if (!starts || (i > 0 && (std::isalnum(static_cast<unsigned char>(text[i - 1])) || text[i - 1] == '_'))) {
+      ++i;
+      continue;
+    }
+    char* end = nullptr;
+    out.push_back(std::strtod(text.c_str() + i, &end));
+    i = static_cast<std::size_t>(end - text.c_str());
+  }
+  return out;
+}
+
+}  // namespace
+
+// docs/config.md and the schema agree: the documented keys are the loader's keys, and every
+// declared range (config_ranges: the blocks' declarations and the validator's own) appears in
+// its key's "valid" cell: its bounds as numbers, a one-sided bound with its operator ("> 0" is
+// not ">= 0"), a two-sided one written as an interval with the same brackets.
+TEST(ConfigDocs, KeyTablesMatchTheSchemaAndTheDeclaredRanges) {
+  const std::map<std::string, std::string> doc = documented_keys();
+  const std::vector<std::string> keys = config_keys();
+  for (const std::string& k : keys) EXPECT_EQ(doc.count(k), 1u) << k << " is not in docs/config.md's key tables";
+  for (const auto& [k, valid] : doc)
+    EXPECT_NE(std::find(keys.begin(), keys.end(), k), keys.end()) << "docs/config.md documents " << k << ", not a key";
+
+  SimulationConfig fd;
+  fd.discretization.method = SpatialMethod::FiniteDifference;
+  int checked = 0;
+  for (const SimulationConfig& c : {SimulationConfig{}, fd}) {
+    for (const auto& [r, value] : config_ranges(c)) {
+      EXPECT_TRUE(r.contains(value)) << r.key << ": the default " << value << " is outside its declared range";
+      const auto it = doc.find(r.key);
+      ASSERT_NE(it, doc.end()) << r.key;
+      std::string valid = it->second;
+      // the other filter channels' rows say "as theta"
+      if (valid.find("as theta") != std::string::npos) {
+        const std::size_t b = std::string("sensors.filter.").size(), e = r.key.find('.', b);
+        valid = doc.at("sensors.filter.theta" + r.key.substr(e));
+      }
+      const std::vector<double> nums = numbers_in(valid);
+      auto has = [&](double x) { return std::find(nums.begin(), nums.end(), x) != nums.end(); };
+      const std::string lo = shortest_number(r.lo), hi = shortest_number(r.hi);
+      if (r.has_lo()) EXPECT_TRUE(has(r.lo)) << r.key << ": lower bound " << lo << " not in '" << valid << "'";
+      if (r.has_hi()) EXPECT_TRUE(has(r.hi)) << r.key << ": upper bound " << hi << " not in '" << valid << "'";
+      if (r.has_lo() != r.has_hi()) {
+        EXPECT_NE(valid.find(range_text(r)), std::string::npos) << r.key << ": '" << range_text(r) << "' not in '" << valid << "'";
+      } else if (!r.has_lo()) {
+        EXPECT_NE(valid.find("finite"), std::string::npos) << r.key << ": 'finite' not in '" << valid << "'";
+      } else {
+        // an interval in the cell ("[0, 1]", "(0, 1]") has the range's brackets; "0..24" is closed
+        const std::size_t at = valid.find(lo + ", " + hi);
+        if (at != std::string::npos && at > 0 && (valid[at - 1] == '[' || valid[at - 1] == '(')) {
+          EXPECT_EQ(valid[at - 1], r.lo_open ? '(' : '[') << r.key << ": '" << valid << "' vs " << range_text(r);
+          EXPECT_EQ(valid[at + lo.size() + 2 + hi.size()], r.hi_open ? ')' : ']') << r.key << ": '" << valid << "' vs " << range_text(r);
+        }
+        if (valid.find(lo + ".." + hi) != std::string::npos)
+          EXPECT_TRUE(!r.lo_open && !r.hi_open) << r.key << ": '" << valid << "' is closed, the range is " << range_text(r);
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+// A declared range is checked by the block that owns the key as well as by the validator: the
+// same range, the same message (the validator's with the file position in front).
+TEST(ConfigDocs, BlockAndValidatorReportTheSameDeclaredRange) {
+  MpocSettings s;
+  s.adaptation.lower = 1.5;
+  std::string block;
+  try {
+    validate_mpoc_settings(s);
+  } catch (const std::invalid_argument& e) {
+    block = e.what();
+  }
+  EXPECT_EQ(block, "controller.mpoc.adaptation.lower must be in (0, 1] (a fraction of the nominal value) (got 1.5, not <= 1)");
+  const ConfigError e = expect_error("controller:\n  mpoc:\n    adaptation:\n      lower: 1.5\n");
+  EXPECT_EQ(std::string(e.what()),
+            "cfg.yaml:4:14: controller.mpoc.adaptation.lower: must be in (0, 1] (a fraction of the nominal value) (got 1.5, not <= 1)");
 }
