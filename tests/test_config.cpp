@@ -490,33 +490,34 @@ TEST(ConfigDocs, KeyTablesMatchTheSchemaAndTheDeclaredRanges) {
   int checked = 0;
   for (const SimulationConfig& c : {SimulationConfig{}, fd}) {
     for (const auto& [r, value] : config_ranges(c)) {
-      EXPECT_TRUE(r.contains(value)) << r.key << ": the default " << value << " is outside its declared range";
-      const auto it = doc.find(r.key);
-      ASSERT_NE(it, doc.end()) << r.key;
+      const std::string key = r.name();
+      EXPECT_TRUE(r.contains(value)) << key << ": the default " << value << " is outside its declared range";
+      const auto it = doc.find(key);
+      ASSERT_NE(it, doc.end()) << key;
       std::string valid = it->second;
       // the other filter channels' rows say "as theta"
       if (valid.find("as theta") != std::string::npos) {
-        const std::size_t b = std::string("sensors.filter.").size(), e = r.key.find('.', b);
-        valid = doc.at("sensors.filter.theta" + r.key.substr(e));
+        const std::size_t b = std::string("sensors.filter.").size(), e = key.find('.', b);
+        valid = doc.at("sensors.filter.theta" + key.substr(e));
       }
       const std::vector<double> nums = numbers_in(valid);
       auto has = [&](double x) { return std::find(nums.begin(), nums.end(), x) != nums.end(); };
       const std::string lo = shortest_number(r.lo), hi = shortest_number(r.hi);
-      if (r.has_lo()) EXPECT_TRUE(has(r.lo)) << r.key << ": lower bound " << lo << " not in '" << valid << "'";
-      if (r.has_hi()) EXPECT_TRUE(has(r.hi)) << r.key << ": upper bound " << hi << " not in '" << valid << "'";
+      if (r.has_lo()) EXPECT_TRUE(has(r.lo)) << key << ": lower bound " << lo << " not in '" << valid << "'";
+      if (r.has_hi()) EXPECT_TRUE(has(r.hi)) << key << ": upper bound " << hi << " not in '" << valid << "'";
       if (r.has_lo() != r.has_hi()) {
-        EXPECT_NE(valid.find(range_text(r)), std::string::npos) << r.key << ": '" << range_text(r) << "' not in '" << valid << "'";
+        EXPECT_NE(valid.find(range_text(r)), std::string::npos) << key << ": '" << range_text(r) << "' not in '" << valid << "'";
       } else if (!r.has_lo()) {
-        EXPECT_NE(valid.find("finite"), std::string::npos) << r.key << ": 'finite' not in '" << valid << "'";
+        EXPECT_NE(valid.find("finite"), std::string::npos) << key << ": 'finite' not in '" << valid << "'";
       } else {
         // an interval in the cell ("[0, 1]", "(0, 1]") has the range's brackets; "0..24" is closed
         const std::size_t at = valid.find(lo + ", " + hi);
         if (at != std::string::npos && at > 0 && (valid[at - 1] == '[' || valid[at - 1] == '(')) {
-          EXPECT_EQ(valid[at - 1], r.lo_open ? '(' : '[') << r.key << ": '" << valid << "' vs " << range_text(r);
-          EXPECT_EQ(valid[at + lo.size() + 2 + hi.size()], r.hi_open ? ')' : ']') << r.key << ": '" << valid << "' vs " << range_text(r);
+          EXPECT_EQ(valid[at - 1], r.lo_open ? '(' : '[') << key << ": '" << valid << "' vs " << range_text(r);
+          EXPECT_EQ(valid[at + lo.size() + 2 + hi.size()], r.hi_open ? ')' : ']') << key << ": '" << valid << "' vs " << range_text(r);
         }
         if (valid.find(lo + ".." + hi) != std::string::npos)
-          EXPECT_TRUE(!r.lo_open && !r.hi_open) << r.key << ": '" << valid << "' is closed, the range is " << range_text(r);
+          EXPECT_TRUE(!r.lo_open && !r.hi_open) << key << ": '" << valid << "' is closed, the range is " << range_text(r);
       }
       ++checked;
     }

@@ -251,7 +251,9 @@ class Validator {
   void require(bool ok, const std::string& key, const std::string& msg) const {
     if (!ok) bad(key, msg);
   }
-  void check(const Range& r, double v) const { require(r.contains(v), r.key, range_message(r, v)); }
+  void check(const Range& r, double v) const {
+    if (!r.contains(v)) bad(r.name(), range_message(r, v));
+  }
 
  private:
   const SimulationConfig& c_;

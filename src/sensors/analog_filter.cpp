@@ -21,7 +21,7 @@ std::string number(double v) {
 }
 
 void check(const AnalogFilterSettings& s, const std::string& key) {
-  if (s.active()) visit_ranges(s, key, CheckRange{});
+  if (s.active()) visit_ranges(s, key.c_str(), CheckRange{});
 }
 
 // |H(j w)|^2 of the all-pole prototype with poles p and unit DC gain
@@ -85,6 +85,12 @@ std::vector<Section> sections(const AnalogFilterSettings& s) {
 const char* sensor_channel_name(int channel) noexcept {
   static const char* const names[] = {"theta", "theta_d", "w_tip", "w_tip_d", "w3"};
   return channel >= 0 && channel < kSensorChannels ? names[channel] : "?";
+}
+
+const char* sensor_filter_prefix(int channel) noexcept {
+  static const char* const prefixes[] = {"sensors.filter.theta", "sensors.filter.theta_d", "sensors.filter.w_tip",
+                                         "sensors.filter.w_tip_d", "sensors.filter.w3"};
+  return channel >= 0 && channel < kSensorChannels ? prefixes[channel] : "sensors.filter.?";
 }
 
 AnalogFilterModel analog_filter_model(const AnalogFilterSettings& s, const std::string& key) {

@@ -5,27 +5,31 @@
 /// declaration at configure() (a library user without the YAML loader gets the same named
 /// error), the configuration validator checks the same declaration with the file's value, and a
 /// test compares every declaration with the "valid" column of docs/config.md (docs/config.md,
-/// "Checking"). Not real-time (a Range holds its key as a string; the checks build messages).
+/// "Checking"). A Range holds its key as pointers to text that outlives the visit (literals, or
+/// the caller's prefix), so declaring and testing ranges never allocates; the messages do.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
-#include <utility>
 
 namespace flexarm {
 
-/// key (the config key) in lo..hi; an open side excludes its bound, an infinite bound is always
-/// open, so a declared range also requires a finite value. note: what a special value means
-/// ("0: unchecked"), part of the message.
+/// prefix + key (the config key) in lo..hi; an open side excludes its bound, an infinite bound is
+/// always open, so a declared range also requires a finite value. note: what a special value
+/// means ("0: unchecked"), part of the message. prefix: "" or e.g. "sensors.filter.w_tip" for a
+/// block whose keys repeat per channel.
 struct Range {
-  std::string key;
+  const char* key = "";
   double lo = -std::numeric_limits<double>::infinity();
   double hi = std::numeric_limits<double>::infinity();
   bool lo_open = true, hi_open = true;
   const char* note = nullptr;
+  const char* prefix = "";
 
+  /// the full config key (allocates)
+  std::string name() const { return std::string(prefix) + key; }
   bool above_lo(double v) const noexcept { return lo_open ? v > lo : v >= lo; }
   bool below_hi(double v) const noexcept { return hi_open ? v < hi : v <= hi; }
   /// false for NaN and, with an infinite bound, for that infinity
@@ -35,19 +39,24 @@ struct Range {
 };
 
 /// key >= lo
-inline Range at_least(std::string key, double lo, const char* note = nullptr) {
-  return {std::move(key), lo, std::numeric_limits<double>::infinity(), false, true, note};
+inline Range at_least(const char* key, double lo, const char* note = nullptr) {
+  return {key, lo, std::numeric_limits<double>::infinity(), false, true, note};
 }
 /// key > lo
-inline Range above(std::string key, double lo, const char* note = nullptr) {
-  return {std::move(key), lo, std::numeric_limits<double>::infinity(), true, true, note};
+inline Range above(const char* key, double lo, const char* note = nullptr) {
+  return {key, lo, std::numeric_limits<double>::infinity(), true, true, note};
 }
 /// key in [lo, hi]
-inline Range closed(std::string key, double lo, double hi, const char* note = nullptr) {
-  return {std::move(key), lo, hi, false, false, note};
+inline Range closed(const char* key, double lo, double hi, const char* note = nullptr) {
+  return {key, lo, hi, false, false, note};
 }
 /// any finite value
-inline Range finite(std::string key) { return {std::move(key)}; }
+inline Range finite(const char* key) { return {key}; }
+/// r with its key read as prefix + key
+inline Range prefixed(Range r, const char* prefix) {
+  r.prefix = prefix;
+  return r;
+}
 
 /// The shortest text that reads back as v (integral values as integers: 4500, not 4.5e+03).
 inline std::string shortest_number(double v) {
@@ -89,7 +98,7 @@ inline std::string range_message(const Range& r, double v) {
 
 /// Throws std::invalid_argument "KEY must be ..." for a value outside r.
 inline void check_range(const Range& r, double v) {
-  if (!r.contains(v)) throw std::invalid_argument(r.key + " " + range_message(r, v));
+  if (!r.contains(v)) throw std::invalid_argument(r.name() + " " + range_message(r, v));
 }
 
 /// The callback of a block's visit_ranges(settings, f) that throws for the first value outside.

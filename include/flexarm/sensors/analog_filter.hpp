@@ -42,15 +42,17 @@ struct AnalogFilterSettings {
 /// The declared range of a filter's numeric keys (prefix: "sensors.filter.<channel>"):
 /// f(range, value) for each.
 template <class F>
-void visit_ranges(const AnalogFilterSettings& s, const std::string& prefix, F&& f) {
-  f(closed(prefix + ".order", 1, 4, "1, 2, 3 or 4"), s.order);
-  f(above(prefix + ".cutoff", 0), s.cutoff_hz);
+void visit_ranges(const AnalogFilterSettings& s, const char* prefix, F&& f) {
+  f(prefixed(closed(".order", 1, 4, "1, 2, 3 or 4"), prefix), s.order);
+  f(prefixed(above(".cutoff", 0), prefix), s.cutoff_hz);
 }
 
 /// The measured channels in Measurement order (theta, theta_d, w(l), w_t(l), w'''(l)).
 enum SensorChannel : int { ChannelTheta = 0, ChannelThetaD, ChannelWTip, ChannelWTipD, ChannelW3, kSensorChannels };
 /// The config word of a channel: theta, theta_d, w_tip, w_tip_d, w3.
 const char* sensor_channel_name(int channel) noexcept;
+/// "sensors.filter.<channel>": the prefix of a channel's filter keys (static text).
+const char* sensor_filter_prefix(int channel) noexcept;
 
 /// The continuous state-space x' = A x + B u, y = C x of a filter (n states, the rest of the 4 x 4
 /// storage zero).

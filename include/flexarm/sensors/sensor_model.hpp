@@ -121,7 +121,7 @@ void visit_ranges(const SensorSettings& s, F&& f) {
 /// or not): f(range, value) for every one.
 template <class F>
 void visit_filter_ranges(const SensorSettings& s, F&& f) {
-  for (int ch = 0; ch < kSensorChannels; ++ch) visit_ranges(s.filter[ch], std::string("sensors.filter.") + sensor_channel_name(ch), f);
+  for (int ch = 0; ch < kSensorChannels; ++ch) visit_ranges(s.filter[ch], sensor_filter_prefix(ch), f);
   f(closed("sensors.filter.substeps", 1, 1024), s.filter_substeps);
 }
 
