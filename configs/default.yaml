@@ -171,6 +171,7 @@ controller:
     feedforward: true       # reference rdd + gravity feed-forward
     tau_max: 100            # the LQG's own command limits [N m], [N] (0 = none; no wind-up)
     F_max: 400
+    model_filters: true     # the design models the sensors' anti-alias filters (sensors.filter.*; docs/lqg.md)
 
 faults:                     # plausibility limits of the real-time path, 0 = unchecked (docs/hardening.md)
   theta_max: 100            # |theta| [rad] beyond: measurement out of range (MPOC fault 4, observer rejects)
