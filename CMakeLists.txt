@@ -79,14 +79,16 @@ target_include_directories(flexarm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 find_package(Threads REQUIRED)  # std::thread in the sweep runner
+# SUNDIALS is private: no public header includes it (src/plant.cpp does). A static libflexarm
+# still passes it on as link-only, so flexarmConfig.cmake keeps find_dependency(SUNDIALS).
 target_link_libraries(flexarm
   PUBLIC
     Eigen3::Eigen
+  PRIVATE
     SUNDIALS::idas_shared  # IDAS = IDA + forward sensitivities (plant.cpp)
     SUNDIALS::nvecserial_shared
     SUNDIALS::sunlinsoldense_shared
     SUNDIALS::sunmatrixdense_shared
-  PRIVATE
     yaml-cpp
     Threads::Threads)
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
@@ -151,7 +153,8 @@ endif()
 file(GLOB FLEXARM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
 if(FLEXARM_BUILD_BENCH AND FLEXARM_BENCH_SOURCES)
   add_executable(flexarm-bench-sim ${FLEXARM_BENCH_SOURCES})
-  target_link_libraries(flexarm-bench-sim PRIVATE flexarm yaml-cpp)
+  # sundials_config.h: the bench prints the SUNDIALS version it measured
+  target_link_libraries(flexarm-bench-sim PRIVATE flexarm yaml-cpp SUNDIALS::idas_shared)
   if(TARGET benchmark::benchmark)
     target_link_libraries(flexarm-bench-sim PRIVATE benchmark::benchmark)
   endif()
