@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "flexarm/control/riccati.hpp"
-#include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/realtime_path.hpp"
@@ -428,8 +427,9 @@ LinearController controller_of(const SimulationConfig& cfg, const Model& nominal
     return lqg_linear_controller(d);
   }
   if (cfg.controller == ControllerKind::Pds) return pds_linear_controller(cfg.pds, cfg.sampling_period);
-  throw std::invalid_argument("controller.type: analyze supports 'mpoc', 'lqg' and the sampled 'pds' (got '" +
-                              config_value(cfg, "controller.type") + "')");
+  // the kinds left here (the loop layer does not reach the loader's words)
+  throw std::invalid_argument(std::string("controller.type: analyze supports 'mpoc', 'lqg' and the sampled 'pds' (got '") +
+                              (cfg.controller == ControllerKind::None ? "none" : "external") + "')");
 }
 }  // namespace
 

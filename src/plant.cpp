@@ -11,7 +11,7 @@
 #include <limits>
 #include <sstream>
 
-#include "flexarm/observer/modal_observer.hpp"  // clamped_modes: the modal observer's mode shapes
+#include "flexarm/beam/clamped_modes.hpp"
 #include "flexarm/numerics/pair_elimination.hpp"
 #include "plant_exponential.hpp"
 

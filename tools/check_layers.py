@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
-"""The layer rule of docs/architecture.md, checked over include/flexarm/ (ctest: layer_rule).
+"""The layer rule of docs/architecture.md, checked over include/flexarm/ and src/ (ctest: layer_rule).
 
 Each folder of include/flexarm/ is a layer; a header may include flexarm headers only of the
 layers listed for its own below. The real-time layers (model, operators, beam, sensors,
 observer, control) never include plant/, loop/, io/ or identify/: a controller built into a
-control computer must not drag in the simulated plant or the YAML loader.
+control computer must not drag in the simulated plant or the YAML loader. A source file of
+src/ has the layer of its folder (src/<layer>/; src/config/ is io's loader) or else of its own
+header (its first flexarm include) and obeys the same table.
 Exit status 0 when the rule holds, 1 with one line per violation (file:line: what) otherwise.
 """
 import pathlib
@@ -46,6 +48,49 @@ def check(root: pathlib.Path) -> list:
                 continue
             kind = "real-time " if layer in REALTIME else ""
             problems.append(f"{header}:{n}: {kind}layer '{layer}' includes flexarm/{target}/{name}")
+    problems += check_sources(root)
+    return problems
+
+
+# src/ folders that are a layer of their own; src/config/ is the io layer's loader
+SOURCE_FOLDERS = {"config": "io"}
+
+
+def source_layer(root: pathlib.Path, source: pathlib.Path):
+    """The layer of a src/ file: its folder's (src/<layer>/...), else the layer of the first
+    flexarm header it includes (its own header, by the project's convention); None if neither."""
+    rel = source.relative_to(root / "src").parts
+    if len(rel) > 1:
+        folder = SOURCE_FOLDERS.get(rel[0], rel[0])
+        if folder in ALLOWED:
+            return folder
+    for line in source.read_text().splitlines():
+        m = INCLUDE.match(line)
+        if m:
+            return m.group(1)
+    return None
+
+
+def check_sources(root: pathlib.Path) -> list:
+    """The same rule for src/: a source file includes only what its layer may (private headers
+    of src/ itself are not flexarm/ includes and are not checked)."""
+    problems = []
+    src = root / "src"
+    if not src.is_dir():
+        return problems
+    for source in sorted(list(src.rglob("*.cpp")) + list(src.rglob("*.hpp"))):
+        layer = source_layer(root, source)
+        if layer is None or layer not in ALLOWED:
+            continue
+        for n, line in enumerate(source.read_text().splitlines(), 1):
+            m = INCLUDE.match(line)
+            if not m:
+                continue
+            target, name = m.group(1), m.group(2)
+            if target in ALLOWED[layer] or f"{target}/{name}" in ALLOWED[layer]:
+                continue
+            kind = "real-time " if layer in REALTIME else ""
+            problems.append(f"{source}:{n}: {kind}layer '{layer}' (source) includes flexarm/{target}/{name}")
     return problems
 
 
@@ -56,8 +101,12 @@ def self_test() -> int:
         bad = pathlib.Path(d) / "include" / "flexarm" / "control"
         bad.mkdir(parents=True)
         (bad / "bad.hpp").write_text('#pragma once\n#include "flexarm/plant/plant.hpp"\n#include "flexarm/beam/beam_dynamics.hpp"\n')
+        src = pathlib.Path(d) / "src" / "sensors"
+        src.mkdir(parents=True)
+        (src / "bad.cpp").write_text('#include "flexarm/sensors/analog_filter.hpp"\n#include "flexarm/loop/assembly.hpp"\n')
         found = check(pathlib.Path(d))
-    ok = len(found) == 1 and "bad.hpp:2: real-time layer 'control' includes flexarm/plant/plant.hpp" in found[0]
+    ok = (len(found) == 2 and "bad.hpp:2: real-time layer 'control' includes flexarm/plant/plant.hpp" in found[0] and
+          "bad.cpp:2: real-time layer 'sensors' (source) includes flexarm/loop/assembly.hpp" in found[1])
     print("self-test:", "ok" if ok else f"FAILED ({found})")
     return 0 if ok else 1
 
@@ -70,7 +119,8 @@ def main() -> int:
     for p in problems:
         print(p)
     headers = len(list((root / "include" / "flexarm").rglob("*.hpp")))
-    print(f"layer rule: {headers} headers, {len(problems)} violations")
+    sources = len(list((root / "src").rglob("*.cpp"))) if (root / "src").is_dir() else 0
+    print(f"layer rule: {headers} headers, {sources} sources, {len(problems)} violations")
     return 1 if problems else 0
 
 
