@@ -1,6 +1,6 @@
 // One loop (docs/architecture.md): the sampled simulation runs the same RealTimePath that
-// flexarm-rt and an embedding run. Here the simulation (run_closed_loop) and a hand-written
-// embedding loop (the assembly's RealTimePath::step driving its own Plant) are run side by side:
+// flexarm-rt and an embedding run. Here the simulation (run_closed_loop) and flexarm-rt's loop
+// (the arm interface of loop/arm.hpp over the config's SimulatedArm) are run side by side:
 // the commands must be identical sample by sample, with actuator saturation, rate limits and
 // internal models that differ from the plant all switched on.
 #include <gtest/gtest.h>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "flexarm/io/config_loader.hpp"
+#include "flexarm/loop/arm_loop.hpp"
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/plant_sensing.hpp"
@@ -44,27 +45,26 @@ Trace simulate(const SimulationConfig& cfg) {
   return tr;
 }
 
-// What an embedding writes: measure -> RealTimePath::step -> actuate, the plant in lock-step.
+// flexarm-rt's loop (apps/flexarm-rt/main.cpp, run_loop): the config's simulated arm behind the
+// arm interface (SimulatedArm), one control_sample per period (read -> RealTimePath::command ->
+// write -> observer step), then the period passes (Arm::advance), in lock-step.
 Trace embed(const SimulationConfig& cfg) {
   Trace tr;
   const SpatialOperator<double> op = make_operator(cfg);
   RealTimePath<> path = make_realtime_path(cfg, op);
-  Plant plant(Model(cfg.plant), op, cfg.integrator);
-  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
+  Plant plant(Model(arm_parameters(cfg)), op, cfg.integrator);
+  SimulatedArm<> sim(plant, path, cfg);
+  Arm& arm = sim;
   const Reference ref = make_reference(cfg.reference);
-  const InputDisturbance dist = input_disturbance(cfg);
   const long steps = std::lround(cfg.t_end / cfg.sampling_period);
   for (long k = 0; k <= steps; ++k) {
-    const double t = plant.time();
-    const auto o = path.step(t, plant.theta(), plant.theta_d(), plant.w(), plant.w_t(), ref.evaluate(t));
-    tr.tau.push_back(o.u.tau);
-    tr.F.push_back(o.u.F_b);
-    tr.saturated |= o.u.saturated;
-    ArmInputs<double> u;
-    dist.apply(o.u.tau, o.u.F_b, u.tau, u.F_b);
-    plant.set_inputs(u);
-    if (k == 0) plant.set_state(0.0, cfg.theta0, cfg.theta_d0);  // consistent accelerations with the first command
-    if (k < steps) advance_sample(plant, path.sensor(), cfg.sampling_period);  // with the sensors' analog front end
+    const ArmSample<Eigen::Dynamic> s = control_sample(arm, path, ref);
+    EXPECT_TRUE(s.measured);
+    EXPECT_EQ(s.t, plant.time());
+    tr.tau.push_back(s.u.tau);
+    tr.F.push_back(s.u.F_b);
+    tr.saturated |= s.u.saturated;
+    if (k < steps) arm.advance();
   }
   return tr;
 }

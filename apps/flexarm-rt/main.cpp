@@ -35,6 +35,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -42,6 +43,7 @@
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/io/csv_writer.hpp"
+#include "flexarm/loop/arm_loop.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/plant_sensing.hpp"
@@ -119,6 +121,7 @@ struct Options {
   std::vector<std::string> overrides;
   int priority = 80;
   bool no_rt = false;
+  std::string commands;  // --commands FILE.csv
 };
 
 struct LoopResult {
@@ -127,6 +130,13 @@ struct LoopResult {
   double max_tracking_error = 0, max_abs_tau = 0, max_abs_F = 0;
   bool commands_finite = true;
   std::string sched_note, error;
+  struct CommandRow {
+    double t, tau, F_b;
+    int fault;
+    bool measured;
+  };
+  std::vector<CommandRow> commands;  // --commands: one row per sample
+  ArmFaultCounts arm_faults;
 };
 
 struct LoopArgs {
@@ -145,36 +155,42 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
   const Reference ref = make_reference(cfg.reference);
   const double T = cfg.sampling_period;
   RealTimePath<N> path = make_realtime_path(cfg, op);
-  Plant plant(Model(arm_parameters(cfg)), op_dyn, cfg.integrator);
-  plant.set_state(0.0, cfg.theta0, cfg.theta_d0);
-  plant.prepare(plant_substep(path.sensor(), T));  // the exponential plant's matrix exponentials, before the first period
-  const InputDisturbance disturbance = input_disturbance(cfg);
-  ArmInputs<double> u;
-  u.d1 = cfg.disturbance.d1;
-  u.d2 = cfg.disturbance.d2;
+  // the arm (loop/arm.hpp): the simulated one of the config, in lock-step
+  std::unique_ptr<Plant> plant;
+  std::unique_ptr<Arm> arm;
+  plant = std::make_unique<Plant>(Model(arm_parameters(cfg)), op_dyn, cfg.integrator);
+  arm = std::make_unique<SimulatedArm<N>>(*plant, path, cfg);
 
   const long n = std::max(1L, std::lround(opt.duration / T));
   const long period_ns = std::lround(T * 1e9);
   for (auto* v : {&r.period_jitter, &r.wake_latency, &r.step_latency, &r.command_latency, &r.plant_advance})
     v->reserve(static_cast<std::size_t>(n));
+  auto account = [&](const ArmSample<N>& s) {
+    if (!opt.commands.empty()) r.commands.push_back({s.t, s.u.tau, s.u.F_b, static_cast<int>(s.u.fault), s.measured});
+    const auto& c = s.u;
+    if (c.fault != ControllerFault::Ok) ++r.faults;
+    if (s.observer != ObserverStatus::Ok) ++r.observer_rejects;
+    if (!std::isfinite(c.tau) || !std::isfinite(c.F_b)) r.commands_finite = false;
+    r.max_abs_tau = std::max(r.max_abs_tau, std::abs(c.tau));
+    r.max_abs_F = std::max(r.max_abs_F, std::abs(c.F_b));
+    if (s.measured) r.max_tracking_error = std::max(r.max_tracking_error, std::abs(s.m.theta - ref.evaluate(s.t).r));
+  };
+  // sample 0 before the schedule: the first advance builds the simulated plant's exponentials at
+  // the first command (SimulatedArm::advance); the UDP arm's first measurement ends its start-up
+  if (!opt.commands.empty()) r.commands.reserve(static_cast<std::size_t>(n + 1));
+  account(control_sample(*arm, path, ref));
+  arm->advance();
   timespec next{}, prev_wake{}, wake{}, t_cmd{}, t_rt{}, t_plant{};
   clock_gettime(CLOCK_MONOTONIC, &next);
   add_ns(next, 2 * period_ns);  // start two periods ahead
   for (long k = 0; k < n; ++k) {
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
     clock_gettime(CLOCK_MONOTONIC, &wake);
-    // --- deadline-critical part: measurement -> command -> (actuate) -> observer ---
-    const double t = plant.time();
-    const ReferenceSample rs = ref.evaluate(t);
-    const Measurement m = path.measure(plant.theta(), plant.theta_d(), plant.w(), plant.w_t(), plant.theta_dd());
-    const auto c = path.command(t, m, rs);  // NaN-guarded, within the actuator limits
-    disturbance.apply(c.tau, c.F_b, u.tau, u.F_b);
-    clock_gettime(CLOCK_MONOTONIC, &t_cmd);
-    const ObserverStatus st = path.advance_observer(m, c);
+    // --- deadline-critical part: read -> command -> write -> observer (loop/arm_loop.hpp) ---
+    const ArmSample<N> s = control_sample(*arm, path, ref, [&] { clock_gettime(CLOCK_MONOTONIC, &t_cmd); });
     clock_gettime(CLOCK_MONOTONIC, &t_rt);
-    // --- not real-time: the simulated arm, in lock-step ---
-    plant.set_inputs(u);
-    advance_sample(plant, path.sensor(), T);  // with the sensors' anti-alias filters (loop/plant_sensing.hpp)
+    // --- not real-time: the period passes (the simulated arm integrates it, in lock-step) ---
+    arm->advance();
     clock_gettime(CLOCK_MONOTONIC, &t_plant);
 
     r.wake_latency.push_back(1e-3 * ns_between(next, wake));
@@ -184,12 +200,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
     r.plant_advance.push_back(1e-3 * ns_between(t_rt, t_plant));
     prev_wake = wake;
     ++r.periods;
-    if (c.fault != ControllerFault::Ok) ++r.faults;
-    if (st != ObserverStatus::Ok) ++r.observer_rejects;
-    if (!std::isfinite(c.tau) || !std::isfinite(c.F_b)) r.commands_finite = false;
-    r.max_abs_tau = std::max(r.max_abs_tau, std::abs(c.tau));
-    r.max_abs_F = std::max(r.max_abs_F, std::abs(c.F_b));
-    r.max_tracking_error = std::max(r.max_tracking_error, std::abs(plant.theta() - ref.evaluate(plant.time()).r));
+    account(s);
     add_ns(next, period_ns);
     if (before(next, t_plant)) {  // overrun: skip to the next boundary still ahead
       ++r.overruns;
@@ -199,6 +210,7 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
       }
     }
   }
+  r.arm_faults = arm->faults();
 }
 
 void* loop_thread(void* p) {
@@ -233,6 +245,18 @@ void write_csv(const std::string& path, const std::vector<Stats>& rows, const Lo
   write_text_atomically(path, f.str());
 }
 
+// The command of every sample, exactly (%.17g), written atomically. Throws std::runtime_error.
+void write_commands(const std::string& path, const LoopResult& r) {
+  std::string f = "k,t,tau,F_b,fault,measured\n";
+  char line[160];
+  for (std::size_t k = 0; k < r.commands.size(); ++k) {
+    const auto& c = r.commands[k];
+    std::snprintf(line, sizeof line, "%zu,%.17g,%.17g,%.17g,%d,%d\n", k, c.t, c.tau, c.F_b, c.fault, c.measured ? 1 : 0);
+    f += line;
+  }
+  write_text_atomically(path, f);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -245,6 +269,7 @@ int main(int argc, char** argv) {
   app.add_option("--set", opt.overrides, "override a configuration key: key=value (repeatable)");
   app.add_option("--priority", opt.priority, "SCHED_FIFO priority of the loop thread")->check(CLI::Range(1, 99))->capture_default_str();
   app.add_flag("--no-rt", opt.no_rt, "do not ask for SCHED_FIFO and mlockall");
+  app.add_option("--commands", opt.commands, "write the command of every sample (k,t,tau,F_b,fault,measured) to this CSV file");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -258,10 +283,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> ov = {period};
     ov.insert(ov.end(), opt.overrides.begin(), opt.overrides.end());
     cfg = opt.config.empty() ? load_config_string(kDemoYaml, ov, "flexarm-rt demo scenario") : load_config(opt.config, ov);
-    if (cfg.loop_mode != flexarm::LoopMode::Sampled || (cfg.controller == flexarm::ControllerKind::Pds && cfg.pds.continuous) ||
-        cfg.hub != flexarm::HubMode::Free)
-      throw std::invalid_argument(
-          "flexarm-rt runs a sampled loop: loop.mode sampled, plant.hub free, and for the PDS controller.pds.continuous false");
+    check_sampled_arm_config(cfg);  // loop/arm_loop.hpp
     if (std::abs(cfg.sampling_period * opt.rate - 1.0) > 1e-6)
       throw std::invalid_argument("sampling.period must be 1 / --rate");
     cfg.sampling_period = 1.0 / opt.rate;
@@ -339,13 +361,24 @@ int main(int argc, char** argv) {
   for (const Stats& s : rows) print_stats(s);
   std::printf("  periods %ld, overruns %ld (skipped %ld periods), controller faults %ld, observer rejections %ld\n",
               res.periods, res.overruns, res.skipped, res.faults, res.observer_rejects);
-  std::printf("  max |theta - theta_r| = %.3g rad, max |tau| = %.3g N m, max |F_b| = %.3g N, commands %s\n",
+  const ArmFaultCounts& af = res.arm_faults;
+  std::printf("  arm faults: missed %ld, stale %ld, skipped %ld, malformed %ld, send failed %ld\n", af.missed, af.stale,
+              af.skipped, af.malformed, af.send_failed);
+  std::printf("  max |theta_measured - theta_r| = %.3g rad, max |tau| = %.3g N m, max |F_b| = %.3g N, commands %s\n",
               res.max_tracking_error, res.max_abs_tau, res.max_abs_F, res.commands_finite ? "finite" : "NOT FINITE");
   if (!opt.csv.empty()) {
     try {
       write_csv(opt.csv, rows, res, opt);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "flexarm-rt: cannot write %s: %s\n", opt.csv.c_str(), e.what());
+      return kExitRuntime;
+    }
+  }
+  if (!opt.commands.empty()) {
+    try {
+      write_commands(opt.commands, res);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "flexarm-rt: cannot write %s: %s\n", opt.commands.c_str(), e.what());
       return kExitRuntime;
     }
   }
