@@ -1,7 +1,7 @@
 // flexarm-rt: fixed-rate loop demo (docs/embedding.md, "The flexarm-rt demo").
 //
 //   flexarm-rt [--rate HZ] [--duration S] [--csv FILE] [--config FILE.yaml] [--set key=value]...
-//              [--priority P] [--no-rt]
+//              [--priority P] [--no-rt] [--arm sim|udp://127.0.0.1:PORT] [--arm-timeout S] [--commands FILE.csv]
 //
 // One periodic thread wakes on an absolute CLOCK_MONOTONIC schedule (clock_nanosleep with
 // TIMER_ABSTIME) every 1/rate seconds and runs, in this order:
@@ -36,6 +36,7 @@
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -48,6 +49,7 @@
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/plant_sensing.hpp"
 #include "flexarm/loop/realtime_path.hpp"
+#include "flexarm/loop/udp_arm.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/plant/plant.hpp"
 
@@ -122,6 +124,9 @@ struct Options {
   int priority = 80;
   bool no_rt = false;
   std::string commands;  // --commands FILE.csv
+  std::string arm = "sim";              // --arm sim | udp://HOST:PORT
+  std::optional<UdpArmSettings> udp;    // the parsed udp:// address
+  double arm_timeout = 0;               // --arm-timeout [s]; 0: half a period
 };
 
 struct LoopResult {
@@ -156,10 +161,20 @@ void run_loop(const SimulationConfig& cfg, const Options& opt, LoopResult& r) {
   const double T = cfg.sampling_period;
   RealTimePath<N> path = make_realtime_path(cfg, op);
   // the arm (loop/arm.hpp): the simulated one of the config, in lock-step
+  // or an arm in another process over UDP (loop/udp_arm.hpp; flexarm-sim serve-arm)
   std::unique_ptr<Plant> plant;
   std::unique_ptr<Arm> arm;
-  plant = std::make_unique<Plant>(Model(arm_parameters(cfg)), op_dyn, cfg.integrator);
-  arm = std::make_unique<SimulatedArm<N>>(*plant, path, cfg);
+  if (opt.udp) {
+    UdpArmSettings us = *opt.udp;
+    us.period = T;
+    us.timeout = opt.arm_timeout > 0 ? opt.arm_timeout : 0.5 * T;
+    auto udp = std::make_unique<UdpArm>(us);
+    udp->start();
+    arm = std::move(udp);
+  } else {
+    plant = std::make_unique<Plant>(Model(arm_parameters(cfg)), op_dyn, cfg.integrator);
+    arm = std::make_unique<SimulatedArm<N>>(*plant, path, cfg);
+  }
 
   const long n = std::max(1L, std::lround(opt.duration / T));
   const long period_ns = std::lround(T * 1e9);
@@ -269,6 +284,10 @@ int main(int argc, char** argv) {
   app.add_option("--set", opt.overrides, "override a configuration key: key=value (repeatable)");
   app.add_option("--priority", opt.priority, "SCHED_FIFO priority of the loop thread")->check(CLI::Range(1, 99))->capture_default_str();
   app.add_flag("--no-rt", opt.no_rt, "do not ask for SCHED_FIFO and mlockall");
+  app.add_option("--arm", opt.arm, "the arm: sim (the config's simulated arm, in lock-step) or udp://127.0.0.1:PORT "
+                 "(flexarm-sim serve-arm in another process)")->capture_default_str();
+  app.add_option("--arm-timeout", opt.arm_timeout, "udp arm: how long a sample waits for its measurement [s] (default: half a period)")
+      ->check(CLI::Range(0.0, 10.0));
   app.add_option("--commands", opt.commands, "write the command of every sample (k,t,tau,F_b,fault,measured) to this CSV file");
   try {
     app.parse(argc, argv);
@@ -284,6 +303,12 @@ int main(int argc, char** argv) {
     ov.insert(ov.end(), opt.overrides.begin(), opt.overrides.end());
     cfg = opt.config.empty() ? load_config_string(kDemoYaml, ov, "flexarm-rt demo scenario") : load_config(opt.config, ov);
     check_sampled_arm_config(cfg);  // loop/arm_loop.hpp
+    if (opt.arm != "sim") {
+      opt.udp = parse_arm_address(opt.arm);
+      if (cfg.observer.type == flexarm::ObserverKind::None)
+        throw std::invalid_argument("--arm udp: observer.type none reads the arm's whole beam state, which the packet does not "
+                                    "carry (docs/embedding.md, \"The arm interface\"): choose an observer");
+    }
     if (std::abs(cfg.sampling_period * opt.rate - 1.0) > 1e-6)
       throw std::invalid_argument("sampling.period must be 1 / --rate");
     cfg.sampling_period = 1.0 / opt.rate;

@@ -9,6 +9,7 @@
 //   flexarm-sim stats OUTDIR_OR_SUMMARY... [-o stats.csv]
 //   flexarm-sim analyze CONFIG.yaml [-o FILE.csv] [--set key=value]...   (linear analysis of a sampled loop)
 //   flexarm-sim validate CONFIG.yaml [--set key=value]...   (prints the resolved config)
+//   flexarm-sim serve-arm CONFIG.yaml [--port P] [--samples N]   (the simulated arm over UDP, serve_arm.cpp)
 //   flexarm-sim --version | --help
 //
 // Exit codes: 0 success, 1 command line error, 2 configuration error, 3 run-time error
@@ -47,6 +48,9 @@
 #ifndef FLEXARM_VERSION
 #define FLEXARM_VERSION "0.1.0"
 #endif
+
+CLI::App* add_serve_arm_subcommand(CLI::App& app);  // serve_arm.cpp
+int cmd_serve_arm();
 
 namespace {
 
@@ -631,6 +635,8 @@ int main(int argc, char** argv) {
   validate->footer("Prints YAML that reads back to the same configuration. Exit codes: 0 valid, 1 command line error,\n"
                    "2 invalid (the message names the file:line:column and the key).");
 
+  CLI::App* serve_arm = add_serve_arm_subcommand(app);
+
   flexarm::install_temp_file_cleanup();  // an interrupted run leaves no output and no .tmp file
   if (argc > 1 && argv[1][0] != '-') {  // name a misspelt subcommand (CLI11 says only "A subcommand is required")
     const std::string word = argv[1];
@@ -660,7 +666,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "flexarm-sim: error: " << e.what() << "\n\n";
     const CLI::App* which = run->parsed() ? run : modes->parsed() ? modes : sweep->parsed() ? sweep : merge->parsed() ? merge : stats->parsed() ? stats
-                            : validate->parsed() ? validate : analyze->parsed() ? analyze : identify->parsed() ? identify : &app;
+                            : validate->parsed() ? validate : serve_arm->parsed() ? serve_arm : analyze->parsed() ? analyze : identify->parsed() ? identify : &app;
     std::cerr << which->help();
     return kExitUsage;
   }
@@ -674,6 +680,7 @@ int main(int argc, char** argv) {
     if (stats->parsed()) return cmd_stats(sto);
     if (validate->parsed()) return cmd_validate(vo);
     if (analyze->parsed()) return cmd_analyze(ao);
+    if (serve_arm->parsed()) return cmd_serve_arm();
     return report("no subcommand (see --help)", kExitUsage);
   } catch (const flexarm::ConfigError& e) {
     return report(e.what(), kExitConfig);
