@@ -272,6 +272,13 @@ if(FLEXARM_BUILD_TESTS)
         ${CMAKE_CURRENT_SOURCE_DIR})
     set_tests_properties(output_digests PROPERTIES LABELS unit TIMEOUT 300)
   endif()
+  # flexarm-rt against flexarm-sim serve-arm on 127.0.0.1 (docs/embedding.md, "The arm interface")
+  if(TARGET flexarm-sim AND TARGET flexarm-rt)
+    add_test(NAME udp_arm
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/tools/udp_arm.sh $<TARGET_FILE:flexarm-sim> $<TARGET_FILE:flexarm-rt>
+        ${CMAKE_BINARY_DIR}/udp_arm)
+    set_tests_properties(udp_arm PROPERTIES LABELS unit TIMEOUT 120)
+  endif()
   # The plot scripts (tools/plot_run.py, tools/plot_sweep.py) on small runs and sweeps: every
   # figure layout writes a non-empty PNG (Debian python3-matplotlib, installed by `make deps`).
   find_program(FLEXARM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
