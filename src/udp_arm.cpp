@@ -95,7 +95,11 @@ UdpArmSettings parse_arm_address(const std::string& address) {
       std::stoi(port) > 65535)
     throw std::invalid_argument("--arm: port '" + port + "' of '" + address + "' is not in 1..65535");
   s.port = std::stoi(port);
-  ipv4(s.host, s.port);  // checks the host
+  try {
+    ipv4(s.host, s.port);  // checks the host
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--arm: ") + e.what());
+  }
   return s;
 }
 
