@@ -17,7 +17,7 @@ shift || true
 BUILD="${FUZZ_BUILD_DIR:-build-fuzz}"
 CXX_FUZZ="${CXX_FUZZ:-clang++}"
 JOBS="${JOBS:-2}"
-ALL=(fuzz_config fuzz_input_table fuzz_identify_data fuzz_rt_step)
+ALL=(fuzz_config fuzz_input_table fuzz_identify_data fuzz_rt_step fuzz_arm_packet)
 TARGETS=("$@")
 [ ${#TARGETS[@]} -eq 0 ] && TARGETS=("${ALL[@]}")
 
