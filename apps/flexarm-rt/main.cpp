@@ -5,12 +5,15 @@
 //
 // One periodic thread wakes on an absolute CLOCK_MONOTONIC schedule (clock_nanosleep with
 // TIMER_ABSTIME) every 1/rate seconds and runs, in this order:
-//   1. the real-time path (RealTimePath: sensor processing, MPOC step -> command, observer
-//      step), timed: "step latency" = wake-up to the end of the observer step, "command
-//      latency" = wake-up to the command being available;
-//   2. the simulated plant, advanced by one period in lock-step with the command (the config's
-//      integrator.type: auto is the exponential plant, docs/fast-plant.md; simulation code, not
-//      real-time: timed separately and not part of the step latency).
+//   1. the real-time path against the arm (loop/arm_loop.hpp control_sample: Arm::read ->
+//      RealTimePath::command -> Arm::write -> observer step), timed: "step latency" = wake-up to
+//      the end of the observer step, "command latency" = wake-up to the command written;
+//   2. the period passing (Arm::advance): --arm sim (default) advances the config's simulated
+//      plant by one period in lock-step with the command (integrator.type: auto is the
+//      exponential plant, docs/fast-plant.md; simulation code, not real-time: timed separately
+//      and not part of the step latency); --arm udp://127.0.0.1:PORT talks to flexarm-sim
+//      serve-arm in another process (docs/embedding.md, "The arm interface") and does nothing here.
+// Sample 0 runs before the schedule starts (the plant's first advance builds its exponentials).
 // Statistics (min, median, p99, p99.9, max, mean; microseconds) of the period jitter (actual
 // period between consecutive wake-ups minus the nominal one), the wake-up latency (wake-up time
 // minus the scheduled time), the step latency, the command latency and the plant's advance are
