@@ -5,6 +5,7 @@
 # simulated arm on the same configuration, with no fault on either side. Then the arm stops after
 # 100 samples while the loop runs on: the 101 samples without a measurement get the real-time
 # path's safe command (fault 1, within the actuator limits), counted as missed, and the run ends normally.
+# The in-process commands are also those of the sampled simulation (flexarm-sim run).
 # usage: udp_arm.sh FLEXARM_SIM FLEXARM_RT WORKDIR
 set -euo pipefail
 sim=$1 rt=$2 dir=$3
@@ -50,6 +51,13 @@ grep -q "arm faults: missed 0, stale 0, skipped 0, malformed 0, send failed 0" r
 [ "$(wc -l < udp.csv)" -eq 202 ] || fail "udp.csv: $(wc -l < udp.csv) lines, expected 202 (header + 201 samples)"
 cmp udp.csv sim.csv || fail "the commands over UDP differ from the in-process arm's"
 awk -F, 'NR > 1 && $3 != 0 { moved = 1 } END { exit !moved }' udp.csv || fail "all commands zero"
+# and those of the sampled simulation (flexarm-sim run: its tau, F_b columns, shortest round-trip digits)
+"$sim" run arm.yaml -o run.csv --set simulation.t_end=0.2 > run.txt 2>&1 || fail "flexarm-sim run exited $?: $(cat run.txt)"
+awk -F, 'FNR == 1 { if (FILENAME == ARGV[1]) { for (i = 1; i <= NF; ++i) { if ($i == "tau") ct = i; if ($i == "F_b") cf = i } } next }
+  FILENAME == ARGV[1] { tau[FNR] = $ct; F[FNR] = $cf; rows = FNR; next }
+  { if (!(FNR in tau) || $3 != tau[FNR] || $4 != F[FNR]) bad = FNR; seen = FNR }
+  END { if (!ct || !cf || bad || seen != rows || rows != 202) { print "row " bad " of " rows; exit 1 } }' run.csv sim.csv \
+  || fail "flexarm-rt's commands differ from flexarm-sim run's"
 
 # 2. the arm stops after 100 samples: the loop's last 101 samples are missed, each gets the safe command
 serve 100
