@@ -9,6 +9,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -137,8 +138,10 @@ void UdpArm::start(double start_timeout) {
       }
     }
   }
-  throw std::runtime_error("no arm answered at udp://" + s_.host + ":" + std::to_string(s_.port) + " within " +
-                           std::to_string(start_timeout) + " s (is flexarm-sim serve-arm running?)");
+  char within[32];
+  std::snprintf(within, sizeof within, "%g", start_timeout);
+  throw std::runtime_error("no arm answered at udp://" + s_.host + ":" + std::to_string(s_.port) + " within " + within +
+                           " s (is flexarm-sim serve-arm running?)");
 }
 
 bool UdpArm::receive(ArmPacket& p, long long deadline_ns) noexcept {
@@ -218,7 +221,7 @@ ArmServerReport serve_arm(const SimulationConfig& cfg, const ArmServerSettings& 
   sockaddr_in client{};
   for (bool hello = false; !hello;) {
     if (!wait_readable(fd, start_end) && now_ns() >= start_end)
-      throw std::runtime_error("serve-arm: no hello from a control loop within " + std::to_string(s.start_timeout) + " s");
+      throw std::runtime_error("serve-arm: no hello from a control loop within " + std::to_string(std::lround(s.start_timeout)) + " s");
     ArmPacket p;
     const int r = receive_one(fd, p, &client);
     if (r == 0) ++rep.malformed;
