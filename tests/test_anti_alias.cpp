@@ -25,6 +25,7 @@
 #include "flexarm/sensors/sensor_model.hpp"
 
 using namespace flexarm;
+using flexarm::test_support::analog_filter;
 namespace fs = std::filesystem;
 
 namespace {
@@ -32,20 +33,13 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 using cd = std::complex<double>;
 
-AnalogFilterSettings filter(AnalogFilterType type, int order, double fc) {
-  AnalogFilterSettings s;
-  s.type = type;
-  s.order = order;
-  s.cutoff_hz = fc;
-  return s;
-}
 const char* name(AnalogFilterType t) { return t == AnalogFilterType::Butterworth ? "butterworth" : "bessel"; }
 
 // the eight filters: both families, orders 1-4
 std::vector<AnalogFilterSettings> all_filters(double fc) {
   std::vector<AnalogFilterSettings> out;
   for (AnalogFilterType t : {AnalogFilterType::Butterworth, AnalogFilterType::Bessel})
-    for (int n = 1; n <= 4; ++n) out.push_back(filter(t, n, fc));
+    for (int n = 1; n <= 4; ++n) out.push_back(analog_filter(t, n, fc));
   return out;
 }
 
@@ -105,7 +99,7 @@ TEST(AnalogFilter, ButterworthMagnitudeIsTheClosedForm) {
   const double fc = 200;
   double worst = 0;
   for (int n = 1; n <= 4; ++n) {
-    const AnalogFilterSettings s = filter(AnalogFilterType::Butterworth, n, fc);
+    const AnalogFilterSettings s = analog_filter(AnalogFilterType::Butterworth, n, fc);
     const AnalogFilterModel m = analog_filter_model(s);
     ASSERT_EQ(m.n, n);
     for (double f : {0.0, 1.0, 50.0, 100.0, 199.0, 200.0, 232.0, 500.0, 771.0, 3000.0, 1e5}) {
@@ -268,7 +262,7 @@ TEST(AnalogFilter, SinusoidSteadyStateAfterSubSteppingIsTheResponse) {
     EXPECT_LT(worst_phase[q], 3e-4);
   }
   // the 2nd-order Butterworth at 200 Hz of docs/sensors.md
-  const AnalogFilterSettings b2 = filter(AnalogFilterType::Butterworth, 2, 200);
+  const AnalogFilterSettings b2 = analog_filter(AnalogFilterType::Butterworth, 2, 200);
   EXPECT_NEAR(20 * std::log10(std::abs(analog_filter_response(b2, 771))), -10 * std::log10(1 + std::pow(771.0 / 200, 4)), 1e-12);
   EXPECT_NEAR(20 * std::log10(std::abs(analog_filter_response(b2, 771))), -23.5, 0.05);
   EXPECT_NEAR(std::arg(analog_filter_response(b2, 50)) * 180 / kPi, -20.7, 0.05);
@@ -286,8 +280,8 @@ TEST(AntiAliasNoise, FilteredNoiseStdIsSigmaTimesRootOfTheNoiseBandwidthRatio) {
   for (int order : {2, 4}) {
     SensorSettings s;
     s.additive = true;
-    s.filter[ChannelWTip] = filter(AnalogFilterType::Butterworth, order, fc);
-    s.filter[ChannelW3] = filter(AnalogFilterType::Butterworth, order, fc);
+    s.filter[ChannelWTip] = analog_filter(AnalogFilterType::Butterworth, order, fc);
+    s.filter[ChannelW3] = analog_filter(AnalogFilterType::Butterworth, order, fc);
     SensorModel sensor(op, s, T);
     const int K = 100000, k = sensor.filter_substeps();
     ASSERT_EQ(k, 8);
@@ -323,7 +317,7 @@ TEST(AntiAliasNoise, FiltersStartAtRestAndOffMeansUnchanged) {
   const SpatialOperator<double> op = ChebyshevOperator<double>(1.0, 20);
   const Eigen::VectorXd w = op.xi.cwiseAbs2() * 1e-3, v = op.xi * 1e-2;
   SensorSettings s;
-  s.filter[ChannelWTip] = filter(AnalogFilterType::Bessel, 3, 150);
+  s.filter[ChannelWTip] = analog_filter(AnalogFilterType::Bessel, 3, 150);
   SensorModel f(op, s, 1e-3), plain(op, SensorSettings{});
   const Measurement a = f.measure(0.1, 0.2, w, v), b = plain.measure(0.1, 0.2, w, v);
   EXPECT_EQ(a.w_tip, b.w_tip);  // at rest: C steady = 1 (to round-off: here exactly)
@@ -480,7 +474,7 @@ TEST(AntiAliasConfig, BadKeysAreNamedAndAboveNyquistIsAWarning) {
   // the block: a filter needs the period; substeps in range; the previous configuration is kept
   const SpatialOperator<double> op = ChebyshevOperator<double>(1.0, 20);
   SensorSettings s;
-  s.filter[ChannelWTip] = filter(AnalogFilterType::Butterworth, 2, 200);
+  s.filter[ChannelWTip] = analog_filter(AnalogFilterType::Butterworth, 2, 200);
   SensorModel m;
   try {
     m.configure(op, s);
@@ -497,7 +491,7 @@ TEST(AntiAliasConfig, BadKeysAreNamedAndAboveNyquistIsAWarning) {
     EXPECT_NE(std::string(e.what()).find("sensors.filter.substeps"), std::string::npos) << e.what();
   }
   s.filter_substeps = 8;
-  s.filter[ChannelW3] = filter(AnalogFilterType::Bessel, 7, 200);
+  s.filter[ChannelW3] = analog_filter(AnalogFilterType::Bessel, 7, 200);
   try {
     m.configure(op, s, 1e-3);
     ADD_FAILURE() << "no error for order 7";

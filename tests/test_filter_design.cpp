@@ -12,8 +12,10 @@
 #include "flexarm/loop/linear_analysis.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"
 #include "flexarm/sensors/analog_filter.hpp"
+#include "test_support.hpp"
 
 using namespace flexarm;
+using flexarm::test_support::analog_filter;
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -33,13 +35,6 @@ LinearArm damped_arm() {
   return linearize_at_rest(Model(p), ChebyshevOperator<double>(1.0, 12));
 }
 
-AnalogFilterSettings filter(AnalogFilterType t, int order, double fc) {
-  AnalogFilterSettings s;
-  s.type = t;
-  s.order = order;
-  s.cutoff_hz = fc;
-  return s;
-}
 
 // the smooth start of configs/realistic/ at 1 kHz (the arm, the filters, an LQG)
 SimulationConfig realistic_lqg() {
@@ -53,7 +48,7 @@ SimulationConfig realistic_lqg() {
   c.plant.air_damping = 2.17;
   c.lqg.process_F = 16;
   c.lqg.r_F = 1e-5;
-  for (int k : {ChannelWTip, ChannelWTipD, ChannelW3}) c.sensors.filter[k] = filter(AnalogFilterType::Butterworth, 2, 200);
+  for (int k : {ChannelWTip, ChannelWTipD, ChannelW3}) c.sensors.filter[k] = analog_filter(AnalogFilterType::Butterworth, 2, 200);
   return c;
 }
 }  // namespace
@@ -63,9 +58,9 @@ TEST(AntiAliasDesign, TheAugmentedArmIsTheFilterTimesTheArm) {
   // H_k from the sections' closed-form product (analog_filter_response), not the state space
   const LinearArm bare = damped_arm();
   AnalogFilterSettings f[kSensorChannels];
-  f[ChannelWTip] = filter(AnalogFilterType::Butterworth, 2, 200);
-  f[ChannelWTipD] = filter(AnalogFilterType::Bessel, 3, 350);
-  f[ChannelW3] = filter(AnalogFilterType::Butterworth, 4, 150);
+  f[ChannelWTip] = analog_filter(AnalogFilterType::Butterworth, 2, 200);
+  f[ChannelWTipD] = analog_filter(AnalogFilterType::Bessel, 3, 350);
+  f[ChannelW3] = analog_filter(AnalogFilterType::Butterworth, 4, 150);
   Eigen::MatrixXd A = bare.A, B = bare.B, C = bare.C, R;
   const int nf = append_analog_filters(f, A, B, C, &R);
   EXPECT_EQ(nf, 2 + 3 + 4);

@@ -22,6 +22,15 @@
 
 namespace flexarm::test_support {
 
+/// One channel's anti-alias filter (sensors.filter.<channel>.*).
+inline AnalogFilterSettings analog_filter(AnalogFilterType type, int order, double fc) {
+  AnalogFilterSettings s;
+  s.type = type;
+  s.order = order;
+  s.cutoff_hz = fc;
+  return s;
+}
+
 /// The plant alone: open loop, gravity on, from rest at theta = 0, tau and F_b held (controller
 /// none, no observer), t_end simulated (the fast-plant accuracy scenarios).
 inline SimulationConfig open_loop(double tau, double F_b, double t_end) {

@@ -31,6 +31,21 @@ ALLOWED = {
 INCLUDE = re.compile(r'^\s*#\s*include\s*"flexarm/([a-z_]+)/([A-Za-z0-9_.]+)"')
 
 
+def violations(path: pathlib.Path, layer: str, what: str) -> list:
+    """The flexarm includes of one file that its layer may not make, one line each."""
+    found = []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        m = INCLUDE.match(line)
+        if not m:
+            continue
+        target, name = m.group(1), m.group(2)
+        if target in ALLOWED[layer] or f"{target}/{name}" in ALLOWED[layer]:
+            continue
+        kind = "real-time " if layer in REALTIME else ""
+        found.append(f"{path}:{n}: {kind}layer '{layer}'{what} includes flexarm/{target}/{name}")
+    return found
+
+
 def check(root: pathlib.Path) -> list:
     problems = []
     base = root / "include" / "flexarm"
@@ -39,15 +54,7 @@ def check(root: pathlib.Path) -> list:
         if layer not in ALLOWED:
             problems.append(f"{header}: folder '{layer}' is not a layer of docs/architecture.md")
             continue
-        for n, line in enumerate(header.read_text().splitlines(), 1):
-            m = INCLUDE.match(line)
-            if not m:
-                continue
-            target, name = m.group(1), m.group(2)
-            if target in ALLOWED[layer] or f"{target}/{name}" in ALLOWED[layer]:
-                continue
-            kind = "real-time " if layer in REALTIME else ""
-            problems.append(f"{header}:{n}: {kind}layer '{layer}' includes flexarm/{target}/{name}")
+        problems += violations(header, layer, "")
     problems += check_sources(root)
     return problems
 
@@ -82,15 +89,7 @@ def check_sources(root: pathlib.Path) -> list:
         layer = source_layer(root, source)
         if layer is None or layer not in ALLOWED:
             continue
-        for n, line in enumerate(source.read_text().splitlines(), 1):
-            m = INCLUDE.match(line)
-            if not m:
-                continue
-            target, name = m.group(1), m.group(2)
-            if target in ALLOWED[layer] or f"{target}/{name}" in ALLOWED[layer]:
-                continue
-            kind = "real-time " if layer in REALTIME else ""
-            problems.append(f"{source}:{n}: {kind}layer '{layer}' (source) includes flexarm/{target}/{name}")
+        problems += violations(source, layer, " (source)")
     return problems
 
 
