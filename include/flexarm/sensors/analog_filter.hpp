@@ -86,19 +86,12 @@ class AnalogFilter {
     x_ = model_.steady * u;
     u_ = u;
   }
-  /// Advances over h with the input going linearly from the last input to u; returns the output
-  /// at the end. An inactive filter returns u. RT-safe: noexcept, allocation-free.
-  double step(double u) noexcept {
-    if (model_.n == 0) return u_ = u;
-    x_ = Phi_ * x_ + G0_ * u_ + G1_ * (u - u_);
-    u_ = u;
-    return output();
-  }
-  /// The same with a second input n held constant over the sub-step and added to the interpolated
-  /// one (the sensor element's wideband noise, drawn once per sub-step: docs/sensors.md,
-  /// "Anti-alias filters"): exact for u(t) = FOH(u_prev, u) + n on the sub-step. An inactive
-  /// filter returns u + n. RT-safe.
-  double step(double u, double n) noexcept {
+  /// Advances over h with the input going linearly from the last input to u, plus a second input
+  /// n held constant over the sub-step (the sensor element's wideband noise, drawn once per
+  /// sub-step: docs/sensors.md, "Anti-alias filters"); exact for u(t) = FOH(u_prev, u) + n.
+  /// Returns the output at the end; an inactive filter returns u + n. RT-safe: noexcept,
+  /// allocation-free.
+  double step(double u, double n = 0) noexcept {
     if (model_.n == 0) {
       u_ = u;
       return u + n;
