@@ -503,8 +503,12 @@ TEST(ConfigDocs, KeyTablesMatchTheSchemaAndTheDeclaredRanges) {
       const std::vector<double> nums = numbers_in(valid);
       auto has = [&](double x) { return std::find(nums.begin(), nums.end(), x) != nums.end(); };
       const std::string lo = shortest_number(r.lo), hi = shortest_number(r.hi);
-      if (r.has_lo()) EXPECT_TRUE(has(r.lo)) << key << ": lower bound " << lo << " not in '" << valid << "'";
-      if (r.has_hi()) EXPECT_TRUE(has(r.hi)) << key << ": upper bound " << hi << " not in '" << valid << "'";
+      if (r.has_lo()) {
+        EXPECT_TRUE(has(r.lo)) << key << ": lower bound " << lo << " not in '" << valid << "'";
+      }
+      if (r.has_hi()) {
+        EXPECT_TRUE(has(r.hi)) << key << ": upper bound " << hi << " not in '" << valid << "'";
+      }
       if (r.has_lo() != r.has_hi()) {
         EXPECT_NE(valid.find(range_text(r)), std::string::npos) << key << ": '" << range_text(r) << "' not in '" << valid << "'";
       } else if (!r.has_lo()) {
@@ -516,8 +520,9 @@ TEST(ConfigDocs, KeyTablesMatchTheSchemaAndTheDeclaredRanges) {
           EXPECT_EQ(valid[at - 1], r.lo_open ? '(' : '[') << key << ": '" << valid << "' vs " << range_text(r);
           EXPECT_EQ(valid[at + lo.size() + 2 + hi.size()], r.hi_open ? ')' : ']') << key << ": '" << valid << "' vs " << range_text(r);
         }
-        if (valid.find(lo + ".." + hi) != std::string::npos)
+        if (valid.find(lo + ".." + hi) != std::string::npos) {
           EXPECT_TRUE(!r.lo_open && !r.hi_open) << key << ": '" << valid << "' is closed, the range is " << range_text(r);
+        }
       }
       ++checked;
     }
