@@ -22,6 +22,8 @@ option(FLEXARM_BUILD_BENCH "Build the benchmarks (if bench/*.cpp exist)" ON)
 option(FLEXARM_BUILD_PYTHON "Build the flexarm Python module (pybind11)" ON)
 # libFuzzer targets (clang; separate build dir, tools/run_fuzzers.sh; docs/hardening.md)
 option(FLEXARM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+# the test executables compiled in unity batches (fewer, larger units: less CPU for a full build)
+option(FLEXARM_UNITY_TESTS "Compile the test executables in unity batches" ON)
 
 # ---------------------------------------------------------------------------------------------
 # Dependencies (Debian 12 packages, see Makefile `deps`)
@@ -64,9 +66,34 @@ set(FLEXARM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 # ---------------------------------------------------------------------------------------------
 # Library
 # ---------------------------------------------------------------------------------------------
-file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/config/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/numerics/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/sensors/*.cpp)
+# src/ mirrors include/flexarm/'s layers (docs/architecture.md). Two libraries:
+#  - flexarm_rt: what a control computer links (docs/embedding.md): the real-time layers
+#    (numerics, model, operators, beam, sensors, observer, control), the real-time path
+#    (loop/realtime_path), the loop's side of the arm link (loop/udp_arm, loop/arm_packet) and
+#    open-loop input tables. Eigen only: no SUNDIALS, yaml-cpp or Ceres.
+#  - flexarm: the simulation on top (plant, closed loop, analysis, config, sweeps, CSV).
+set(FLEXARM_SRC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+file(GLOB FLEXARM_RT_SOURCES CONFIGURE_DEPENDS
+  ${FLEXARM_SRC}/numerics/*.cpp ${FLEXARM_SRC}/model/*.cpp ${FLEXARM_SRC}/operators/*.cpp ${FLEXARM_SRC}/beam/*.cpp
+  ${FLEXARM_SRC}/sensors/*.cpp ${FLEXARM_SRC}/observer/*.cpp ${FLEXARM_SRC}/control/*.cpp)
+list(APPEND FLEXARM_RT_SOURCES ${FLEXARM_SRC}/loop/realtime_path.cpp ${FLEXARM_SRC}/loop/arm_packet.cpp
+  ${FLEXARM_SRC}/loop/udp_arm.cpp ${FLEXARM_SRC}/loop/udp_socket.cpp ${FLEXARM_SRC}/io/input_table.cpp)
+file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/plant/*.cpp ${FLEXARM_SRC}/loop/*.cpp
+  ${FLEXARM_SRC}/io/*.cpp ${FLEXARM_SRC}/io/config/*.cpp)
+list(REMOVE_ITEM FLEXARM_SOURCES ${FLEXARM_RT_SOURCES})
 file(GLOB_RECURSE FLEXARM_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/flexarm/*.hpp)
+
+add_library(flexarm_rt STATIC ${FLEXARM_RT_SOURCES})
+add_library(flexarm::flexarm_rt ALIAS flexarm_rt)
+set_target_properties(flexarm_rt PROPERTIES EXPORT_NAME flexarm_rt POSITION_INDEPENDENT_CODE ON)
+target_compile_features(flexarm_rt PUBLIC cxx_std_17)
+target_include_directories(flexarm_rt PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(flexarm_rt PRIVATE ${FLEXARM_SRC})  # private headers (src/loop/udp_socket.hpp)
+target_link_libraries(flexarm_rt PUBLIC Eigen3::Eigen)
+target_compile_options(flexarm_rt PRIVATE ${FLEXARM_WARNINGS})
+
 add_library(flexarm ${FLEXARM_SOURCES} ${FLEXARM_HEADERS})
 add_library(flexarm::flexarm ALIAS flexarm)
 set_target_properties(flexarm PROPERTIES
@@ -75,15 +102,12 @@ set_target_properties(flexarm PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR})
 target_compile_features(flexarm PUBLIC cxx_std_17)
-target_include_directories(flexarm PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 find_package(Threads REQUIRED)  # std::thread in the sweep runner
-# SUNDIALS is private: no public header includes it (src/plant.cpp does). A static libflexarm
+# SUNDIALS is private: no public header includes it (src/plant/plant.cpp does). A static libflexarm
 # still passes it on as link-only, so flexarmConfig.cmake keeps find_dependency(SUNDIALS).
 target_link_libraries(flexarm
   PUBLIC
-    Eigen3::Eigen
+    flexarm_rt
   PRIVATE
     SUNDIALS::idas_shared  # IDAS = IDA + forward sensitivities (plant.cpp)
     SUNDIALS::nvecserial_shared
@@ -92,8 +116,8 @@ target_link_libraries(flexarm
     yaml-cpp
     Threads::Threads)
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
-# private headers of src/ (src/config/schema.hpp)
-target_include_directories(flexarm PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# private headers of src/ (src/io/config/schema.hpp)
+target_include_directories(flexarm PRIVATE ${FLEXARM_SRC})
 
 # ---------------------------------------------------------------------------------------------
 # Parameter identification (Ceres): a separate static library for flexarm-sim and the tests.
@@ -166,7 +190,7 @@ endif()
 # Install + package config: find_package(flexarm) -> flexarm::flexarm
 # ---------------------------------------------------------------------------------------------
 set(FLEXARM_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/flexarm)
-install(TARGETS flexarm EXPORT flexarmTargets
+install(TARGETS flexarm_rt flexarm EXPORT flexarmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
@@ -207,6 +231,12 @@ if(FLEXARM_BUILD_TESTS)
   file(GLOB FLEXARM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
   if(FLEXARM_TEST_SOURCES)
     add_executable(flexarm_tests ${FLEXARM_TEST_SOURCES})
+    # Unity batches: the test files share most of their instantiations (the blocks, gtest), so
+    # compiling them in batches costs about 30 % less CPU (docs/architecture.md, "Build cost").
+    # -DFLEXARM_UNITY_TESTS=OFF for quick rebuilds of one test file.
+    set_target_properties(flexarm_tests PROPERTIES UNITY_BUILD ${FLEXARM_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 8)
+    # test_sensors.cpp compiles Eigen with its own malloc guard
+    set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tests/test_sensors.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
     target_link_libraries(flexarm_tests PRIVATE flexarm yaml-cpp GTest::gtest_main)
     target_compile_options(flexarm_tests PRIVATE ${FLEXARM_WARNINGS})
     target_compile_definitions(flexarm_tests PRIVATE FLEXARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -236,6 +266,9 @@ if(FLEXARM_BUILD_TESTS)
   file(GLOB FLEXARM_RT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime/*.cpp)
   if(FLEXARM_RT_TEST_SOURCES)
     add_executable(flexarm_realtime_tests ${FLEXARM_RT_TEST_SOURCES})
+    # one unity file: each of these units compiles every block itself (Eigen's malloc guard)
+    set_target_properties(flexarm_realtime_tests PROPERTIES UNITY_BUILD ${FLEXARM_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 0)
+    set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime/malloc_counter.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
     target_link_libraries(flexarm_realtime_tests PRIVATE flexarm GTest::gtest_main)
     target_include_directories(flexarm_realtime_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     target_compile_options(flexarm_realtime_tests PRIVATE ${FLEXARM_WARNINGS})

@@ -70,6 +70,23 @@ endif()
 run_step(configure "${CMAKE_COMMAND}" ${configure_args})
 run_step(build "${CMAKE_COMMAND}" --build "${consumer_build}" --config "${FLEXARM_CONFIG}")
 
+# flexarm::flexarm_rt is what a control computer links: its link line names no SUNDIALS,
+# yaml-cpp or Ceres library (Makefile generator: link.txt)
+file(GLOB_RECURSE link_files "${consumer_build}/CMakeFiles/flexarm-embed.dir/link.txt")
+if(NOT link_files)
+  message(FATAL_ERROR "[${check_name}] no link.txt of flexarm-embed under ${consumer_build}")
+endif()
+file(READ "${link_files}" link_line)
+if(NOT link_line MATCHES "libflexarm_rt\\.a")
+  message(FATAL_ERROR "[${check_name}] flexarm-embed does not link libflexarm_rt.a: ${link_line}")
+endif()
+foreach(dep sundials yaml-cpp ceres libflexarm\\.)
+  if(link_line MATCHES "${dep}")
+    message(FATAL_ERROR "[${check_name}] flexarm-embed links '${dep}' through flexarm::flexarm_rt: ${link_line}")
+  endif()
+endforeach()
+message(STATUS "[${check_name}] flexarm-embed links flexarm_rt without SUNDIALS, yaml-cpp or Ceres")
+
 find_program(consumer_exe NAMES flexarm-embed
   PATHS "${consumer_build}" "${consumer_build}/${FLEXARM_CONFIG}" NO_DEFAULT_PATH)
 if(NOT consumer_exe)

@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test_support::kPi;
 using cd = std::complex<double>;
 
 const char* name(AnalogFilterType t) { return t == AnalogFilterType::Butterworth ? "butterworth" : "bessel"; }

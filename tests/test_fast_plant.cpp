@@ -18,9 +18,8 @@ using namespace flexarm;
 namespace {
 
 using test_support::open_loop;
-constexpr auto print = test_support::print_error;
 
-SimulationConfig reference_of(const SimulationConfig& c) { return test_support::ida_reference(c); }
+SimulationConfig ida_reference_of(const SimulationConfig& c) { return test_support::ida_reference(c); }
 
 SimulationConfig ga(SimulationConfig c, double step, double rho_inf) {
   c.integrator.type = IntegratorType::GeneralizedAlpha;
@@ -36,11 +35,11 @@ SimulationConfig ga(SimulationConfig c, double step, double rho_inf) {
 // stays within the published bounds (measured: 1.08e-6 rad at 10 us, 2.7e-7 at 5 us).
 TEST(FastPlant, GeneralizedAlphaIsSecondOrderInFreeFall) {
   const SimulationConfig base = open_loop(0, 0, 0.05);
-  const auto ref = record_run(reference_of(base));
+  const auto ref = record_run(ida_reference_of(base));
   const TrajectoryError e1 = trajectory_error(record_run(ga(base, 1e-5, 0.5)), ref);
   const TrajectoryError e2 = trajectory_error(record_run(ga(base, 5e-6, 0.5)), ref);
-  print("free fall, h = 10 us", e1);
-  print("free fall, h = 5 us", e2);
+  test_support::print_error("free fall, h = 10 us", e1);
+  test_support::print_error("free fall, h = 5 us", e2);
   ASSERT_EQ(e1.samples, 51);
   const double order_theta = std::log2(e1.theta / e2.theta), order_w = std::log2(e1.w_tip / e2.w_tip);
   std::printf("observed order: theta %.2f, w(l) %.2f\n", order_theta, order_w);
@@ -56,11 +55,11 @@ TEST(FastPlant, GeneralizedAlphaIsSecondOrderInFreeFall) {
 // The driven arm (tau = 40 N m, F_b = 5 N from rest), 50 ms, at the same steps.
 TEST(FastPlant, GeneralizedAlphaDrivenArmAgainstIda) {
   const SimulationConfig base = open_loop(40, 5, 0.05);
-  const auto ref = record_run(reference_of(base));
+  const auto ref = record_run(ida_reference_of(base));
   const TrajectoryError e1 = trajectory_error(record_run(ga(base, 1e-5, 1.0)), ref);
   const TrajectoryError e2 = trajectory_error(record_run(ga(base, 5e-6, 1.0)), ref);
-  print("driven, h = 10 us", e1);
-  print("driven, h = 5 us", e2);
+  test_support::print_error("driven, h = 10 us", e1);
+  test_support::print_error("driven, h = 5 us", e2);
   const double order = std::log2(e1.theta / e2.theta);
   std::printf("observed order: theta %.2f\n", order);
   EXPECT_GT(order, 1.7);
@@ -76,11 +75,11 @@ TEST(FastPlant, GeneralizedAlphaContinuousPdsAgainstIda) {
   SimulationConfig base;
   base.observer.type = ObserverKind::None;
   base.t_end = 0.05;
-  const auto ref = record_run(reference_of(base));
+  const auto ref = record_run(ida_reference_of(base));
   const TrajectoryError e1 = trajectory_error(record_run(ga(base, 1e-5, 0.8)), ref);
   const TrajectoryError e2 = trajectory_error(record_run(ga(base, 5e-6, 0.8)), ref);
-  print("PDS loop, h = 10 us", e1);
-  print("PDS loop, h = 5 us", e2);
+  test_support::print_error("PDS loop, h = 10 us", e1);
+  test_support::print_error("PDS loop, h = 5 us", e2);
   // measured: order 1.0 in theta, 1.6 in w(l) between 10 and 5 us: the hub's derivative pole
   // -kd / I_h = -2e5 1/s is not resolved (h lambda = 1-2), generalised-alpha's order reduction on
   // a stiff decaying mode; the errors still fall with h
@@ -99,11 +98,11 @@ TEST(FastPlant, GeneralizedAlphaContinuousPdsAgainstIda) {
 // docs/pds-sampling.md): the held inputs restart the generalised-alpha history at every sample.
 TEST(FastPlant, GeneralizedAlphaSampledLoopAgainstIda) {
   const SimulationConfig base = test_support::sampled_hub_pds(0.05);
-  const auto ref = record_run(reference_of(base));
+  const auto ref = record_run(ida_reference_of(base));
   const TrajectoryError e1 = trajectory_error(record_run(ga(base, 1e-5, 0.8)), ref);
   const TrajectoryError e2 = trajectory_error(record_run(ga(base, 5e-6, 0.8)), ref);
-  print("sampled PDS, h = 10 us", e1);
-  print("sampled PDS, h = 5 us", e2);
+  test_support::print_error("sampled PDS, h = 10 us", e1);
+  test_support::print_error("sampled PDS, h = 5 us", e2);
   const double order = std::log2(e1.theta / e2.theta);
   std::printf("observed order: theta %.2f\n", order);
   EXPECT_GT(order, 1.5);
@@ -145,14 +144,14 @@ TEST(FastPlant, GeneralizedAlphaWithExtensionsAndPrescribedHub) {
   ext.plant.air_damping = 0.5;
   ext.plant.distributed_gravity = true;
   ext.plant.geometric_stiffening = true;
-  const TrajectoryError e = trajectory_error(record_run(ga(ext, 5e-6, 1.0)), record_run(reference_of(ext)));
-  print("all extensions, h = 5 us", e);
+  const TrajectoryError e = trajectory_error(record_run(ga(ext, 5e-6, 1.0)), record_run(ida_reference_of(ext)));
+  test_support::print_error("all extensions, h = 5 us", e);
   EXPECT_LT(e.theta, 1e-6);
   EXPECT_LT(e.w_tip, 1e-3 * e.w_tip_peak);
 
   SimulationConfig spin = test_support::spin_up(0.05);
-  const TrajectoryError s = trajectory_error(record_run(ga(spin, 5e-6, 1.0)), record_run(reference_of(spin)));
-  print("prescribed spin-up, h = 5 us", s);
+  const TrajectoryError s = trajectory_error(record_run(ga(spin, 5e-6, 1.0)), record_run(ida_reference_of(spin)));
+  test_support::print_error("prescribed spin-up, h = 5 us", s);
   EXPECT_LT(s.theta, 1e-8);  // theta follows the prescribed motion
   EXPECT_LT(s.w_tip, 1e-3 * s.w_tip_peak);
   EXPECT_LT(s.tau, 1e-3 * s.tau_peak);  // the hub torque (an output)
@@ -162,16 +161,16 @@ TEST(FastPlant, GeneralizedAlphaWithExtensionsAndPrescribedHub) {
 // fewer modes the truncation error against the full model (both IDA, rtol 1e-10) falls as m grows.
 TEST(FastPlant, ModalPlantTruncationAgainstTheFullModel) {
   const SimulationConfig base = open_loop(40, 5, 0.03);
-  const auto full = record_run(reference_of(base));
+  const auto full = record_run(ida_reference_of(base));
   double last = 1e9;
   for (int m : {2, 4, 8}) {
-    SimulationConfig c = reference_of(base);
+    SimulationConfig c = ida_reference_of(base);
     c.integrator.model = PlantModel::Modal;
     c.integrator.modes = m;
     const TrajectoryError e = trajectory_error(record_run(c), full);
     char what[64];
     std::snprintf(what, sizeof what, "modal m = %d (IDA)", m);
-    print(what, e);
+    test_support::print_error(what, e);
     EXPECT_LT(e.w_tip, last) << m;
     last = e.w_tip;
   }
@@ -181,7 +180,7 @@ TEST(FastPlant, ModalPlantTruncationAgainstTheFullModel) {
   gm.integrator.model = PlantModel::Modal;
   gm.integrator.modes = base.discretization.nodes;
   const TrajectoryError e = trajectory_error(record_run(gm), record_run(g));
-  print("modal m = N vs full (GA, 10 us)", e);
+  test_support::print_error("modal m = N vs full (GA, 10 us)", e);
   EXPECT_LT(e.theta, 1e-9);
   EXPECT_LT(e.w_tip, 1e-9);
 }

@@ -18,7 +18,7 @@ using namespace flexarm;
 using flexarm::test_support::analog_filter;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using test_support::kPi;
 using cd = std::complex<double>;
 
 // C (jw I - A)^-1 B on a dense system

@@ -26,7 +26,7 @@ using flexarm::test_support::write_file;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test_support::kPi;
 
 // A short identification experiment: 0.2 s, N = 6, T = 2 ms, multisine on both inputs
 // (independent phases), no gravity. One simulation takes ~0.1 s.

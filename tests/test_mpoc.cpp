@@ -42,12 +42,12 @@ MpocSettings settings_without_layer() {
 }
 
 // Everything needed to check the law from the outside: V of (85)-(87) and the state derivative.
-struct Rig {
+struct MpocRig {
   Model model;
   SpatialOperator<double> op;
   BeamDynamics<double> beam;
   MpocController<double> ctl;
-  Rig(const SpatialOperator<double>& o, const MpocSettings& s) : model(), op(o), beam(model, op), ctl(model, op) {
+  MpocRig(const SpatialOperator<double>& o, const MpocSettings& s) : model(), op(o), beam(model, op), ctl(model, op) {
     ctl.configure(s, 1e-3);
   }
   MpocOutput eval(double t, const State& x, const Reference& ref) {
@@ -66,7 +66,7 @@ TEST(MpocLaw, SolvesTheCorrectedTwoByTwoSystem) {
     MpocSettings s = settings_without_layer();
     s.d_tau_bound = 3.0;
     s.d_F_bound = 1.5;
-    Rig rig(op, s);
+    MpocRig rig(op, s);
     const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
     for (double a : {1.0, -0.5, 2.0}) {
       const State x = some_state(op, a);
@@ -115,7 +115,7 @@ TEST(MpocLaw, InstantaneousLyapunovDerivative) {
     MpocSettings s = settings_without_layer();
     s.c_f = cf;
     const SpatialOperator<double> op = ChebyshevOperator<double>(1.0, 16);
-    Rig rig(op, s);
+    MpocRig rig(op, s);
     const Reference ref = Reference::cosine(0.62, 0.9 * M_PI);
     const double t = 0.4;
     const State x = some_state(op);

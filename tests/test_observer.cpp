@@ -18,7 +18,7 @@ using namespace flexarm;
 
 namespace {
 
-struct Trace {
+struct ObserverTrace {
   std::vector<double> t, z_l2, w_l2, V, coupling_bound;
 };
 
@@ -27,7 +27,7 @@ Eigen::VectorXd tip_load_shape(const SpatialOperator<double>& op, double w_tip) 
 // The PDS loop (continuous, paper gains and reference, started on the reference) with the
 // observer sampling at T. The observer starts at t_start: at the true state, or at the faulty
 // tip-load profile with w_hat(l) = w_tip_hat0.
-Trace run_pds(double T, const ObserverSettings& os, double t_start, double duration, bool at_truth, double w_tip_hat0) {
+ObserverTrace run_pds(double T, const ObserverSettings& os, double t_start, double duration, bool at_truth, double w_tip_hat0) {
   test_support::PdsRig rig;
   const Model& model = rig.model;
   const auto& op = rig.op;
@@ -39,7 +39,7 @@ Trace run_pds(double T, const ObserverSettings& os, double t_start, double durat
     obs.reset(plant.w(), plant.w_t());
   else
     obs.reset(tip_load_shape(op, w_tip_hat0), Eigen::VectorXd::Zero(op.dofs()));
-  Trace tr;
+  ObserverTrace tr;
   const long K = std::lround(duration / T);
   for (long k = 0; k <= K; ++k) {
     const ArmInputs<double> u = plant.current_inputs();
@@ -66,7 +66,7 @@ TEST(PdeObserver, StartedAtTheTruthTracksThePlant) {
   ObserverSettings os;
   double ratio_prev = 0;
   for (double T : {1e-3, 5e-4}) {
-    const Trace tr = run_pds(T, os, 0.5, 5.0, true, 0.0);
+    const ObserverTrace tr = run_pds(T, os, 0.5, 5.0, true, 0.0);
     double zmax = 0, wmax = 0;
     for (std::size_t i = 0; i < tr.t.size(); ++i) {
       zmax = std::max(zmax, tr.z_l2[i]);
@@ -86,7 +86,7 @@ TEST(PdeObserver, StartedAtTheTruthTracksThePlant) {
 TEST(PdeObserver, ConvergesFromTheFaultyInitialEstimate) {
   // Section 5: the plant starts undeformed, the estimate at w_hat(l) = 0.10 m (tip-load shape).
   ObserverSettings os;
-  const Trace tr = run_pds(1e-3, os, 0.0, 10.0, false, 0.10);
+  const ObserverTrace tr = run_pds(1e-3, os, 0.0, 10.0, false, 0.10);
   const double z0 = tr.z_l2.front();
   double t_first = -1, t_last_above = 0, worst_late = 0;
   for (std::size_t i = 0; i < tr.t.size(); ++i) {
@@ -109,7 +109,7 @@ TEST(PdeObserver, ErrorEnergyDecreasesExceptThroughTheRotationCoupling) {
   // (22) cancel), so this is the `measured` joint-acceleration option with an exact sensor.
   ObserverSettings os;
   os.thdd_from_model = false;
-  const Trace tr = run_pds(1e-3, os, 0.5, 0.3, false, 0.10);  // after the loop's start-up
+  const ObserverTrace tr = run_pds(1e-3, os, 0.5, 0.3, false, 0.10);  // after the loop's start-up
   const double T = 1e-3;
   double worst = 0;
   int violations = 0;

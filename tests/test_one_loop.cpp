@@ -30,13 +30,13 @@ const char* kScenario =
     "actuators: {tau_max: 40, F_max: 30, tau_rate_max: 2000, F_rate_max: 4000}\n"
     "loop: {mode: sampled}\nsampling: {period: 1.0e-3}\nsimulation: {t_end: 0.15}\n";
 
-struct Trace {
+struct LoopTrace {
   std::vector<double> tau, F;
   int saturated = 0;
 };
 
-Trace simulate(const SimulationConfig& cfg) {
-  Trace tr;
+LoopTrace simulate(const SimulationConfig& cfg) {
+  LoopTrace tr;
   run_closed_loop(cfg, std::function<void(const SampleRecord&, const Plant&)>([&](const SampleRecord& r, const Plant&) {
     tr.tau.push_back(r.tau);
     tr.F.push_back(r.F_b);
@@ -48,8 +48,8 @@ Trace simulate(const SimulationConfig& cfg) {
 // flexarm-rt's loop (apps/flexarm-rt/main.cpp, run_loop): the config's simulated arm behind the
 // arm interface (SimulatedArm), one control_sample per period (read -> RealTimePath::command ->
 // write -> observer step), then the period passes (Arm::advance), in lock-step.
-Trace embed(const SimulationConfig& cfg) {
-  Trace tr;
+LoopTrace embed(const SimulationConfig& cfg) {
+  LoopTrace tr;
   const SpatialOperator<double> op = make_operator(cfg);
   RealTimePath<> path = make_realtime_path(cfg, op);
   Plant plant(Model(arm_parameters(cfg)), op, cfg.integrator);
@@ -73,7 +73,7 @@ Trace embed(const SimulationConfig& cfg) {
 
 TEST(OneLoop, SimulationAndEmbeddingGiveIdenticalCommandsSampleBySample) {
   const SimulationConfig cfg = load_config_string(kScenario);
-  const Trace a = simulate(cfg), b = embed(cfg);
+  const LoopTrace a = simulate(cfg), b = embed(cfg);
   ASSERT_EQ(a.tau.size(), b.tau.size());
   ASSERT_EQ(a.tau.size(), 151u);
   double max_tau = 0;
@@ -96,7 +96,7 @@ TEST(OneLoop, SimulationAndEmbeddingAgreeWithAntiAliasFilters) {
   const SimulationConfig cfg =
       load_config_string(kScenario, {"sensors.filter.w_tip.type=butterworth", "sensors.filter.w3.type=bessel",
                                      "sensors.filter.w3.order=4", "sensors.noise.enabled=true"});
-  const Trace a = simulate(cfg), b = embed(cfg), plain = simulate(load_config_string(kScenario, {"sensors.noise.enabled=true"}));
+  const LoopTrace a = simulate(cfg), b = embed(cfg), plain = simulate(load_config_string(kScenario, {"sensors.noise.enabled=true"}));
   ASSERT_EQ(a.tau.size(), b.tau.size());
   double diff = 0;
   for (std::size_t k = 0; k < a.tau.size(); ++k) {
@@ -113,7 +113,7 @@ TEST(OneLoop, RealTimePathAppliesTheRateLimits) {
   SimulationConfig cfg = load_config_string(kScenario);
   cfg.actuators.tau_rate_max = 1.0;  // 1 N m/s: 1 mN m per sample
   cfg.actuators.F_rate_max = 2.0;
-  const Trace b = embed(cfg);
+  const LoopTrace b = embed(cfg);
   double last_tau = 0, last_F = 0;
   for (std::size_t k = 0; k < b.tau.size(); ++k) {
     EXPECT_LE(std::abs(b.tau[k] - last_tau), 1.0e-3 * (1 + 1e-12)) << k;
@@ -139,7 +139,7 @@ TEST(OneLoop, ArmFactorsScaleOnlyTheSimulatedArm) {
   b.plant.hub_inertia *= 2;
   b.uncertainty.percent = -50;
   validate_config(b);
-  const Trace ta = simulate(a), tb = simulate(b), t0 = simulate(base);
+  const LoopTrace ta = simulate(a), tb = simulate(b), t0 = simulate(base);
   ASSERT_EQ(ta.tau.size(), tb.tau.size());
   for (std::size_t k = 0; k < ta.tau.size(); ++k) {
     ASSERT_EQ(ta.tau[k], tb.tau[k]) << "sample " << k;

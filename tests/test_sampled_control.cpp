@@ -14,6 +14,8 @@
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/closed_loop.hpp"
 
+#include "test_support.hpp"
+
 using namespace flexarm;
 
 namespace {
@@ -29,7 +31,7 @@ struct Peaks {
 
 // amplitude of the largest line of w(l) between f0 and f1 [Hz] (1-Hz steps) over the samples
 // (t, w) of one window: Hann-windowed DFT, 4 / n scaling (a sine of amplitude a gives a)
-constexpr double kPi = 3.14159265358979323846;
+using test_support::kPi;
 double line_amplitude(const std::vector<double>& t, const std::vector<double>& w, double f0, double f1) {
   const std::size_t n = w.size();
   if (n < 16) return std::nan("");

@@ -22,6 +22,8 @@
 
 namespace flexarm::test_support {
 
+inline constexpr double kPi = 3.14159265358979323846;
+
 /// One channel's anti-alias filter (sensors.filter.<channel>.*).
 inline AnalogFilterSettings analog_filter(AnalogFilterType type, int order, double fc) {
   AnalogFilterSettings s;

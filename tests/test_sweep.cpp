@@ -536,7 +536,10 @@ TEST(SweepSpec, MonteCarloPdsSpecDrawsTheFourParametersWithinTwentyPercent) {
 #ifdef FLEXARM_SIM_PATH
 namespace {
 using Result = CommandResult;
+}  // namespace
 
+// not in the anonymous namespace: the TEST_F classes derive from it (-Wsubobject-linkage in a
+// unity build)
 class SweepCli : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -549,7 +552,6 @@ class SweepCli : public ::testing::Test {
   std::string file(const std::string& rel) { return read_file(dir_ / rel); }
   fs::path dir_;
 };
-}  // namespace
 
 TEST_F(SweepCli, JobsOneAndTwoGiveByteIdenticalOutputs) {
   const Result r1 = sim("sweep spec.yaml -d j1 --jobs 1");

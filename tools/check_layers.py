@@ -5,7 +5,7 @@ Each folder of include/flexarm/ is a layer; a header may include flexarm headers
 layers listed for its own below. The real-time layers (model, operators, beam, sensors,
 observer, control) never include plant/, loop/, io/ or identify/: a controller built into a
 control computer must not drag in the simulated plant or the YAML loader. A source file of
-src/ has the layer of its folder (src/<layer>/; src/config/ is io's loader) or else of its own
+src/ has the layer of its folder (src/<layer>/; src/io/config/ is io's loader) or else of its own
 header (its first flexarm include) and obeys the same table.
 Exit status 0 when the rule holds, 1 with one line per violation (file:line: what) otherwise.
 """
@@ -59,23 +59,10 @@ def check(root: pathlib.Path) -> list:
     return problems
 
 
-# src/ folders that are a layer of their own; src/config/ is the io layer's loader
-SOURCE_FOLDERS = {"config": "io"}
-
-
 def source_layer(root: pathlib.Path, source: pathlib.Path):
-    """The layer of a src/ file: its folder's (src/<layer>/...), else the layer of the first
-    flexarm header it includes (its own header, by the project's convention); None if neither."""
+    """The layer of a src/ file: the folder it is in (src/<layer>/...); None outside one."""
     rel = source.relative_to(root / "src").parts
-    if len(rel) > 1:
-        folder = SOURCE_FOLDERS.get(rel[0], rel[0])
-        if folder in ALLOWED:
-            return folder
-    for line in source.read_text().splitlines():
-        m = INCLUDE.match(line)
-        if m:
-            return m.group(1)
-    return None
+    return rel[0] if len(rel) > 1 and rel[0] in ALLOWED else None
 
 
 def check_sources(root: pathlib.Path) -> list:
@@ -87,7 +74,8 @@ def check_sources(root: pathlib.Path) -> list:
         return problems
     for source in sorted(list(src.rglob("*.cpp")) + list(src.rglob("*.hpp"))):
         layer = source_layer(root, source)
-        if layer is None or layer not in ALLOWED:
+        if layer is None:
+            problems.append(f"{source}: not in a layer folder (src/<layer>/ mirrors include/flexarm/)")
             continue
         problems += violations(source, layer, " (source)")
     return problems
@@ -103,9 +91,11 @@ def self_test() -> int:
         src = pathlib.Path(d) / "src" / "sensors"
         src.mkdir(parents=True)
         (src / "bad.cpp").write_text('#include "flexarm/sensors/analog_filter.hpp"\n#include "flexarm/loop/assembly.hpp"\n')
+        (src.parent / "flat.cpp").write_text('#include "flexarm/sensors/analog_filter.hpp"\n')
         found = check(pathlib.Path(d))
-    ok = (len(found) == 2 and "bad.hpp:2: real-time layer 'control' includes flexarm/plant/plant.hpp" in found[0] and
-          "bad.cpp:2: real-time layer 'sensors' (source) includes flexarm/loop/assembly.hpp" in found[1])
+    ok = (len(found) == 3 and "bad.hpp:2: real-time layer 'control' includes flexarm/plant/plant.hpp" in found[0] and
+          "flat.cpp: not in a layer folder" in found[1] and
+          "bad.cpp:2: real-time layer 'sensors' (source) includes flexarm/loop/assembly.hpp" in found[2])
     print("self-test:", "ok" if ok else f"FAILED ({found})")
     return 0 if ok else 1
 

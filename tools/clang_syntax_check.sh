@@ -60,7 +60,7 @@ if [ ${#files[@]} -eq 0 ]; then
 fi
 
 # The include directories and definitions of the CMake targets: include/ (public), src/ (the
-# library's private headers, e.g. src/config/schema.hpp) and flexarm-sim's FLEXARM_VERSION.
+# library's private headers, e.g. src/io/config/schema.hpp) and flexarm-sim's FLEXARM_VERSION.
 # SUNDIALS, yaml-cpp, Ceres, glog and CLI11 are in /usr/include.
 pp=("$cxx" -std=c++17 -DNDEBUG -Iinclude -Isrc -DFLEXARM_VERSION='"syntax-check"')
 for d in "${isystem[@]}"; do pp+=(-isystem "$d"); done

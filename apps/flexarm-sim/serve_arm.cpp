@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "flexarm/io/config_loader.hpp"
-#include "flexarm/loop/udp_arm.hpp"
+#include "flexarm/loop/arm_server.hpp"
 
 namespace {
 

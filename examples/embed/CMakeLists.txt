@@ -7,4 +7,6 @@ project(flexarm_embed LANGUAGES CXX)
 find_package(flexarm 0.1 REQUIRED)
 
 add_executable(flexarm-embed main.cpp)
-target_link_libraries(flexarm-embed PRIVATE flexarm::flexarm)
+# the real-time library only: the blocks and the real-time path, Eigen, no SUNDIALS, yaml-cpp or
+# Ceres (a control computer's link; flexarm::flexarm adds the simulation)
+target_link_libraries(flexarm-embed PRIVATE flexarm::flexarm_rt)

@@ -54,7 +54,7 @@ class SimulatedArm final : public Arm {
   /// The plant over one sample with the last command. On the first sample the initial state is
   /// set again after the command, for accelerations consistent with it, and the plant builds
   /// what its sample needs (Plant::prepare: the exponential plant's linearisation, ~5 ms) at
-  /// that state and command: where the simulation (src/closed_loop.cpp) builds it, so that both
+  /// that state and command: where the simulation (src/loop/closed_loop.cpp) builds it, so that both
   /// give the same commands to the last bit (a linearisation built before the first command
   /// rounds differently).
   void advance() override {

@@ -2,7 +2,7 @@
 /// @file assembly.hpp
 /// The one place that turns a validated configuration into blocks: the plant's and the
 /// internal models, the operator, the reference, the sensor, observer, controller and actuator
-/// settings of the real-time path. The sampled simulation (src/closed_loop.cpp), flexarm-rt,
+/// settings of the real-time path. The sampled simulation (src/loop/closed_loop.cpp), flexarm-rt,
 /// the benchmarks and the fuzz target all build their RealTimePath from here
 /// (docs/architecture.md, "One assembly"). Not real-time.
 #include <Eigen/Dense>

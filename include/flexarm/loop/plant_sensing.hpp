@@ -59,7 +59,7 @@ inline double plant_substep(const SensorModel& s, double T) noexcept { return s.
 /// The arm over one sample of length T with its analog front end (docs/sensors.md, "Anti-alias
 /// filters"): without an active filter one Plant::advance(T); with one, sensors.filter.substeps
 /// advances of T / substeps, the sensor's filters fed with the arm's state after each. The one
-/// plant-side sample of the sampled simulation (src/closed_loop.cpp), flexarm-rt's simulated arm
+/// plant-side sample of the sampled simulation (src/loop/closed_loop.cpp), flexarm-rt's simulated arm
 /// and tests/test_one_loop.cpp. Throws std::invalid_argument if the sensor's filters were built
 /// for another period or another node count; the plant's own errors pass through. Not RT.
 inline void advance_sample(Plant& p, SensorModel& s, double T) {

@@ -2,7 +2,7 @@
 /// @file realtime_path.hpp
 /// The real-time part of one sample of the sampled loop (Table 2 at t = nT) as one object:
 /// sensor processing -> controller step -> actuator limits -> observer step. The sampled
-/// simulation (src/closed_loop.cpp), flexarm-rt, the benchmarks and the fuzz target all run this
+/// simulation (src/loop/closed_loop.cpp), flexarm-rt, the benchmarks and the fuzz target all run this
 /// class; loop/assembly.hpp builds it from a configuration (docs/architecture.md, docs/embedding.md).
 ///
 ///   RealTimePath<20> rt(observer_model, controller_model, ChebyshevOperator<double, 20>(l)); // not RT
@@ -32,7 +32,7 @@
 ///
 /// Build time: the constructor, configure(), command() and advance_observer() (which instantiate
 /// every block) are defined in loop/realtime_path_impl.hpp and compiled once in the library for
-/// N = Eigen::Dynamic and N = 20 (src/realtime_path.cpp). Code that needs another N, or that must
+/// N = Eigen::Dynamic and N = 20 (src/loop/realtime_path.cpp). Code that needs another N, or that must
 /// compile the blocks with its own flags (tests/realtime: Eigen's malloc guard), includes
 /// realtime_path_impl.hpp instead of this header.
 ///
@@ -249,7 +249,7 @@ class RealTimePath {
   ActuatorLimits limits_;
 };
 
-// compiled in the library (src/realtime_path.cpp); FLEXARM_COMPILE_BLOCKS_LOCALLY (tests/realtime,
+// compiled in the library (src/loop/realtime_path.cpp); FLEXARM_COMPILE_BLOCKS_LOCALLY (tests/realtime,
 // under Eigen's malloc guard) instantiates them in the including file instead
 #ifndef FLEXARM_COMPILE_BLOCKS_LOCALLY
 extern template class RealTimePath<Eigen::Dynamic>;

@@ -1,7 +1,7 @@
 #pragma once
 /// @file realtime_path_impl.hpp
 /// The members of RealTimePath that instantiate the blocks (loop/realtime_path.hpp, "Build
-/// time"). The library compiles them for N = Eigen::Dynamic and 20 (src/realtime_path.cpp);
+/// time"). The library compiles them for N = Eigen::Dynamic and 20 (src/loop/realtime_path.cpp);
 /// include this header for another N or to compile the blocks with your own flags.
 #include "flexarm/loop/realtime_path.hpp"
 

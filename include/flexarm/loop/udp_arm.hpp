@@ -1,8 +1,8 @@
 #pragma once
 /// @file udp_arm.hpp
 /// An arm in another process over UDP (docs/embedding.md, "The arm interface"): UdpArm is the
-/// control loop's side (flexarm-rt --arm udp://127.0.0.1:PORT), serve_arm() the arm's side
-/// (flexarm-sim serve-arm: the simulated arm of a configuration). One packet per sample each
+/// control loop's side (flexarm-rt --arm udp://127.0.0.1:PORT), serve_arm() (loop/arm_server.hpp)
+/// the arm's side (flexarm-sim serve-arm: the simulated arm of a configuration). One packet per sample each
 /// way (loop/arm_packet.hpp): the arm sends the measurement of sample k, the loop answers with
 /// the command of sample k, the arm holds it over the period and sends sample k + 1.
 ///
@@ -13,12 +13,10 @@
 /// command (docs/embedding.md, "Faults"), and write() still sends that command for the sample.
 /// POSIX sockets, IPv4; non-blocking, ppoll() for the wait.
 #include <cstdint>
-#include <functional>
 #include <string>
 
 #include "flexarm/loop/arm.hpp"
 #include "flexarm/loop/arm_packet.hpp"
-#include "flexarm/loop/simulation_config.hpp"
 
 namespace flexarm {
 
@@ -66,29 +64,5 @@ class UdpArm final : public Arm {
   ArmPacket first_;
   ArmFaultCounts faults_;
 };
-
-struct ArmServerSettings {
-  int port = 0;                  ///< the UDP port on 127.0.0.1 (0: an ephemeral one, see on_listening)
-  long samples = 0;              ///< stop after this many samples (0: when the loop goes quiet)
-  double command_timeout = 0.1;  ///< how long each sample waits for its command [s]
-  double start_timeout = 30;     ///< how long to wait for the loop's hello [s]
-  double quiet_stop = 1.0;       ///< stop after this long without any command [s]
-};
-struct ArmServerReport {
-  int port = 0;
-  long samples = 0;   ///< samples served (measurements sent, plant advanced)
-  long commands = 0;  ///< samples whose command arrived
-  long missing = 0;   ///< samples without their command: the last command held
-  long stale = 0;     ///< commands of other samples, discarded
-  long malformed = 0; ///< packets that failed parse() or were not commands
-};
-
-/// The simulated arm of cfg (SimulatedArm, loop/arm_loop.hpp) served on 127.0.0.1: waits for a
-/// hello, then per sample sends the measurement, waits command_timeout for the command of that
-/// sample (a missing one: the last command is held, counted), advances the plant. Calls
-/// on_listening(port) once the socket is bound. Throws std::invalid_argument (config) or
-/// std::runtime_error (socket, no hello, plant failure). Not RT.
-ArmServerReport serve_arm(const SimulationConfig& cfg, const ArmServerSettings& s,
-                          const std::function<void(int port)>& on_listening);
 
 }  // namespace flexarm

@@ -1,6 +1,6 @@
 #pragma once
 /// @file pair_elimination.hpp
-/// The Newton-matrix solver of the plant's IDA (src/plant.cpp): J x = b for the iteration matrix
+/// The Newton-matrix solver of the plant's IDA (src/plant/plant.cpp): J x = b for the iteration matrix
 /// J = dF/dy + cj dF/dy' of a second-order system written in first order. Unknowns come in
 /// position/rate pairs (q_i, p_i) whose kinematic row is exactly cj e_q - e_p (q' - p = 0); the
 /// rates are eliminated, p = cj q - b_q, and only the positions and the unpaired unknowns are

@@ -33,7 +33,7 @@
 
 namespace flexarm {
 
-struct PlantExponential;  // src/plant_exponential.hpp
+struct PlantExponential;  // src/plant/plant_exponential.hpp
 
 /// integrator.type: ida (variable-step BDF, the reference) | generalized_alpha (fixed step) |
 /// exponential (the linear arm at rest propagated exactly, the remainder by ETD-RK4 with an
@@ -248,7 +248,7 @@ class Plant {
   Eigen::VectorXd& xs() noexcept { return modal_ ? x_ : y_; }   // integration state
   Eigen::VectorXd& xps() noexcept { return modal_ ? xp_ : yp_; }
   void advance_ga(double dt);
-  // exponential stepping (src/plant_exponential.cpp)
+  // exponential stepping (src/plant/plant_exponential.cpp)
   void advance_exp(double dt);
   void exp_configure();
   void exp_set_sample_length(double dt);

@@ -1,6 +1,6 @@
-// The configuration schema (src/config/schema.hpp): the table of every key, and the text
+// The configuration schema (src/io/config/schema.hpp): the table of every key, and the text
 // helpers the loader and the validator share.
-#include "config/schema.hpp"
+#include "io/config/schema.hpp"
 
 #include <algorithm>
 #include <cctype>

@@ -1,5 +1,5 @@
 #pragma once
-// Private to the plant (src/plant.cpp, src/plant_exponential.cpp): the workspace of the
+// Private to the plant (src/plant/plant.cpp, src/plant/plant_exponential.cpp): the workspace of the
 // exponential stepper (integrator.type: exponential, docs/fast-plant.md "Exponential stepping").
 #include <Eigen/Dense>
 #include <vector>

@@ -2,7 +2,7 @@
 /// @file schema.hpp (private to the library)
 /// The configuration schema: every leaf key of a flexarm YAML file, its kind and where it lives
 /// in SimulationConfig, and for the enumerated options the words a file may use. Shared by the
-/// three parts of the loader: src/config/schema.cpp (the table), loading.cpp (YAML to
+/// three parts of the loader: src/io/config/schema.cpp (the table), loading.cpp (YAML to
 /// SimulationConfig, dump_config) and validation.cpp (ranges and cross-key rules).
 #include <map>
 #include <set>

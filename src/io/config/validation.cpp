@@ -1,4 +1,4 @@
-// Validation (src/config/schema.hpp): the range of every key and the rules between keys. A key's
+// Validation (src/io/config/schema.hpp): the range of every key and the rules between keys. A key's
 // range is declared once (numerics/ranges.hpp): by the block that owns the key, next to its
 // settings (visit_ranges, checked by the block's configure() too), or here for the keys no block
 // owns (sampling, simulation, metrics, uncertainty, identify, ...); config_ranges lists them all
@@ -10,7 +10,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "config/schema.hpp"
+#include "io/config/schema.hpp"
 #include "flexarm/model/parameters.hpp"
 
 namespace flexarm::config {

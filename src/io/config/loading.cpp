@@ -1,4 +1,4 @@
-// Loading (src/config/schema.hpp): YAML text and --set overrides into a SimulationConfig, and
+// Loading (src/io/config/schema.hpp): YAML text and --set overrides into a SimulationConfig, and
 // the way back (dump_config). Types are checked here, ranges in validation.cpp.
 #include <yaml-cpp/yaml.h>
 
@@ -11,7 +11,7 @@
 #include <limits>
 #include <sstream>
 
-#include "config/schema.hpp"
+#include "io/config/schema.hpp"
 #include "flexarm/io/input_table.hpp"
 
 namespace flexarm {
