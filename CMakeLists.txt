@@ -232,9 +232,9 @@ if(FLEXARM_BUILD_TESTS)
   if(FLEXARM_TEST_SOURCES)
     add_executable(flexarm_tests ${FLEXARM_TEST_SOURCES})
     # Unity batches: the test files share most of their instantiations (the blocks, gtest), so
-    # compiling them in batches costs about 30 % less CPU (docs/architecture.md, "Build cost").
+    # compiling them in two batches costs about half the CPU (docs/architecture.md, "Build cost").
     # -DFLEXARM_UNITY_TESTS=OFF for quick rebuilds of one test file.
-    set_target_properties(flexarm_tests PROPERTIES UNITY_BUILD ${FLEXARM_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 8)
+    set_target_properties(flexarm_tests PROPERTIES UNITY_BUILD ${FLEXARM_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 14)
     # test_sensors.cpp compiles Eigen with its own malloc guard
     set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tests/test_sensors.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
     target_link_libraries(flexarm_tests PRIVATE flexarm yaml-cpp GTest::gtest_main)

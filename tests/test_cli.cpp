@@ -58,7 +58,13 @@ const char* kShortConfig =
 
 #ifdef FLEXARM_SIM_PATH
 using Result = CommandResult;
+#endif
 
+}  // namespace
+
+// not in the anonymous namespace: the TEST_F classes derive from it (-Wsubobject-linkage in a
+// unity build)
+#ifdef FLEXARM_SIM_PATH
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override { dir_ = make_temp_dir("cli"); }
@@ -72,8 +78,6 @@ class Cli : public ::testing::Test {
 class Cli : public ::testing::Test {};
 #define FLEXARM_REQUIRE_SIM() GTEST_SKIP() << "FLEXARM_SIM_PATH not defined (flexarm-sim not built)"
 #endif
-
-}  // namespace
 
 #ifdef FLEXARM_SIM_PATH
 TEST_F(Cli, RunWritesTheDocumentedHeaderAndOneRowPerSample) {

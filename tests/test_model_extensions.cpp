@@ -25,12 +25,7 @@ SimulationConfig arm(const char* method) {
   return cfg;
 }
 
-IntegratorSettings tight(double rtol = 1e-8) {
-  IntegratorSettings s;
-  s.rtol = rtol;
-  s.atol = rtol * 1e-2;
-  return s;
-}
+using test_support::tight;
 
 // Integrates (t, P(t)) samples with the composite Simpson rule (uniform h, even count of intervals).
 struct Simpson {

@@ -14,14 +14,7 @@
 
 using namespace flexarm;
 
-namespace {
-IntegratorSettings tight() {
-  IntegratorSettings s;
-  s.rtol = 1e-8;
-  s.atol = 1e-10;
-  return s;
-}
-}  // namespace
+using test_support::tight;
 
 // Free motion under gravity from rest: E = T + V conserved (docs/model-interpretation.md R1).
 TEST(Plant, EnergyConservedInFreeMotionWithGravity) {

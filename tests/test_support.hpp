@@ -24,6 +24,14 @@ namespace flexarm::test_support {
 
 inline constexpr double kPi = 3.14159265358979323846;
 
+/// IDA at a tight tolerance (atol = rtol / 100): the plant tests' reference integrator settings.
+inline IntegratorSettings tight(double rtol = 1e-8) {
+  IntegratorSettings s;
+  s.rtol = rtol;
+  s.atol = rtol * 1e-2;
+  return s;
+}
+
 /// One channel's anti-alias filter (sensors.filter.<channel>.*).
 inline AnalogFilterSettings analog_filter(AnalogFilterType type, int order, double fc) {
   AnalogFilterSettings s;

@@ -227,6 +227,34 @@ TEST(RealTimePath, WholePathDoesNotAllocateAndNeverCommandsNaN) {
   }
 }
 
+// The path with the other sampled controllers of controller.type (PDS, open loop; the LQG's
+// own test is in test_allocations.cpp): 2000 samples with two NaN measurements, no allocation,
+// never a non-finite command, both faults seen.
+TEST(RealTimePath, PdsAndOpenLoopPathsDoNotAllocate) {
+#if !FLEXARM_MALLOC_COUNTING
+  GTEST_SKIP() << "malloc counting needs glibc";
+#endif
+  const Model model = heavy_hub_model();
+  for (const ControllerKind kind : {ControllerKind::Pds, ControllerKind::None}) {
+    const char* what = kind == ControllerKind::Pds ? "pds" : "none";
+    RealTimePathSettings s;
+    s.controller = kind;
+    s.sensors = sensors("strain_gauge", true);
+    const ChebyshevOperator<double, 20> op(1.0);
+    RealTimePath<20> path(model, op);
+    path.configure(s, kT);
+    const RunResult r = run(path, ChebyshevOperator<double>(1.0, 20));
+    EXPECT_EQ(r.heap_events, 0) << what;
+    EXPECT_EQ(r.eigen_asserts, 0) << what;
+    EXPECT_EQ(r.nonfinite_commands, 0) << what;
+    EXPECT_GE(r.rejected_seen, 2) << what;
+    if (kind == ControllerKind::Pds) {
+      EXPECT_GE(r.faults_seen, 2) << what;
+      EXPECT_NE(path.controller_if<PdsController>(), nullptr);
+    }
+  }
+}
+
 // Fixed (N = 20) against dynamic (n = 20) instantiation, 2000 samples of sensor processing
 // (noise, strain-gauge w''') -> MPOC (adaptation on) -> observer, for both operators. The same
 // operations in a possibly different summation order (Eigen vectorises fixed and dynamic
