@@ -7,18 +7,21 @@
 /// compares strings.
 #include <string>
 #include <vector>
-#include "flexarm/control/lqg.hpp"
-#include "flexarm/control/mpoc.hpp"
-#include "flexarm/control/pds.hpp"
-#include "flexarm/model/parameters.hpp"
+// settings headers only (the blocks' *_settings.hpp): the configuration is plain data, and a unit
+// that reads it does not parse the blocks (docs/architecture.md, "Build integration")
 #include "flexarm/control/actuator_limits.hpp"
 #include "flexarm/control/excitation.hpp"
+#include "flexarm/control/lqg_settings.hpp"
+#include "flexarm/control/mpoc_settings.hpp"
+#include "flexarm/control/pds_settings.hpp"
 #include "flexarm/control/reference.hpp"
 #include "flexarm/loop/block_kind.hpp"
 #include "flexarm/loop/identify_config.hpp"
-#include "flexarm/observer/pde_observer.hpp"
-#include "flexarm/plant/plant.hpp"
-#include "flexarm/sensors/sensor_model.hpp"
+#include "flexarm/model/parameters.hpp"
+#include "flexarm/observer/observer_settings.hpp"
+#include "flexarm/operators/spatial_method.hpp"
+#include "flexarm/plant/integrator_settings.hpp"
+#include "flexarm/sensors/sensor_settings.hpp"
 
 namespace flexarm {
 

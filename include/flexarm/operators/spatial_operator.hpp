@@ -17,20 +17,10 @@
 #include <string>
 
 #include "flexarm/numerics/ranges.hpp"
+#include "flexarm/operators/spatial_method.hpp"
 
 namespace flexarm {
 
-/// The spatial discretisation (discretization.method): chebyshev | fd.
-enum class SpatialMethod { Chebyshev, FiniteDifference };
-
-/// The config word of a method ("chebyshev", "fd"), for messages.
-constexpr const char* method_name(SpatialMethod m) noexcept { return m == SpatialMethod::Chebyshev ? "chebyshev" : "fd"; }
-
-/// discretization.nodes: the unknown nodes each method's operator accepts (its constructor
-/// checks them; so does the configuration validator).
-inline Range nodes_range(SpatialMethod m) {
-  return m == SpatialMethod::Chebyshev ? closed("discretization.nodes", 4, 64, "chebyshev") : closed("discretization.nodes", 4, 4096, "fd");
-}
 
 template <int N>
 struct NodeCount {

@@ -24,35 +24,9 @@
 #include <complex>
 #include <string>
 
-#include "flexarm/numerics/ranges.hpp"
+#include "flexarm/sensors/sensor_settings.hpp"
 
 namespace flexarm {
-
-/// sensors.filter.<channel>.type: none | butterworth | bessel
-enum class AnalogFilterType { None, Butterworth, Bessel };
-
-/// One channel's filter (sensors.filter.<channel>.*).
-struct AnalogFilterSettings {
-  AnalogFilterType type = AnalogFilterType::None;  ///< sensors.filter.<channel>.type
-  int order = 2;                                   ///< sensors.filter.<channel>.order: 1-4
-  double cutoff_hz = 200;                          ///< sensors.filter.<channel>.cutoff [Hz]: the -3 dB frequency, > 0
-  bool active() const noexcept { return type != AnalogFilterType::None; }
-};
-
-/// The declared range of a filter's numeric keys (prefix: "sensors.filter.<channel>"):
-/// f(range, value) for each.
-template <class F>
-void visit_ranges(const AnalogFilterSettings& s, const char* prefix, F&& f) {
-  f(prefixed(closed(".order", 1, 4, "1, 2, 3 or 4"), prefix), s.order);
-  f(prefixed(above(".cutoff", 0), prefix), s.cutoff_hz);
-}
-
-/// The measured channels in Measurement order (theta, theta_d, w(l), w_t(l), w'''(l)).
-enum SensorChannel : int { ChannelTheta = 0, ChannelThetaD, ChannelWTip, ChannelWTipD, ChannelW3, kSensorChannels };
-/// The config word of a channel: theta, theta_d, w_tip, w_tip_d, w3.
-const char* sensor_channel_name(int channel) noexcept;
-/// "sensors.filter.<channel>": the prefix of a channel's filter keys (static text).
-const char* sensor_filter_prefix(int channel) noexcept;
 
 /// The continuous state-space x' = A x + B u, y = C x of a filter (n states, the rest of the 4 x 4
 /// storage zero).
