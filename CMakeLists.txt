@@ -314,6 +314,13 @@ if(FLEXARM_BUILD_TESTS)
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/tools/udp_arm.sh $<TARGET_FILE:flexarm-sim> $<TARGET_FILE:flexarm-rt>
         ${CMAKE_BINARY_DIR}/udp_arm)
     set_tests_properties(udp_arm PROPERTIES LABELS unit TIMEOUT 120)
+    # The loopback run is a 1 kHz loop against an arm in another process: it needs serve-arm to
+    # produce each sample within the period, which a sanitizer build cannot (its plant sample takes
+    # ~20 ms: 103 overruns in 200 periods, measured). Under -fsanitize the UDP code is still tested
+    # by test_udp_arm.cpp (a fake arm in the test) and RealTimeUdpArm; this test is disabled there.
+    if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+      set_tests_properties(udp_arm PROPERTIES DISABLED TRUE)
+    endif()
   endif()
   # The plot scripts (tools/plot_run.py, tools/plot_sweep.py) on small runs and sweeps: every
   # figure layout writes a non-empty PNG (Debian python3-matplotlib, installed by `make deps`).
