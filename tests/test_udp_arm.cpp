@@ -17,6 +17,7 @@
 #include "flexarm/io/config_loader.hpp"
 #include "flexarm/loop/arm_loop.hpp"
 #include "flexarm/loop/udp_arm.hpp"
+#include "loopback_peer.hpp"
 
 using namespace flexarm;
 
@@ -30,29 +31,11 @@ static_assert(noexcept(std::declval<UdpArm&>().write(0.0, 0.0)));
 static_assert(noexcept(parse(nullptr, 0, std::declval<ArmPacket&>())));
 static_assert(noexcept(encode(std::declval<const ArmPacket&>())));
 
-// the fake arm: bound to an ephemeral port of 127.0.0.1, sending to the UdpArm's port
-class FakeArm {
+// the fake arm: a loopback peer (tests/loopback_peer.hpp) that also reads the loop's commands
+class FakeArm : public test_support::LoopbackPeer {
  public:
-  FakeArm() {
-    fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    EXPECT_EQ(bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-    socklen_t n = sizeof a;
-    getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &n);
-    port_ = ntohs(a.sin_port);
-  }
-  ~FakeArm() { close(fd_); }
-  int port() const { return port_; }
-  void aim(int arm_port) {
-    to_.sin_family = AF_INET;
-    to_.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    to_.sin_port = htons(static_cast<std::uint16_t>(arm_port));
-  }
-  void send_bytes(const std::uint8_t* b, std::size_t n) {
-    ASSERT_EQ(sendto(fd_, b, n, 0, reinterpret_cast<sockaddr*>(&to_), sizeof to_), static_cast<ssize_t>(n));
-  }
+  FakeArm() { EXPECT_TRUE(bound()); }
+  void send_bytes(const std::uint8_t* b, std::size_t n) { ASSERT_TRUE(LoopbackPeer::send_bytes(b, n)); }
   void send(const ArmPacket& p) {
     const ArmPacketBytes b = encode(p);
     send_bytes(b.data(), b.size());
@@ -61,9 +44,9 @@ class FakeArm {
   // the command the loop sent (waits up to 1 s)
   ArmPacket command() {
     timeval tv{1, 0};
-    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    setsockopt(fd(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
     std::uint8_t b[128];
-    const ssize_t n = recv(fd_, b, sizeof b, 0);
+    const ssize_t n = recv(fd(), b, sizeof b, 0);
     ArmPacket p;
     EXPECT_EQ(parse(b, n < 0 ? 0 : static_cast<std::size_t>(n), p), ArmPacketError::Ok);
     EXPECT_EQ(p.kind, ArmPacketKind::Command);
@@ -76,10 +59,6 @@ class FakeArm {
     m.theta_dd = 0;
     return m;
   }
-
- private:
-  int fd_ = -1, port_ = 0;
-  sockaddr_in to_{};
 };
 
 struct Loop {

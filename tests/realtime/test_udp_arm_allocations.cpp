@@ -10,26 +10,17 @@
 #include <unistd.h>
 
 #include "flexarm/loop/udp_arm.hpp"
+#include "loopback_peer.hpp"
 #include "malloc_counter.hpp"
 
 TEST(RealTimeUdpArm, ReadAndWriteDoNotAllocate) {
   if (!FLEXARM_MALLOC_COUNTING) GTEST_SKIP() << "no malloc counting in this build";
   using namespace flexarm;
-  const int peer = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(bind(peer, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  socklen_t n = sizeof a;
-  getsockname(peer, reinterpret_cast<sockaddr*>(&a), &n);
-  UdpArm arm(UdpArmSettings{"127.0.0.1", ntohs(a.sin_port), 1e-3, 1e-3});
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  to.sin_port = htons(static_cast<std::uint16_t>(arm.local_port()));
-  auto send = [&](const ArmPacketBytes& b) {
-    sendto(peer, b.data(), b.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
-  };
+  test_support::LoopbackPeer peer;
+  ASSERT_TRUE(peer.bound());
+  UdpArm arm(UdpArmSettings{"127.0.0.1", peer.port(), 1e-3, 1e-3});
+  peer.aim(arm.local_port());
+  auto send = [&](const ArmPacketBytes& b) { (void)peer.send(b); };
   Measurement m0;
   m0.theta = 0.5;
   long measured = 0, commands = 0;
@@ -48,11 +39,10 @@ TEST(RealTimeUdpArm, ReadAndWriteDoNotAllocate) {
       double t = 0;
       measured += arm.read(m, t) ? 1 : 0;
       arm.write(1.0, 2.0);
-      if (recv(peer, buf, sizeof buf, 0) == static_cast<ssize_t>(kArmPacketSize)) ++commands;
+      if (recv(peer.fd(), buf, sizeof buf, 0) == static_cast<ssize_t>(kArmPacketSize)) ++commands;
     }
     EXPECT_EQ(armed.total(), 0);
   }
-  close(peer);
   EXPECT_EQ(measured, 294);  // 6 left out (k = 25, 75, ..., 275)
   EXPECT_EQ(commands, 300);
   const ArmFaultCounts f = arm.faults();
