@@ -1,8 +1,9 @@
-// One loop (docs/architecture.md): the sampled simulation runs the same RealTimePath that
-// flexarm-rt and an embedding run. Here the simulation (run_closed_loop) and flexarm-rt's loop
-// (the arm interface of loop/arm.hpp over the config's SimulatedArm) are run side by side:
-// the commands must be identical sample by sample, with actuator saturation, rate limits and
-// internal models that differ from the plant all switched on.
+// One loop (docs/architecture.md): the sampled simulation runs the same RealTimePath against the
+// same SimulatedArm that flexarm-rt and an embedding run. Here the simulation (run_closed_loop:
+// command_sample, its record, observe_sample) and flexarm-rt's loop (control_sample over the
+// config's SimulatedArm) are run side by side: the commands must be identical sample by sample,
+// with actuator saturation, rate limits and internal models that differ from the plant all
+// switched on.
 #include <gtest/gtest.h>
 
 #include <cmath>

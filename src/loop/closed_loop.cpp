@@ -7,6 +7,7 @@
 
 #include "flexarm/beam/shapes.hpp"
 #include "flexarm/control/excitation.hpp"
+#include "flexarm/loop/arm_loop.hpp"
 #include "flexarm/loop/assembly.hpp"
 #include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/loop/continuous_pds.hpp"
@@ -87,11 +88,16 @@ void clear_mpoc_record(SampleRecord& r, ControllerFault fault) {
   set_mpoc_record(r, o);
 }
 
-/// One run of the loop of a config: the plant, the real-time path built by the assembly, and
-/// for the continuous modes the law inside the plant residual. Table 2 at t = nT: one
-/// measurement, the command, the record, the observer step over [nT, (n+1)T], the plant advance.
+/// One run of the loop of a config: the plant and the real-time path built by the assembly.
+/// Table 2 at t = nT: one measurement, the command, the record, the observer step over
+/// [nT, (n+1)T], the plant advance. A sampled run with a free hub is the config's simulated arm
+/// behind the arm interface (loop/arm_loop.hpp), the loop flexarm-rt and serve-arm run; the
+/// others put a law inside the plant residual (loop.mode continuous, controller.pds.continuous)
+/// or prescribe the hub's motion, and run their own sample loop (run_with_law).
 class ClosedLoopRun {
  public:
+  using OnSample = std::function<void(const SampleRecord&, const LoopView&)>;
+
   explicit ClosedLoopRun(const SimulationConfig& cfg)
       : cfg_(cfg),
         op_(make_operator(cfg)),
@@ -103,8 +109,39 @@ class ClosedLoopRun {
         w_cont_(initial_estimate(cfg, op_)),
         v_cont_(Eigen::VectorXd::Zero(op_.dofs())),
         beam_rows_(beam_interpolation_rows(op_, xi_fine_)) {
-    continuous_pds_ = cfg.controller == ControllerKind::Pds && cfg.pds.continuous;
-    if (cfg.hub == HubMode::Prescribed) {
+    if (!is_sampled_arm_config(cfg)) start_law();
+  }
+
+  void run(const OnSample& on_sample) {
+    if (is_sampled_arm_config(cfg_)) run_on_arm(on_sample);
+    else run_with_law(on_sample);
+  }
+
+ private:
+  long sample_count() const { return std::max(1L, std::lround(cfg_.t_end / cfg_.sampling_period)); }
+  bool records(long k, long steps) const { return k % std::max(1, cfg_.output_every) == 0 || k == steps; }
+
+  // the sampled loop: SimulatedArm (the plant, the path's sensor stage, the actuators'
+  // disturbance) and the two halves of control_sample, the record between them (the estimate
+  // and the command of the same sample). The last sample's observer step is not recorded.
+  void run_on_arm(const OnSample& on_sample) {
+    SimulatedArm<> arm(plant_, path_, cfg_);
+    const LoopView view{plant_, has_observer() ? &w_hat() : nullptr};
+    const long steps = sample_count();
+    for (long k = 0; k <= steps; ++k) {
+      ArmSample<Eigen::Dynamic> s = command_sample(arm, path_, ref_);
+      cmd_ = s.u;
+      if (records(k, steps)) on_sample(make_record(), view);
+      observe_sample(path_, s);
+      obs_status_ = static_cast<int>(s.observer);
+      if (k < steps) arm.advance();
+    }
+  }
+
+  // a law inside the residual or a prescribed hub: the plant's set-up for it
+  void start_law() {
+    continuous_pds_ = cfg_.controller == ControllerKind::Pds && cfg_.pds.continuous;
+    if (cfg_.hub == HubMode::Prescribed) {
       const Reference ref = ref_;
       plant_.set_prescribed_hub([ref](double t, double& th, double& thd, double& thdd) {
         const ReferenceSample r = ref.evaluate(t);
@@ -114,20 +151,20 @@ class ClosedLoopRun {
       });
     }
     if (continuous_pds_) {
-      pds_law_ = std::make_unique<ContinuousPds>(cfg.pds, ref_, plant_);
+      pds_law_ = std::make_unique<ContinuousPds>(cfg_.pds, ref_, plant_);
       plant_.set_feedback(pds_law_.get());
     }
-    plant_.set_state(0.0, cfg.theta0, cfg.theta_d0);
-    if (cfg.loop_mode == LoopMode::Continuous) start_continuous_mpoc();  // the validator allows it for MPOC only
-    inputs_.d1 = cfg.disturbance.d1;
-    inputs_.d2 = cfg.disturbance.d2;
+    plant_.set_state(0.0, cfg_.theta0, cfg_.theta_d0);
+    if (cfg_.loop_mode == LoopMode::Continuous) start_continuous_mpoc();  // the validator allows it for MPOC only
+    inputs_.d1 = cfg_.disturbance.d1;
+    inputs_.d2 = cfg_.disturbance.d2;
     // the continuous laws see the sensor's noise factors, held over each sample
-    held_noise_ = cfg.sensors.type == SensorType::Noisy && (mpoc_law_ || continuous_pds_);
+    held_noise_ = cfg_.sensors.type == SensorType::Noisy && (mpoc_law_ || continuous_pds_);
   }
 
-  void run(const std::function<void(const SampleRecord&, const LoopView&)>& on_sample) {
+  void run_with_law(const OnSample& on_sample) {
     const LoopView view{plant_, has_observer() ? &w_hat() : nullptr};
-    const long steps = std::max(1L, std::lround(cfg_.t_end / cfg_.sampling_period));
+    const long steps = sample_count();
     command(0.0);
     if (!mpoc_law_) plant_.set_state(0.0, cfg_.theta0, cfg_.theta_d0);  // consistent accelerations with the first command
     on_sample(make_record(), view);
@@ -135,11 +172,10 @@ class ClosedLoopRun {
       estimate();
       advance_sample(plant_, path_.sensor(), cfg_.sampling_period);  // with the sensors' analog front end
       command(plant_.time());
-      if (k % std::max(1, cfg_.output_every) == 0 || k == steps) on_sample(make_record(), view);
+      if (records(k, steps)) on_sample(make_record(), view);
     }
   }
 
- private:
   // loop.mode: continuous: the observer's estimate and s_hat become auxiliary states of the plant
   void start_continuous_mpoc() {
     auto* mpoc = path_.controller_if<MpocController<double>>();
@@ -157,7 +193,8 @@ class ClosedLoopRun {
   const Eigen::VectorXd& w_hat() const { return mpoc_law_ ? w_cont_ : path_.w_hat(); }
   const Eigen::VectorXd& v_hat() const { return mpoc_law_ ? v_cont_ : path_.v_hat(); }
 
-  // the measurement of sample t and the command held over [t, t + T]
+  // the measurement of sample t and the command held over [t, t + T] (with a continuous law
+  // only its noise factors, d1 and d2; a prescribed hub takes the path's F_b)
   void command(double t) {
     if (held_noise_) {
       // a continuous law: this sample's noise factors, held over [t, t + T] on its exact inputs

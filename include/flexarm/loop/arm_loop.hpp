@@ -3,7 +3,8 @@
 /// One sample of the sampled loop against an Arm (loop/arm.hpp): read -> RealTimePath::command
 /// -> write -> RealTimePath::advance_observer, and SimulatedArm, the arm of a configuration
 /// (its Plant and the path's SensorModel, advanced by advance_sample, loop/plant_sensing.hpp).
-/// flexarm-rt's run_loop, flexarm-sim serve-arm and tests/test_one_loop.cpp run these
+/// The sampled simulation (run_closed_loop), flexarm-rt's run_loop, flexarm-sim serve-arm, the
+/// Python module (through run_closed_loop) and tests/test_one_loop.cpp run these
 /// (docs/embedding.md, "The arm interface").
 #include <stdexcept>
 
@@ -18,11 +19,16 @@
 namespace flexarm {
 
 /// The configurations an Arm runs: loop.mode sampled, plant.hub free, and for the PDS
-/// controller.pds.continuous false (a continuous law lives inside the plant). Throws
-/// std::invalid_argument naming the keys. Not RT.
+/// controller.pds.continuous false. The others are not a sampled arm: a continuous law lives
+/// inside the plant residual, a prescribed hub takes its torque from the reference's motion
+/// (src/loop/closed_loop.cpp runs them). RT.
+inline bool is_sampled_arm_config(const SimulationConfig& cfg) noexcept {
+  return cfg.loop_mode == LoopMode::Sampled && !(cfg.controller == ControllerKind::Pds && cfg.pds.continuous) &&
+         cfg.hub == HubMode::Free;
+}
+/// Throws std::invalid_argument naming the keys unless is_sampled_arm_config(cfg). Not RT.
 inline void check_sampled_arm_config(const SimulationConfig& cfg) {
-  if (cfg.loop_mode != LoopMode::Sampled || (cfg.controller == ControllerKind::Pds && cfg.pds.continuous) ||
-      cfg.hub != HubMode::Free)
+  if (!is_sampled_arm_config(cfg))
     throw std::invalid_argument(
         "an arm runs a sampled loop: loop.mode sampled, plant.hub free, and for the PDS controller.pds.continuous false");
 }
@@ -50,15 +56,19 @@ class SimulatedArm final : public Arm {
     m = path_.measure(plant_.theta(), plant_.theta_d(), plant_.w(), plant_.w_t(), plant_.theta_dd());
     return true;
   }
-  void write(double tau, double F_b) noexcept override { disturbance_.apply(tau, F_b, inputs_.tau, inputs_.F_b); }
+  /// The plant holds the command (with the actuators' disturbance) from here on, so that what
+  /// is recorded at the sample (input power, the applied tau and F_b) sees it.
+  void write(double tau, double F_b) noexcept override {
+    disturbance_.apply(tau, F_b, inputs_.tau, inputs_.F_b);
+    plant_.set_inputs(inputs_);
+  }
   /// The plant over one sample with the last command. On the first sample the initial state is
   /// set again after the command, for accelerations consistent with it, and the plant builds
   /// what its sample needs (Plant::prepare: the exponential plant's linearisation, ~5 ms) at
-  /// that state and command: where the simulation (src/loop/closed_loop.cpp) builds it, so that both
-  /// give the same commands to the last bit (a linearisation built before the first command
-  /// rounds differently).
+  /// that state and command, where the plant would build it by itself on its first advance (the
+  /// residual-law runs of src/loop/closed_loop.cpp): a linearisation built before the first
+  /// command rounds differently.
   void advance() override {
-    plant_.set_inputs(inputs_);
     if (first_) {
       plant_.set_state(0.0, theta0_, theta_d0_);
       plant_.prepare(plant_substep(path_.sensor(), T_));
@@ -88,17 +98,31 @@ struct ArmSample {
   ObserverStatus observer = ObserverStatus::Ok;
 };
 
-/// One sample (Table 2 at t = nT) against an arm: read, the path's command (its safe command
-/// when the read failed), write, on_command() (e.g. a time stamp), then the observer step.
-/// The caller lets the period pass (Arm::advance) afterwards. RT: noexcept, no allocation.
-template <int N, typename OnCommand>
-ArmSample<N> control_sample(Arm& arm, RealTimePath<N>& path, const Reference& ref, OnCommand&& on_command) noexcept {
+/// The first half of a sample (Table 2 at t = nT) against an arm: read, the path's command (its
+/// safe command when the read failed), write. RT: noexcept, no allocation.
+template <int N>
+ArmSample<N> command_sample(Arm& arm, RealTimePath<N>& path, const Reference& ref) noexcept {
   ArmSample<N> s;
   s.measured = arm.read(s.m, s.t);
   s.u = path.command(s.t, s.m, ref.evaluate(s.t));
   arm.write(s.u.tau, s.u.F_b);
-  on_command();
+  return s;
+}
+/// The second half: the observer step over [nT, (n+1)T] with the sample's measurement and
+/// command, its status into s.observer. RT: noexcept, no allocation.
+template <int N>
+void observe_sample(RealTimePath<N>& path, ArmSample<N>& s) noexcept {
   s.observer = path.advance_observer(s.m, s.u);
+}
+
+/// One sample: command_sample, on_command() (e.g. a time stamp), observe_sample. The caller lets
+/// the period pass (Arm::advance) afterwards. The simulation (src/loop/closed_loop.cpp) calls
+/// the two halves itself, to record the sample between them. RT: noexcept, no allocation.
+template <int N, typename OnCommand>
+ArmSample<N> control_sample(Arm& arm, RealTimePath<N>& path, const Reference& ref, OnCommand&& on_command) noexcept {
+  ArmSample<N> s = command_sample(arm, path, ref);
+  on_command();
+  observe_sample(path, s);
   return s;
 }
 template <int N>

@@ -1,9 +1,11 @@
 #pragma once
 /// @file closed_loop.hpp
 /// The loop of Figure 2: reference -> sensor -> observer -> controller -> actuators -> plant, one
-/// sample period T per iteration (Table 2 at t = nT). With controller.pds.continuous the PDS
-/// law, and with loop.mode: continuous the observer and MPOC, run inside the plant residual and
-/// the loop only samples the outputs (docs/mpoc.md compares the two modes).
+/// sample period T per iteration (Table 2 at t = nT). A sampled run with a free hub is the
+/// config's SimulatedArm behind the arm interface (loop/arm_loop.hpp), the loop flexarm-rt runs.
+/// With controller.pds.continuous the PDS law, and with loop.mode: continuous the observer and
+/// MPOC, run inside the plant residual and the loop only samples the outputs (docs/mpoc.md
+/// compares the two modes); plant.hub prescribed moves the hub along the reference.
 #include <functional>
 #include <memory>
 #include "flexarm/control/reference.hpp"
