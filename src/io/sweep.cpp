@@ -20,6 +20,7 @@
 #include "flexarm/io/csv_writer.hpp"
 #include "flexarm/io/run_output.hpp"
 #include "flexarm/loop/metrics.hpp"
+#include "io/config/schema.hpp"
 
 namespace fs = std::filesystem;
 
@@ -42,16 +43,6 @@ namespace {
   throw ConfigError(m, key, line, col);
 }
 
-std::string describe(const YAML::Node& n) {
-  switch (n.Type()) {
-    case YAML::NodeType::Null: return "an empty value";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a map";
-    case YAML::NodeType::Scalar: return "'" + n.Scalar() + "'";
-    default: return "an undefined value";
-  }
-}
-
 const std::set<std::string>& known_keys() {
   static const std::set<std::string> k = [] {
     const auto v = config_keys();
@@ -61,7 +52,7 @@ const std::set<std::string>& known_keys() {
 }
 
 void check_key(const std::string& source, const YAML::Node& key, const std::string& where) {
-  if (!key.IsScalar()) spec_fail(source, key.Mark(), where, "keys must be configuration key paths, got " + describe(key));
+  if (!key.IsScalar()) spec_fail(source, key.Mark(), where, "keys must be configuration key paths, got " + config::describe_yaml(key));
   const std::string k = key.Scalar();
   if (!known_keys().count(k))
     spec_fail(source, key.Mark(), where + "." + k,
@@ -70,7 +61,7 @@ void check_key(const std::string& source, const YAML::Node& key, const std::stri
 }
 
 SweepValue scalar_value(const std::string& source, const YAML::Node& v, const std::string& key) {
-  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a scalar value, got " + describe(v));
+  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a scalar value, got " + config::describe_yaml(v));
   SweepValue s;
   s.text = v.Scalar();
   if (s.text.find_first_of("\n\r") != std::string::npos) spec_fail(source, v.Mark(), key, "multi-line values are not supported");
@@ -87,7 +78,7 @@ SweepValue scalar_value(const std::string& source, const YAML::Node& v, const st
 }
 
 double number_value(const std::string& source, const YAML::Node& v, const std::string& key) {
-  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a number, got " + describe(v));
+  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a number, got " + config::describe_yaml(v));
   const std::string t = v.Scalar();
   char* end = nullptr;
   errno = 0;
@@ -98,7 +89,7 @@ double number_value(const std::string& source, const YAML::Node& v, const std::s
 }
 
 std::uint64_t unsigned_value(const std::string& source, const YAML::Node& v, const std::string& key, std::uint64_t min) {
-  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a non-negative integer, got " + describe(v));
+  if (!v.IsScalar()) spec_fail(source, v.Mark(), key, "expected a non-negative integer, got " + config::describe_yaml(v));
   const std::string t = v.Scalar();
   char* end = nullptr;
   errno = 0;
@@ -112,7 +103,7 @@ std::uint64_t unsigned_value(const std::string& source, const YAML::Node& v, con
 /// grid.sample: count, seed and one distribution map per key (docs/sweeps.md)
 constexpr std::uint64_t kMaxSampleCount = 10000000;  // every case is expanded in memory before anything runs
 SweepAxis read_sample_block(const std::string& source, const YAML::Node& block, std::set<std::string>& used) {
-  if (!block.IsMap()) spec_fail(source, block.Mark(), "grid.sample", "expected a map with count, seed and key: {dist: ...}, got " + describe(block));
+  if (!block.IsMap()) spec_fail(source, block.Mark(), "grid.sample", "expected a map with count, seed and key: {dist: ...}, got " + config::describe_yaml(block));
   SweepAxis a;
   a.sample = true;
   bool have_count = false, have_seed = false;
@@ -138,7 +129,7 @@ SweepAxis read_sample_block(const std::string& source, const YAML::Node& block, 
     const YAML::Node m = it->second;
     if (!m.IsMap())
       spec_fail(source, m.Mark(), where,
-                "expected a distribution map such as {dist: uniform, min: 1, max: 2}, got " + describe(m));
+                "expected a distribution map such as {dist: uniform, min: 1, max: 2}, got " + config::describe_yaml(m));
     SampleDistribution d;
     d.line = it->first.Mark().is_null() ? 0 : it->first.Mark().line + 1;
     d.column = it->first.Mark().is_null() ? 0 : it->first.Mark().column + 1;
@@ -317,7 +308,7 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
   } catch (const YAML::Exception& e) {
     spec_fail(source, e.mark, "", "invalid YAML: " + e.msg);
   }
-  if (!root.IsMap()) spec_fail(source, root.Mark(), "", "a sweep spec is a map with base, set and grid, got " + describe(root));
+  if (!root.IsMap()) spec_fail(source, root.Mark(), "", "a sweep spec is a map with base, set and grid, got " + config::describe_yaml(root));
   SweepSpec spec;
   spec.path = source;
   std::set<std::string> used;  // keys set or swept
@@ -332,12 +323,12 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
   }
   if (bounds && !bounds.IsNull()) {
     if (!bounds.IsMap())
-      spec_fail(source, bounds.Mark(), "bounds", "expected a map metric: bound (e.g. max_w_beam: 2.0e-4), got " + describe(bounds));
+      spec_fail(source, bounds.Mark(), "bounds", "expected a map metric: bound (e.g. max_w_beam: 2.0e-4), got " + config::describe_yaml(bounds));
     const std::vector<std::string> names = Metrics::names();
     std::string list;
     for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
     for (auto it = bounds.begin(); it != bounds.end(); ++it) {
-      if (!it->first.IsScalar()) spec_fail(source, it->first.Mark(), "bounds", "keys must be metric names, got " + describe(it->first));
+      if (!it->first.IsScalar()) spec_fail(source, it->first.Mark(), "bounds", "keys must be metric names, got " + config::describe_yaml(it->first));
       const std::string m = it->first.Scalar();
       const std::string where = "bounds." + m;
       if (std::find(names.begin(), names.end(), m) == names.end())
@@ -358,7 +349,7 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
   if (bp.is_relative() && !base_dir.empty()) bp = fs::path(base_dir) / bp;
   spec.base = bp.lexically_normal().string();
   if (set && !set.IsNull()) {
-    if (!set.IsMap()) spec_fail(source, set.Mark(), "set", "expected a map key: value, got " + describe(set));
+    if (!set.IsMap()) spec_fail(source, set.Mark(), "set", "expected a map key: value, got " + config::describe_yaml(set));
     for (auto it = set.begin(); it != set.end(); ++it) {
       check_key(source, it->first, "set");
       const std::string k = it->first.Scalar();
@@ -369,7 +360,7 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
     }
   }
   if (grid && !grid.IsNull()) {
-    if (!grid.IsMap()) spec_fail(source, grid.Mark(), "grid", "expected a map with cartesian, zip and/or sample, got " + describe(grid));
+    if (!grid.IsMap()) spec_fail(source, grid.Mark(), "grid", "expected a map with cartesian, zip and/or sample, got " + config::describe_yaml(grid));
     YAML::Node cart, zip, sample;
     for (auto it = grid.begin(); it != grid.end(); ++it) {
       const std::string k = it->first.IsScalar() ? it->first.Scalar() : "";
@@ -380,7 +371,7 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
     }
     auto read_block = [&](const YAML::Node& block, const std::string& name, bool is_zip) {
       if (!block || block.IsNull()) return;
-      if (!block.IsMap()) spec_fail(source, block.Mark(), "grid." + name, "expected a map key: [values], got " + describe(block));
+      if (!block.IsMap()) spec_fail(source, block.Mark(), "grid." + name, "expected a map key: [values], got " + config::describe_yaml(block));
       SweepAxis zaxis;
       zaxis.zip = true;
       YAML::Node first_key;
@@ -390,7 +381,7 @@ SweepSpec parse_sweep_spec(const std::string& yaml, const std::string& source, c
         const std::string where = "grid." + name + "." + k;
         if (!used.insert(k).second) spec_fail(source, it->first.Mark(), where, "key is set or swept more than once");
         const YAML::Node list = it->second;
-        if (!list.IsSequence()) spec_fail(source, list.Mark(), where, "expected a list of values, got " + describe(list));
+        if (!list.IsSequence()) spec_fail(source, list.Mark(), where, "expected a list of values, got " + config::describe_yaml(list));
         if (list.size() == 0) spec_fail(source, list.Mark(), where, "empty list of values");
         std::vector<SweepValue> vals;
         for (const auto& v : list) vals.push_back(scalar_value(source, v, where));

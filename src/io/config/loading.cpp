@@ -32,21 +32,6 @@ Location at_mark(const std::string& source, const YAML::Mark& mark) {
   return l;
 }
 
-std::string describe(const YAML::Node& n) {
-  switch (n.Type()) {
-    case YAML::NodeType::Null:
-      return "an empty value";
-    case YAML::NodeType::Sequence:
-      return "a list";
-    case YAML::NodeType::Map:
-      return "a map";
-    case YAML::NodeType::Scalar:
-      return (n.Tag() == "!" ? "string '" : "'") + n.Scalar() + "'";
-    default:
-      return "an undefined value";
-  }
-}
-
 bool is_quoted(const YAML::Node& n) { return n.Tag() == "!"; }
 
 // ---------------------------------------------------------------------------------------------
@@ -67,7 +52,7 @@ class Loader {
       fail(at_mark(source_, e.mark), "", "invalid YAML: " + e.msg);
     }
     if (root.IsNull()) return;  // empty file: all defaults
-    if (!root.IsMap()) fail(at_mark(source_, root.Mark()), "", "the top level must be a map of sections, got " + describe(root));
+    if (!root.IsMap()) fail(at_mark(source_, root.Mark()), "", "the top level must be a map of sections, got " + describe_yaml(root));
     walk(root, "");
   }
 
@@ -111,13 +96,13 @@ class Loader {
       const YAML::Node key = it->first;
       const YAML::Node value = it->second;
       const Location kloc = at_mark(source_, key.Mark());
-      if (!key.IsScalar()) fail(kloc, prefix, "keys must be plain names, got " + describe(key));
+      if (!key.IsScalar()) fail(kloc, prefix, "keys must be plain names, got " + describe_yaml(key));
       const std::string name = key.Scalar();
       const std::string full = prefix.empty() ? name : prefix + "." + name;
       if (!seen.insert(name).second) fail(kloc, full, "duplicate key");
       if (sections().count(full)) {
         if (value.IsNull()) continue;
-        if (!value.IsMap()) fail(value_location(key, value), full, "expected a map, got " + describe(value));
+        if (!value.IsMap()) fail(value_location(key, value), full, "expected a map, got " + describe_yaml(value));
         walk(value, full);
       } else if (const Field* f = find_field(full)) {
         set(*f, value, value_location(key, value), /*from_file=*/true);
@@ -140,7 +125,7 @@ class Loader {
     const bool scalar = v.IsScalar();
     switch (f.kind) {
       case Kind::Real: {
-        if (!scalar || is_quoted(v)) fail(loc, key, "expected a number, got " + describe(v));
+        if (!scalar || is_quoted(v)) fail(loc, key, "expected a number, got " + describe_yaml(v));
         const std::string s = v.Scalar();
         const std::string ls = lower(s);
         if (ls == ".inf" || ls == "+.inf" || ls == "-.inf" || ls == ".nan")
@@ -156,7 +141,7 @@ class Loader {
       case Kind::Int:
       case Kind::Long:
       case Kind::Seed: {
-        if (!scalar || is_quoted(v)) fail(loc, key, "expected an integer, got " + describe(v));
+        if (!scalar || is_quoted(v)) fail(loc, key, "expected an integer, got " + describe_yaml(v));
         const std::string s = v.Scalar();
         char* end = nullptr;
         errno = 0;
@@ -174,7 +159,7 @@ class Loader {
         break;
       }
       case Kind::Bool: {
-        if (!scalar || is_quoted(v)) fail(loc, key, "expected a bool (true or false), got " + describe(v));
+        if (!scalar || is_quoted(v)) fail(loc, key, "expected a bool (true or false), got " + describe_yaml(v));
         const std::string s = lower(v.Scalar());
         bool b;
         if (s == "true" || s == "yes" || s == "on")
@@ -187,12 +172,12 @@ class Loader {
         break;
       }
       case Kind::String: {
-        if (!scalar) fail(loc, key, "expected a string, got " + describe(v));
+        if (!scalar) fail(loc, key, "expected a string, got " + describe_yaml(v));
         *static_cast<std::string*>(p) = v.Scalar();
         break;
       }
       case Kind::Choice: {  // the one place where the words of an option become its enum
-        if (!scalar) fail(loc, key, "expected a string, got " + describe(v));
+        if (!scalar) fail(loc, key, "expected a string, got " + describe_yaml(v));
         int value = 0;
         if (!choice_value(f, v.Scalar(), value))
           fail(loc, key, "must be " + choice_words(f) + " (got '" + v.Scalar() + "')");
@@ -204,7 +189,7 @@ class Loader {
         if (v.IsNull() || (scalar && !is_quoted(v) && (v.Scalar() == "~" || lower(v.Scalar()) == "null"))) {
           s.clear();
         } else if (!scalar) {
-          fail(loc, key, "expected a file name, got " + describe(v));
+          fail(loc, key, "expected a file name, got " + describe_yaml(v));
         } else {
           s = v.Scalar();
         }
@@ -218,11 +203,11 @@ class Loader {
       }
       case Kind::RealList: {  // a YAML list of plain numbers, [] or empty: no values
         std::vector<double> out;
-        if (!v.IsNull() && !v.IsSequence()) fail(loc, key, "expected a list of numbers, e.g. [1, 2], got " + describe(v));
+        if (!v.IsNull() && !v.IsSequence()) fail(loc, key, "expected a list of numbers, e.g. [1, 2], got " + describe_yaml(v));
         for (std::size_t i = 0; v.IsSequence() && i < v.size(); ++i) {
           const YAML::Node e = v[i];
           const Location eloc = (!from_file || e.Mark().is_null()) ? loc : at_mark(source_, e.Mark());
-          if (!e.IsScalar() || is_quoted(e)) fail(eloc, key, "expected a list of numbers, element " + std::to_string(i + 1) + " is " + describe(e));
+          if (!e.IsScalar() || is_quoted(e)) fail(eloc, key, "expected a list of numbers, element " + std::to_string(i + 1) + " is " + describe_yaml(e));
           const std::string s = e.Scalar();
           char* end = nullptr;
           errno = 0;
@@ -262,6 +247,21 @@ SimulationConfig finish(Loader& loader, const std::vector<std::string>& override
 }
 
 }  // namespace
+
+std::string config::describe_yaml(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null:
+      return "an empty value";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Scalar:
+      return (n.Tag() == "!" ? "string '" : "'") + n.Scalar() + "'";
+    default:
+      return "an undefined value";
+  }
+}
 
 SimulationConfig load_config(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream in(path, std::ios::binary);

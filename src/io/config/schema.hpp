@@ -13,6 +13,10 @@
 
 #include "flexarm/io/config_loader.hpp"
 
+namespace YAML {
+class Node;
+}
+
 namespace flexarm::config {
 
 /// Seed: std::uint64_t >= 0; RealList: std::vector<double>; Choice: an enum (or bool) read from
@@ -60,6 +64,9 @@ std::string lower(std::string s);
 /// The shortest text that reads back as v (integral values as integers).
 std::string format_number(double v);
 std::string yaml_quote(const std::string& s);
+/// What a YAML node is, for a message: "a list", "a map", "an empty value", '1e3' or, quoted in
+/// the file, string '1e3'. The loader's and the sweep spec's messages (src/io/sweep.cpp).
+std::string describe_yaml(const YAML::Node& n);
 
 /// Where a value came from: "file:line:col", "file" or "--set 'k=v'".
 struct Location {
