@@ -22,8 +22,11 @@ option(FLEXARM_BUILD_BENCH "Build the benchmarks (if bench/*.cpp exist)" ON)
 option(FLEXARM_BUILD_PYTHON "Build the flexarm Python module (pybind11)" ON)
 # libFuzzer targets (clang; separate build dir, tools/run_fuzzers.sh; docs/hardening.md)
 option(FLEXARM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
-# the test executables compiled in unity batches (fewer, larger units: less CPU for a full build)
-option(FLEXARM_UNITY_TESTS "Compile the test executables in unity batches" ON)
+# unity batches (fewer, larger units: the sources of one target share most of their Eigen and
+# block instantiations, so a full build costs less CPU; docs/architecture.md, "Build cost").
+# -DFLEXARM_UNITY=OFF compiles one file per unit, for quick rebuilds of one file.
+option(FLEXARM_UNITY "Compile the libraries, apps and test executables in unity batches" ON)
+set(CMAKE_UNITY_BUILD ${FLEXARM_UNITY})  # every target below; batches of 8 unless a target says
 
 # ---------------------------------------------------------------------------------------------
 # Dependencies (Debian 12 packages, see Makefile `deps`)
@@ -231,10 +234,8 @@ if(FLEXARM_BUILD_TESTS)
   file(GLOB FLEXARM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
   if(FLEXARM_TEST_SOURCES)
     add_executable(flexarm_tests ${FLEXARM_TEST_SOURCES})
-    # Unity batches: the test files share most of their instantiations (the blocks, gtest), so
-    # compiling them in two batches costs about half the CPU (docs/architecture.md, "Build cost").
-    # -DFLEXARM_UNITY_TESTS=OFF for quick rebuilds of one test file.
-    set_target_properties(flexarm_tests PROPERTIES UNITY_BUILD ${FLEXARM_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 14)
+    # two batches of 14: the test files share most of their instantiations (the blocks, gtest)
+    set_target_properties(flexarm_tests PROPERTIES UNITY_BUILD_BATCH_SIZE 14)
     # test_sensors.cpp compiles Eigen with its own malloc guard
     set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tests/test_sensors.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
     target_link_libraries(flexarm_tests PRIVATE flexarm yaml-cpp GTest::gtest_main)
@@ -267,7 +268,7 @@ if(FLEXARM_BUILD_TESTS)
   if(FLEXARM_RT_TEST_SOURCES)
     add_executable(flexarm_realtime_tests ${FLEXARM_RT_TEST_SOURCES})
     # one unity file: each of these units compiles every block itself (Eigen's malloc guard)
-    set_target_properties(flexarm_realtime_tests PROPERTIES UNITY_BUILD ${FLEXARM_UNITY_TESTS} UNITY_BUILD_BATCH_SIZE 0)
+    set_target_properties(flexarm_realtime_tests PROPERTIES UNITY_BUILD_BATCH_SIZE 0)
     set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tests/realtime/malloc_counter.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
     target_link_libraries(flexarm_realtime_tests PRIVATE flexarm GTest::gtest_main)
     target_include_directories(flexarm_realtime_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
