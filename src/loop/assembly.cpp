@@ -96,10 +96,17 @@ RealTimePathSettings realtime_settings(const SimulationConfig& cfg) {
   s.observer = cfg.observer.type;
   s.observer_settings = observer_settings(cfg);
   s.controller = controller_kind(cfg);
-  if (s.controller == ControllerKind::Mpoc) s.mpoc = mpoc_settings(cfg);
-  s.pds = cfg.pds;
-  if (s.controller == ControllerKind::Lqg) s.lqg = lqg_settings(cfg);
-  if (s.controller == ControllerKind::None) s.open_loop = open_loop_settings(cfg.inputs);
+  // the chosen controller's settings (loop/block_kind.hpp, FLEXARM_CONTROLLERS: from_config)
+  switch (s.controller) {
+#define FLEXARM_CONTROLLER_SETTINGS(kind, word, block, settings, member, from_config) \
+  case ControllerKind::kind:                                                        \
+    s.member = from_config;                                                         \
+    break;
+    FLEXARM_CONTROLLERS(FLEXARM_CONTROLLER_SETTINGS)
+#undef FLEXARM_CONTROLLER_SETTINGS
+    case ControllerKind::External:  // a law inside the plant residual: no sampled controller
+      break;
+  }
   s.sensors = cfg.sensors;
   s.actuators = cfg.actuators;
   return s;

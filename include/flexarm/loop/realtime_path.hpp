@@ -67,10 +67,10 @@ struct RealTimePathSettings {
   ObserverKind observer = ObserverKind::Pde;
   ObserverSettings observer_settings;
   ControllerKind controller = ControllerKind::Mpoc;
-  MpocSettings mpoc;
-  PdsSettings pds;
-  LqgSettings lqg;
-  OpenLoopSettings open_loop;
+  // each registered controller's settings (loop/block_kind.hpp, FLEXARM_CONTROLLERS)
+#define FLEXARM_CONTROLLER_SETTINGS(kind, word, block, settings, member, from_config) settings member;
+  FLEXARM_CONTROLLERS(FLEXARM_CONTROLLER_SETTINGS)
+#undef FLEXARM_CONTROLLER_SETTINGS
   SensorSettings sensors;
   ActuatorLimitSettings actuators;
 };
@@ -81,9 +81,11 @@ class RealTimePath {
   using Op = SpatialOperator<double, N>;
   using DofVector = typename Op::DofVector;
   using Observer = std::variant<PdeObserver<double, N>, ModalObserver<double, N>, NoObserver<double, N>>;
-  /// std::monostate: ControllerKind::External (no sampled law).
-  using Controller =
-      std::variant<MpocController<double, N>, PdsController, LqgController<double, N>, OpenLoopController, std::monostate>;
+  /// The registered controllers' blocks (loop/block_kind.hpp, FLEXARM_CONTROLLERS), in their
+  /// order, then std::monostate: ControllerKind::External (no sampled law).
+#define FLEXARM_CONTROLLER_BLOCK(kind, word, block, settings, member, from_config) typename detail::unparen<void block>::type,
+  using Controller = std::variant<FLEXARM_CONTROLLERS(FLEXARM_CONTROLLER_BLOCK) std::monostate>;
+#undef FLEXARM_CONTROLLER_BLOCK
   /// What the controller returned, its own output type (diagnostics for the record);
   /// ControlCommand also for "no sampled law" (External) before any command.
   using Diagnostics = std::variant<ControlCommand, MpocOutput>;

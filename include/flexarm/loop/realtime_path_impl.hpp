@@ -32,21 +32,21 @@ void RealTimePath<N>::configure(const RealTimePathSettings& s, double T) {
       observer_.template emplace<NoObserver<double, N>>(op_.dofs());
       break;
   }
+  // the registered controller of s.controller (loop/block_kind.hpp, FLEXARM_CONTROLLERS)
+  auto choose = [&](auto tag, const auto& settings) {  // tag: unparen<void (block)>
+    using B = typename decltype(tag)::type;
+    if constexpr (std::is_constructible_v<B, const Model&, const Op&>)
+      controller_.template emplace<B>(controller_model_, op_).configure(settings, T);
+    else
+      controller_.template emplace<B>().configure(settings, T);
+  };
   switch (s.controller) {
-    case ControllerKind::Mpoc:
-      controller_.template emplace<MpocController<double, N>>(controller_model_, op_);
-      std::get<MpocController<double, N>>(controller_).configure(s.mpoc, T);
-      break;
-    case ControllerKind::Pds:
-      controller_.template emplace<PdsController>().configure(s.pds, T);
-      break;
-    case ControllerKind::Lqg:
-      controller_.template emplace<LqgController<double, N>>(controller_model_, op_);
-      std::get<LqgController<double, N>>(controller_).configure(s.lqg, T);
-      break;
-    case ControllerKind::None:
-      controller_.template emplace<OpenLoopController>().configure(s.open_loop, T);
-      break;
+#define FLEXARM_CONTROLLER_CASE(kind, word, block, settings, member, from_config) \
+  case ControllerKind::kind:                                                    \
+    choose(detail::unparen<void block>{}, s.member);                          \
+    break;
+    FLEXARM_CONTROLLERS(FLEXARM_CONTROLLER_CASE)
+#undef FLEXARM_CONTROLLER_CASE
     case ControllerKind::External:
       controller_.template emplace<std::monostate>();
       break;

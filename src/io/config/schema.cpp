@@ -2,6 +2,8 @@
 // helpers the loader and the validator share.
 #include "io/config/schema.hpp"
 
+#include "flexarm/loop/block_kind.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -25,6 +27,12 @@ namespace {
 template <class E>
 constexpr int v(E e) {
   return static_cast<int>(e);
+}
+// controller.type: the registered controllers' words (loop/block_kind.hpp, FLEXARM_CONTROLLERS)
+std::vector<Choice> controller_words() {
+#define FLEXARM_CONTROLLER_WORD(kind, word, block, settings, member, from_config) {word, v(ControllerKind::kind)},
+  return {FLEXARM_CONTROLLERS(FLEXARM_CONTROLLER_WORD)};
+#undef FLEXARM_CONTROLLER_WORD
 }
 std::vector<Choice> internal_models() {
   return {{"plant", v(InternalModel::Plant)}, {"paper", v(InternalModel::Paper)}, {"own", v(InternalModel::Own)}};
@@ -123,7 +131,7 @@ const std::vector<Field>& fields() {
       FLEXARM_FIELD("reference.duration", Real, reference.duration),
       FLEXARM_FIELD("reference.spin_rate", Real, reference.spin_rate),
       FLEXARM_FIELD("reference.spin_time", Real, reference.spin_time),
-      FLEXARM_CHOICE("controller.type", controller, {{"none", v(ControllerKind::None)}, {"pds", v(ControllerKind::Pds)}, {"mpoc", v(ControllerKind::Mpoc)}, {"lqg", v(ControllerKind::Lqg)}}),
+      FLEXARM_CHOICE("controller.type", controller, controller_words()),
       FLEXARM_CHOICE("controller.internal_model", controller_internal_model, internal_models()),
       FLEXARM_FIELD("controller.pds.kp", Real, pds.kp),
       FLEXARM_FIELD("controller.pds.kd", Real, pds.kd),
