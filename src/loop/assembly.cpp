@@ -125,4 +125,7 @@ InputDisturbance input_disturbance(const SimulationConfig& cfg) {
   return InputDisturbance{cfg.disturbance.input_ratio, cfg.disturbance.tau, cfg.disturbance.F_b};
 }
 
+template RealTimePath<Eigen::Dynamic> make_realtime_path(const SimulationConfig&,
+                                                         const SpatialOperator<double, Eigen::Dynamic>&);
+
 }  // namespace flexarm

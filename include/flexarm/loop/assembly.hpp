@@ -57,4 +57,10 @@ RealTimePath<N> make_realtime_path(const SimulationConfig& cfg, const SpatialOpe
   return path;
 }
 
+// compiled once for the run-time size (src/loop/assembly.cpp); other sizes (flexarm-rt's 20) where used
+#ifndef FLEXARM_COMPILE_BLOCKS_LOCALLY
+extern template RealTimePath<Eigen::Dynamic> make_realtime_path(const SimulationConfig&,
+                                                                const SpatialOperator<double, Eigen::Dynamic>&);
+#endif
+
 }  // namespace flexarm

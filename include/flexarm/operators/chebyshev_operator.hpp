@@ -18,9 +18,11 @@
 /// hold exactly in the discrete model. The standard Clenshaw-Curtis weights on all N + 1
 /// nodes (exact to degree N) are available for integrating general grid functions.
 ///
-/// Not real-time: construction allocates and costs O(N^3) in long double.
-#include <cmath>
+/// Not real-time: construction allocates and costs O(N^3) in long double. The construction is
+/// compiled once (src/operators/chebyshev_operator.cpp) for every Scalar and size.
 #include <stdexcept>
+#include <utility>
+
 #include "flexarm/operators/spatial_operator.hpp"
 
 namespace flexarm {
@@ -30,39 +32,22 @@ using LD = long double;
 using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
 using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
 
-inline LD pi_ld() { return 3.141592653589793238462643383279502884L; }
+/// The Chebyshev operator of n unknown nodes on a beam of length l, built in long double: the
+/// operator, the Clenshaw-Curtis weights on all nodes and the coefficients (T_0..T_{n+2}) of the
+/// reconstruction from the nodal values. Compiled once (src/operators/chebyshev_operator.cpp):
+/// the construction does not depend on the operator's Scalar or compile-time size, only the cast
+/// does. Throws std::invalid_argument for n or l out of range. Not RT.
+struct ChebyshevConstruction {
+  SpatialOperator<LD, Eigen::Dynamic> op;
+  VecLD clenshaw_curtis;
+  MatLD coefficients;
+};
+ChebyshevConstruction build_chebyshev(double beam_length, int n);
 
-/// Row vector of d-th derivatives (in t in [-1,1]) of T_0..T_deg at t.
-inline VecLD chebyshev_derivatives(int deg, LD t, int d) {
-  // table[k][m] = T_k^{(m)}(t), recurrence T_{k+1}^{(m)} = 2t T_k^{(m)} + 2m T_k^{(m-1)} - T_{k-1}^{(m)}
-  MatLD T = MatLD::Zero(deg + 1, d + 1);
-  T(0, 0) = 1;
-  if (deg >= 1) {
-    T(1, 0) = t;
-    if (d >= 1) T(1, 1) = 1;
-  }
-  for (int k = 1; k < deg; ++k)
-    for (int m = 0; m <= d; ++m)
-      T(k + 1, m) = 2 * t * T(k, m) + (m > 0 ? 2 * m * T(k, m - 1) : 0) - T(k - 1, m);
-  return T.col(d);
-}
-
-/// Standard Clenshaw-Curtis weights on [-1, 1] at t_j = -cos(j pi / N).
-inline VecLD clenshaw_curtis_unit(int N) {
-  VecLD w = VecLD::Zero(N + 1);
-  const LD pi = pi_ld();
-  for (int j = 0; j <= N; ++j) {
-    const LD th = pi * j / N;
-    LD s = 0;
-    for (int k = 0; k <= N / 2; ++k) {
-      const LD bk = (k == 0 || 2 * k == N) ? 1 : 2;
-      s += bk / (1 - 4 * (LD)k * k) * std::cos(2 * k * th);
-    }
-    const LD cj = (j == 0 || j == N) ? 1 : 2;
-    w(j) = cj / N * s;
-  }
-  return w;
-}
+/// The row r with r * w = w^(k)(x) of the reconstruction with these coefficients (see
+/// ChebyshevOperator::evaluation_row). Throws std::invalid_argument for x outside [0, l] or k
+/// outside 0..4. Not RT.
+Eigen::Matrix<LD, 1, Eigen::Dynamic> chebyshev_evaluation_row(const MatLD& coefficients, double beam_length, double x, int k);
 
 }  // namespace detail
 
@@ -76,10 +61,10 @@ class ChebyshevOperator : public SpatialOperator<Scalar, N> {
   /// Throws std::invalid_argument on a bad size or length.
   explicit ChebyshevOperator(double beam_length, int n = (N == Eigen::Dynamic ? 16 : N)) {
     if (N != Eigen::Dynamic && n != N) throw std::invalid_argument("ChebyshevOperator: n must equal the compile-time size");
-    check_range(nodes_range(SpatialMethod::Chebyshev), n);
-    if (!(beam_length > 0) || !std::isfinite(beam_length)) throw std::invalid_argument("beam length must be > 0");
-    static_cast<Base&>(*this) = build(static_cast<detail::LD>(beam_length), n).template cast<Scalar, N>();
-    cc_weights_ = cc_.template cast<Scalar>();
+    detail::ChebyshevConstruction c = detail::build_chebyshev(beam_length, n);
+    static_cast<Base&>(*this) = c.op.template cast<Scalar, N>();
+    cc_weights_ = c.clenshaw_curtis.template cast<Scalar>();
+    coeff_ = std::move(c.coefficients);
   }
 
   /// Clenshaw-Curtis weights on all N + 1 nodes (exact for polynomials of degree N).
@@ -92,68 +77,10 @@ class ChebyshevOperator : public SpatialOperator<Scalar, N> {
   /// (sensors/sensor_model.hpp precomputes the rows once).
   /// Not real-time: allocates. Throws std::invalid_argument for xi outside [0, l] or k outside 0..4.
   Eigen::Matrix<Scalar, 1, Eigen::Dynamic> evaluation_row(double x, int k) const {
-    using namespace detail;
-    const double l = static_cast<double>(this->length);
-    if (!(x >= 0.0 && x <= l))
-      throw std::invalid_argument("ChebyshevOperator::evaluation_row: xi must be in [0, l] (got " + std::to_string(x) + ")");
-    if (k < 0 || k > 4)
-      throw std::invalid_argument("ChebyshevOperator::evaluation_row: derivative order k must be in 0..4 (got " + std::to_string(k) + ")");
-    const int deg = static_cast<int>(coeff_.rows()) - 1;
-    const LD ll = static_cast<LD>(l);
-    LD t = 2 * static_cast<LD>(x) / ll - 1;
-    t = t < -1 ? LD(-1) : (t > 1 ? LD(1) : t);
-    const LD sk = std::pow(2 / ll, static_cast<LD>(k));
-    const Eigen::Matrix<LD, 1, Eigen::Dynamic> r = chebyshev_derivatives(deg, t, k).transpose() * coeff_ * sk;
-    return r.template cast<Scalar>();
+    return detail::chebyshev_evaluation_row(coeff_, static_cast<double>(this->length), x, k).template cast<Scalar>();
   }
 
  private:
-  SpatialOperator<detail::LD, Eigen::Dynamic> build(detail::LD l, int n) {
-    using namespace detail;
-    SpatialOperator<LD, Eigen::Dynamic> o;
-    o.method = SpatialMethod::Chebyshev;
-    o.length = l;
-    const LD pi = pi_ld();
-    VecLD t(n + 1);
-    for (int j = 0; j <= n; ++j) t(j) = -std::cos(pi * j / n);
-    t(0) = -1;
-    t(n) = 1;
-    o.xi_all = (t.array() + 1) * (l / 2);
-    o.xi = o.xi_all.tail(n);
-    const int deg = n + 2;
-    const LD sc = 2 / l;  // d/dxi = (2/l) d/dt
-    // Conditions: values at nodes 1..n, w(0), w'(0), w''(l).
-    MatLD A(deg + 1, deg + 1);
-    for (int j = 1; j <= n; ++j) A.row(j - 1) = chebyshev_derivatives(deg, t(j), 0).transpose();
-    A.row(n) = chebyshev_derivatives(deg, -1, 0).transpose();
-    A.row(n + 1) = chebyshev_derivatives(deg, -1, 1).transpose() * sc;
-    A.row(n + 2) = chebyshev_derivatives(deg, 1, 2).transpose() * (sc * sc);
-    const MatLD Ainv = A.fullPivLu().inverse();
-    const MatLD C = Ainv.leftCols(n);  // coefficients from nodal values
-    coeff_ = C;
-    for (int k = 0; k <= 4; ++k) {
-      MatLD E(n + 1, deg + 1);
-      for (int j = 0; j <= n; ++j) E.row(j) = chebyshev_derivatives(deg, t(j), k).transpose() * std::pow(sc, (LD)k);
-      o.D[k] = E * C;
-    }
-    // Model quadrature: interpolatory rule on nodes 0..n-1 (tip excluded).
-    MatLD V(n, n);
-    VecLD mom(n);
-    for (int k = 0; k < n; ++k) {
-      for (int j = 0; j < n; ++j) V(k, j) = chebyshev_derivatives(k, t(j), 0)(k);
-      mom(k) = (k % 2 == 1) ? 0 : 2 / (1 - (LD)k * k);
-    }
-    VecLD q = V.fullPivLu().solve(mom) * (l / 2);
-    o.weights = VecLD::Zero(n + 1);
-    o.weights.head(n) = q;
-    o.mass_weights = o.weights.tail(n);
-    o.stiffness.resize(n, n);
-    for (int j = 0; j < n - 1; ++j) o.stiffness.row(j) = o.mass_weights(j) * o.D[4].row(j + 1);
-    o.stiffness.row(n - 1) = -o.D[3].row(n);
-    cc_ = clenshaw_curtis_unit(n) * (l / 2);
-    return o;
-  }
-  detail::VecLD cc_;
   detail::MatLD coeff_;  ///< Chebyshev coefficients (T_0..T_{N+2}) from the nodal values w_1..w_N
   typename Base::NodeVector cc_weights_;
 };
