@@ -27,6 +27,10 @@ option(FLEXARM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 # -DFLEXARM_UNITY=OFF compiles one file per unit, for quick rebuilds of one file.
 option(FLEXARM_UNITY "Compile the libraries, apps and test executables in unity batches" ON)
 set(CMAKE_UNITY_BUILD ${FLEXARM_UNITY})  # every target below; batches of 8 unless a target says
+# A static library does not link, so its objects need not wait for the libraries it uses: the
+# Makefile generator then compiles flexarm_rt_core, flexarm_rt, flexarm and flexarm_identify side
+# by side instead of one after the other (each is one large unity unit, below).
+set(CMAKE_OPTIMIZE_DEPENDENCIES ON)
 
 # ---------------------------------------------------------------------------------------------
 # Dependencies (Debian 12 packages, see Makefile `deps`)
@@ -69,32 +73,45 @@ set(FLEXARM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 # ---------------------------------------------------------------------------------------------
 # Library
 # ---------------------------------------------------------------------------------------------
-# src/ mirrors include/flexarm/'s layers (docs/architecture.md). Two libraries:
+# src/ mirrors include/flexarm/'s layers (docs/architecture.md). The libraries:
 #  - flexarm_rt: what a control computer links (docs/embedding.md): the real-time layers
 #    (numerics, model, operators, beam, sensors, observer, control), the real-time path
-#    (loop/realtime_path), the loop's side of the arm link (loop/udp_arm, loop/arm_packet) and
-#    open-loop input tables. Eigen only: no SUNDIALS, yaml-cpp or Ceres.
-#  - flexarm: the simulation on top (plant, closed loop, analysis, config, sweeps, CSV).
+#    (loop/realtime_path) at run-time size and at the paper's 20 nodes, the loop's side of the
+#    arm link (loop/udp_arm, loop/arm_packet) and open-loop input tables. Eigen only: no
+#    SUNDIALS, yaml-cpp or Ceres. It is two archives: flexarm_rt_core (everything at run-time
+#    size) and flexarm_rt (RealTimePath<20>, src/loop/realtime_path_fixed.cpp, on top), so that
+#    the simulation, which runs at run-time size, does not compile the fixed-size path.
+#  - flexarm: the simulation on top of flexarm_rt_core (plant, closed loop, analysis, config,
+#    sweeps, CSV).
 set(FLEXARM_SRC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 file(GLOB FLEXARM_RT_SOURCES CONFIGURE_DEPENDS
   ${FLEXARM_SRC}/numerics/*.cpp ${FLEXARM_SRC}/model/*.cpp ${FLEXARM_SRC}/operators/*.cpp ${FLEXARM_SRC}/beam/*.cpp
   ${FLEXARM_SRC}/sensors/*.cpp ${FLEXARM_SRC}/observer/*.cpp ${FLEXARM_SRC}/control/*.cpp)
 list(APPEND FLEXARM_RT_SOURCES ${FLEXARM_SRC}/loop/realtime_path.cpp ${FLEXARM_SRC}/loop/arm_packet.cpp
   ${FLEXARM_SRC}/loop/udp_arm.cpp ${FLEXARM_SRC}/loop/udp_socket.cpp ${FLEXARM_SRC}/io/input_table.cpp)
+set(FLEXARM_RT_FIXED_SOURCES ${FLEXARM_SRC}/loop/realtime_path_fixed.cpp)
 file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/plant/*.cpp ${FLEXARM_SRC}/loop/*.cpp
   ${FLEXARM_SRC}/io/*.cpp ${FLEXARM_SRC}/io/config/*.cpp)
-list(REMOVE_ITEM FLEXARM_SOURCES ${FLEXARM_RT_SOURCES})
+list(REMOVE_ITEM FLEXARM_SOURCES ${FLEXARM_RT_SOURCES} ${FLEXARM_RT_FIXED_SOURCES})
 file(GLOB_RECURSE FLEXARM_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/flexarm/*.hpp)
 
-add_library(flexarm_rt STATIC ${FLEXARM_RT_SOURCES})
-add_library(flexarm::flexarm_rt ALIAS flexarm_rt)
-set_target_properties(flexarm_rt PROPERTIES EXPORT_NAME flexarm_rt POSITION_INDEPENDENT_CODE ON)
-target_compile_features(flexarm_rt PUBLIC cxx_std_17)
-target_include_directories(flexarm_rt PUBLIC
+add_library(flexarm_rt_core STATIC ${FLEXARM_RT_SOURCES})
+add_library(flexarm::flexarm_rt_core ALIAS flexarm_rt_core)
+set_target_properties(flexarm_rt_core PROPERTIES EXPORT_NAME flexarm_rt_core POSITION_INDEPENDENT_CODE ON)
+target_compile_features(flexarm_rt_core PUBLIC cxx_std_17)
+target_include_directories(flexarm_rt_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(flexarm_rt PRIVATE ${FLEXARM_SRC})  # private headers (src/loop/udp_socket.hpp)
-target_link_libraries(flexarm_rt PUBLIC Eigen3::Eigen)
+target_include_directories(flexarm_rt_core PRIVATE ${FLEXARM_SRC})  # private headers (src/loop/udp_socket.hpp)
+target_link_libraries(flexarm_rt_core PUBLIC Eigen3::Eigen)
+target_compile_options(flexarm_rt_core PRIVATE ${FLEXARM_WARNINGS})
+# one unity unit: its sources share the Eigen solvers and block instantiations (docs/architecture.md, "Build cost")
+set_target_properties(flexarm_rt_core PROPERTIES UNITY_BUILD_BATCH_SIZE 0)
+
+add_library(flexarm_rt STATIC ${FLEXARM_RT_FIXED_SOURCES})
+add_library(flexarm::flexarm_rt ALIAS flexarm_rt)
+set_target_properties(flexarm_rt PROPERTIES EXPORT_NAME flexarm_rt POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(flexarm_rt PUBLIC flexarm_rt_core)
 target_compile_options(flexarm_rt PRIVATE ${FLEXARM_WARNINGS})
 
 add_library(flexarm ${FLEXARM_SOURCES} ${FLEXARM_HEADERS})
@@ -110,7 +127,7 @@ find_package(Threads REQUIRED)  # std::thread in the sweep runner
 # still passes it on as link-only, so flexarmConfig.cmake keeps find_dependency(SUNDIALS).
 target_link_libraries(flexarm
   PUBLIC
-    flexarm_rt
+    flexarm_rt_core
   PRIVATE
     SUNDIALS::idas_shared  # IDAS = IDA + forward sensitivities (plant.cpp)
     SUNDIALS::nvecserial_shared
@@ -119,6 +136,7 @@ target_link_libraries(flexarm
     yaml-cpp
     Threads::Threads)
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
+set_target_properties(flexarm PROPERTIES UNITY_BUILD_BATCH_SIZE 0)  # one unity unit, as flexarm_rt_core
 # private headers of src/ (src/io/config/schema.hpp)
 target_include_directories(flexarm PRIVATE ${FLEXARM_SRC})
 
@@ -161,7 +179,7 @@ endif()
 if(FLEXARM_BUILD_APPS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/flexarm-rt/main.cpp AND TARGET CLI11::CLI11)
   find_package(Threads REQUIRED)
   add_executable(flexarm-rt ${CMAKE_CURRENT_SOURCE_DIR}/apps/flexarm-rt/main.cpp)
-  target_link_libraries(flexarm-rt PRIVATE flexarm CLI11::CLI11 Threads::Threads)
+  target_link_libraries(flexarm-rt PRIVATE flexarm flexarm_rt CLI11::CLI11 Threads::Threads)
   target_compile_options(flexarm-rt PRIVATE ${FLEXARM_WARNINGS})
   set_target_properties(flexarm-rt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
@@ -172,7 +190,7 @@ endif()
 # Real-time path (bench/rt/, Google Benchmark): build/flexarm-bench (docs/performance.md)
 if(FLEXARM_BUILD_BENCH AND TARGET benchmark::benchmark AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/rt/flexarm_bench.cpp)
   add_executable(flexarm-bench ${CMAKE_CURRENT_SOURCE_DIR}/bench/rt/flexarm_bench.cpp)
-  target_link_libraries(flexarm-bench PRIVATE flexarm benchmark::benchmark)
+  target_link_libraries(flexarm-bench PRIVATE flexarm flexarm_rt benchmark::benchmark)
   target_compile_options(flexarm-bench PRIVATE ${FLEXARM_WARNINGS})
   set_target_properties(flexarm-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
@@ -193,7 +211,7 @@ endif()
 # Install + package config: find_package(flexarm) -> flexarm::flexarm
 # ---------------------------------------------------------------------------------------------
 set(FLEXARM_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/flexarm)
-install(TARGETS flexarm_rt flexarm EXPORT flexarmTargets
+install(TARGETS flexarm_rt_core flexarm_rt flexarm EXPORT flexarmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
@@ -238,7 +256,7 @@ if(FLEXARM_BUILD_TESTS)
     set_target_properties(flexarm_tests PROPERTIES UNITY_BUILD_BATCH_SIZE 14)
     # test_sensors.cpp compiles Eigen with its own malloc guard
     set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tests/test_sensors.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-    target_link_libraries(flexarm_tests PRIVATE flexarm yaml-cpp GTest::gtest_main)
+    target_link_libraries(flexarm_tests PRIVATE flexarm flexarm_rt yaml-cpp GTest::gtest_main)  # flexarm_rt: RealTimePath<20>
     target_compile_options(flexarm_tests PRIVATE ${FLEXARM_WARNINGS})
     target_compile_definitions(flexarm_tests PRIVATE FLEXARM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     if(TARGET flexarm_identify)

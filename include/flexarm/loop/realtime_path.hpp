@@ -32,7 +32,8 @@
 ///
 /// Build time: the constructor, configure(), command() and advance_observer() (which instantiate
 /// every block) are defined in loop/realtime_path_impl.hpp and compiled once in the library for
-/// N = Eigen::Dynamic and N = 20 (src/loop/realtime_path.cpp). Code that needs another N, or that must
+/// N = Eigen::Dynamic (flexarm_rt_core, src/loop/realtime_path.cpp) and N = 20 (flexarm_rt,
+/// src/loop/realtime_path_fixed.cpp: link flexarm::flexarm_rt for it). Code that needs another N, or that must
 /// compile the blocks with its own flags (tests/realtime: Eigen's malloc guard), includes
 /// realtime_path_impl.hpp instead of this header.
 ///
@@ -251,7 +252,8 @@ class RealTimePath {
   ActuatorLimits limits_;
 };
 
-// compiled in the library (src/loop/realtime_path.cpp); FLEXARM_COMPILE_BLOCKS_LOCALLY (tests/realtime,
+// compiled in the library: run-time size in flexarm_rt_core (src/loop/realtime_path.cpp), N = 20 in
+// flexarm_rt (src/loop/realtime_path_fixed.cpp); FLEXARM_COMPILE_BLOCKS_LOCALLY (tests/realtime,
 // under Eigen's malloc guard) instantiates them in the including file instead
 #ifndef FLEXARM_COMPILE_BLOCKS_LOCALLY
 extern template class RealTimePath<Eigen::Dynamic>;
