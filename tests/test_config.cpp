@@ -192,6 +192,10 @@ INSTANTIATE_TEST_SUITE_P(
         MalformedCase{"MpocRegularization", "controller:\n  type: mpoc\n  mpoc:\n    regularization: sign\n", {},
                       {"controller.mpoc.regularization", "'saturation', 'tanh' or 'none'"}, 4},
         MalformedCase{"MpocNegativeZeta", "controller:\n  mpoc:\n    zeta2: -1\n", {}, {"controller.mpoc.zeta2", ">= 0"}, 3},
+        MalformedCase{"MpocReachMaxBelowFloor", "controller:\n  mpoc:\n    reach_max1: 5\n", {},
+                      {"controller.mpoc.reach_max1", "0 (unbounded) or >= reach_min1", "(got 5)"}, 3},
+        MalformedCase{"MpocTanhNeedsZeta", "controller:\n  mpoc:\n    regularization: tanh\n    zeta1: 0\n", {},
+                      {"controller.mpoc.zeta1", "> 0 with regularization 'tanh'"}, 4},
         MalformedCase{"MpocLambdaZero", "controller:\n  mpoc:\n    lambda_theta: 0\n", {}, {"controller.mpoc.lambda_theta", "> 0"}, 3},
         MalformedCase{"MpocAdaptationBounds", "controller:\n  mpoc:\n    adaptation:\n      lower: 1.5\n", {},
                       {"controller.mpoc.adaptation.lower", "(0, 1]"}, 4},
@@ -545,4 +549,26 @@ TEST(ConfigDocs, BlockAndValidatorReportTheSameDeclaredRange) {
   const ConfigError e = expect_error("controller:\n  mpoc:\n    adaptation:\n      lower: 1.5\n");
   EXPECT_EQ(std::string(e.what()),
             "cfg.yaml:4:14: controller.mpoc.adaptation.lower: must be in (0, 1] (a fraction of the nominal value) (got 1.5, not <= 1)");
+}
+
+// A rule between two keys (visit_mpoc_rules) is one predicate for the block and the validator too.
+TEST(ConfigDocs, BlockAndValidatorReportTheSameRuleBetweenKeys) {
+  MpocSettings s;
+  s.reach_min2 = 20;
+  s.reach_max2 = 15;
+  std::string block;
+  try {
+    validate_mpoc_settings(s);
+  } catch (const std::invalid_argument& e) {
+    block = e.what();
+  }
+  EXPECT_EQ(block, "controller.mpoc.reach_max2 must be 0 (unbounded) or >= reach_min2 (got 15)");
+  const ConfigError e = expect_error("controller:\n  mpoc:\n    reach_min2: 20\n    reach_max2: 15\n");
+  EXPECT_NE(std::string(e.what()).find("controller.mpoc.reach_max2: must be 0 (unbounded) or >= reach_min2 (got 15)"),
+            std::string::npos)
+      << e.what();
+  s.reach_max2 = 20;  // equal to the floor, and 0, are allowed
+  EXPECT_NO_THROW(validate_mpoc_settings(s));
+  s.reach_max2 = 0;
+  EXPECT_NO_THROW(validate_mpoc_settings(s));
 }

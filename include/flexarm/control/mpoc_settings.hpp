@@ -89,22 +89,32 @@ void visit_implicit_ranges(const MpocSettings& s, F&& f) {
   f(at_least("controller.mpoc.layer_gain_max", 0, "0: unbounded"), s.layer_gain_max);
 }
 
+/// The MPOC's rules between keys, written once (as visit_ranges for one key's range):
+/// validate_mpoc_settings throws on the first broken one, and the configuration validator
+/// (src/io/config/validation.cpp) reports it with the file's value. f(key, holds, what the key
+/// must be, the key's value).
+template <class F>
+void visit_mpoc_rules(const MpocSettings& s, F&& f) {
+  const bool tanh = s.regularization == Regularization::Tanh;
+  f("controller.mpoc.zeta1", !tanh || s.zeta1 > 0, "must be > 0 with regularization 'tanh'", s.zeta1);
+  f("controller.mpoc.zeta2", !tanh || s.zeta2 > 0, "must be > 0 with regularization 'tanh'", s.zeta2);
+  f("controller.mpoc.reach_max1", s.reach_max1 == 0 || s.reach_max1 >= s.reach_min1, "must be 0 (unbounded) or >= reach_min1",
+    s.reach_max1);
+  f("controller.mpoc.reach_max2", s.reach_max2 == 0 || s.reach_max2 >= s.reach_min2, "must be 0 (unbounded) or >= reach_min2",
+    s.reach_max2);
+}
+
 /// Throws std::invalid_argument naming the config key.
 inline void validate_mpoc_settings(const MpocSettings& s) {
   visit_ranges(s, CheckRange{});
-  if (s.regularization == Regularization::Tanh && (s.zeta1 == 0 || s.zeta2 == 0))
-    throw std::invalid_argument("controller.mpoc.zeta1 and zeta2 must be > 0 with regularization 'tanh'");
+  if (s.discretization == MpocDiscretization::Implicit) visit_implicit_ranges(s, CheckRange{});
+  visit_mpoc_rules(s, [](const char* key, bool holds, const char* rule, double v) {
+    if (!holds) throw std::invalid_argument(std::string(key) + " " + rule + " (got " + shortest_number(v) + ")");
+  });
   validate_fault_limits(s.limits);
-  if (s.discretization == MpocDiscretization::Implicit) {
-    if (s.regularization == Regularization::Tanh)
-      throw std::invalid_argument("controller.mpoc.regularization 'tanh' needs controller.mpoc.discretization 'explicit' "
-                                  "(the implicit layer is the saturation or the set-valued sign)");
-    visit_implicit_ranges(s, CheckRange{});
-    if (s.reach_max1 > 0 && s.reach_max1 < s.reach_min1)
-      throw std::invalid_argument("controller.mpoc.reach_max1 must be 0 or >= reach_min1");
-    if (s.reach_max2 > 0 && s.reach_max2 < s.reach_min2)
-      throw std::invalid_argument("controller.mpoc.reach_max2 must be 0 or >= reach_min2");
-  }
+  if (s.discretization == MpocDiscretization::Implicit && s.regularization == Regularization::Tanh)
+    throw std::invalid_argument("controller.mpoc.regularization 'tanh' needs controller.mpoc.discretization 'explicit' "
+                                "(the implicit layer is the saturation or the set-valued sign)");
 }
 
 }  // namespace flexarm

@@ -97,17 +97,13 @@ class Validator {
     check_lqg();
     const auto& mp = c_.mpoc;
     const auto& ms = mp.settings;
-    for (const auto& [key, zeta] : {std::pair<const char*, double>{"controller.mpoc.zeta1", ms.zeta1}, {"controller.mpoc.zeta2", ms.zeta2}})
-      require(ms.regularization != Regularization::Tanh || zeta > 0, key,
-              "must be > 0 with regularization 'tanh' (got " + format_number(zeta) + ")");
+    visit_mpoc_rules(ms, [this](const char* key, bool holds, const char* rule, double v) {
+      require(holds, key, std::string(rule) + " (got " + format_number(v) + ")");
+    });
     require(mp.discretization != MpocDiscretizationChoice::Implicit || c_.loop_mode == LoopMode::Sampled, "controller.mpoc.discretization",
             "'implicit' is a sampled law: needs loop.mode 'sampled'");
     require(mp.discretization != MpocDiscretizationChoice::Implicit || ms.regularization != Regularization::Tanh, "controller.mpoc.discretization",
             "'implicit' resolves the saturation layer or the set-valued sign: needs regularization 'saturation' or 'none'");
-    require(ms.reach_max1 == 0 || ms.reach_max1 >= ms.reach_min1, "controller.mpoc.reach_max1",
-            "must be 0 (unbounded) or >= reach_min1 (got " + format_number(ms.reach_max1) + ")");
-    require(ms.reach_max2 == 0 || ms.reach_max2 >= ms.reach_min2, "controller.mpoc.reach_max2",
-            "must be 0 (unbounded) or >= reach_min2 (got " + format_number(ms.reach_max2) + ")");
     require(c_.loop_mode == LoopMode::Sampled || c_.controller == ControllerKind::Mpoc, "loop.mode",
             "'continuous' is for controller.type 'mpoc' (PDS: controller.pds.continuous; none: sampled inputs)");
     require(c_.loop_mode == LoopMode::Sampled || c_.observer.type != ObserverKind::Modal, "loop.mode",
