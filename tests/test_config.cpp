@@ -534,17 +534,24 @@ TEST(ConfigDocs, KeyTablesMatchTheSchemaAndTheDeclaredRanges) {
   EXPECT_GT(checked, 100);
 }
 
+namespace {
+// validate_mpoc_settings' message ("" when the settings are valid)
+std::string mpoc_settings_error(const MpocSettings& s) {
+  try {
+    validate_mpoc_settings(s);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
 // A declared range is checked by the block that owns the key as well as by the validator: the
 // same range, the same message (the validator's with the file position in front).
 TEST(ConfigDocs, BlockAndValidatorReportTheSameDeclaredRange) {
   MpocSettings s;
   s.adaptation.lower = 1.5;
-  std::string block;
-  try {
-    validate_mpoc_settings(s);
-  } catch (const std::invalid_argument& e) {
-    block = e.what();
-  }
+  const std::string block = mpoc_settings_error(s);
   EXPECT_EQ(block, "controller.mpoc.adaptation.lower must be in (0, 1] (a fraction of the nominal value) (got 1.5, not <= 1)");
   const ConfigError e = expect_error("controller:\n  mpoc:\n    adaptation:\n      lower: 1.5\n");
   EXPECT_EQ(std::string(e.what()),
@@ -556,19 +563,14 @@ TEST(ConfigDocs, BlockAndValidatorReportTheSameRuleBetweenKeys) {
   MpocSettings s;
   s.reach_min2 = 20;
   s.reach_max2 = 15;
-  std::string block;
-  try {
-    validate_mpoc_settings(s);
-  } catch (const std::invalid_argument& e) {
-    block = e.what();
-  }
+  const std::string block = mpoc_settings_error(s);
   EXPECT_EQ(block, "controller.mpoc.reach_max2 must be 0 (unbounded) or >= reach_min2 (got 15)");
   const ConfigError e = expect_error("controller:\n  mpoc:\n    reach_min2: 20\n    reach_max2: 15\n");
   EXPECT_NE(std::string(e.what()).find("controller.mpoc.reach_max2: must be 0 (unbounded) or >= reach_min2 (got 15)"),
             std::string::npos)
       << e.what();
   s.reach_max2 = 20;  // equal to the floor, and 0, are allowed
-  EXPECT_NO_THROW(validate_mpoc_settings(s));
+  EXPECT_EQ(mpoc_settings_error(s), "");
   s.reach_max2 = 0;
-  EXPECT_NO_THROW(validate_mpoc_settings(s));
+  EXPECT_EQ(mpoc_settings_error(s), "");
 }
