@@ -11,13 +11,7 @@
 namespace flexarm {
 namespace detail {
 
-void clamped_modes_ld(const Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>& K,
-                      const Eigen::Matrix<long double, Eigen::Dynamic, 1>& mu,
-                      Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>& Phi_all,
-                      Eigen::Matrix<long double, Eigen::Dynamic, 1>& omega_all, long double& imag_ratio_out) {
-  using LD = long double;
-  using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
-  using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
+void clamped_modes_ld(const MatLD& K, const VecLD& mu, MatLD& Phi_all, VecLD& omega_all, LD& imag_ratio_out) {
   const int n = static_cast<int>(mu.size());
   if (!(mu.minCoeff() > 0)) throw std::runtime_error("clamped modes: node masses must be positive");
   const MatLD A = K.fullPivLu().solve(MatLD(mu.asDiagonal()));  // eigenvalues 1/omega^2

@@ -5,11 +5,7 @@
 namespace flexarm {
 namespace detail {
 
-using LD = long double;  // the same aliases as operators/chebyshev_operator.hpp's
-using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
-using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
-
-SpatialOperator<long double, Eigen::Dynamic> build_finite_difference(double beam_length, int n) {
+SpatialOperator<LD, Eigen::Dynamic> build_finite_difference(double beam_length, int n) {
   check_range(nodes_range(SpatialMethod::FiniteDifference), n);
   if (!(beam_length > 0) || !std::isfinite(beam_length)) throw std::invalid_argument("beam length must be > 0");
   SpatialOperator<LD, Eigen::Dynamic> o;

@@ -14,10 +14,7 @@ namespace detail {
 /// Phi (columns mass-normalised, phi(l) > 0, ascending omega), omega and max |Im lambda| / |lambda|.
 /// Compiled once (src/beam/clamped_modes.cpp) for every Scalar and size. Throws
 /// std::runtime_error when the spectrum is not real and positive. Not RT.
-void clamped_modes_ld(const Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>& K,
-                      const Eigen::Matrix<long double, Eigen::Dynamic, 1>& mu,
-                      Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>& Phi,
-                      Eigen::Matrix<long double, Eigen::Dynamic, 1>& omega, long double& imag_ratio);
+void clamped_modes_ld(const MatLD& K, const VecLD& mu, MatLD& Phi, VecLD& omega, LD& imag_ratio);
 }  // namespace detail
 
 /// All N clamped modes of the beam's discrete operator, EI S phi = omega^2 diag(mu) phi, in long
@@ -28,9 +25,9 @@ void clamped_modes_ld(const Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dy
 template <typename Scalar, int N>
 void clamped_modes(const BeamDynamics<Scalar, N>& beam, typename BeamDynamics<Scalar, N>::DofMatrix& Phi_all,
                    typename BeamDynamics<Scalar, N>::DofVector& omega_all, Scalar& imag_ratio_out) {
-  using LD = long double;
-  Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic> Phi;
-  Eigen::Matrix<LD, Eigen::Dynamic, 1> omega;
+  using detail::LD;
+  detail::MatLD Phi;
+  detail::VecLD omega;
   LD imag_ratio = 0;
   detail::clamped_modes_ld(LD(beam.model().EI()) * beam.op().stiffness.template cast<LD>(),
                            beam.node_masses().template cast<LD>(), Phi, omega, imag_ratio);

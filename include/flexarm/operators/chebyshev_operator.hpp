@@ -28,10 +28,6 @@
 namespace flexarm {
 namespace detail {
 
-using LD = long double;
-using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
-using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
-
 /// The Chebyshev operator of n unknown nodes on a beam of length l, built in long double: the
 /// operator, the Clenshaw-Curtis weights on all nodes and the coefficients (T_0..T_{n+2}) of the
 /// reconstruction from the nodal values. Compiled once (src/operators/chebyshev_operator.cpp):

@@ -22,7 +22,7 @@ namespace detail {
 /// The finite-difference operator of n unknown nodes on a beam of length l, built in long double.
 /// Compiled once (src/operators/finite_difference_operator.cpp) for every Scalar and size. Throws
 /// std::invalid_argument for n or l out of range. Not RT.
-SpatialOperator<long double, Eigen::Dynamic> build_finite_difference(double beam_length, int n);
+SpatialOperator<LD, Eigen::Dynamic> build_finite_difference(double beam_length, int n);
 }  // namespace detail
 
 template <typename Scalar = double, int N = Eigen::Dynamic>

@@ -20,7 +20,12 @@
 #include "flexarm/operators/spatial_method.hpp"
 
 namespace flexarm {
-
+namespace detail {
+/// The operators are built in long double and cast to their Scalar (src/operators/).
+using LD = long double;
+using MatLD = Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>;
+using VecLD = Eigen::Matrix<LD, Eigen::Dynamic, 1>;
+}  // namespace detail
 
 template <int N>
 struct NodeCount {
