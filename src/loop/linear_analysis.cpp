@@ -369,8 +369,9 @@ DiskMargins input_disk_margins(const LinearArm& plant, const LinearController& c
     Eigen::MatrixXcd K = Dc;
     if (nc) K += Cc * (z * Eigen::MatrixXcd::Identity(nc, nc) - Ac).partialPivLu().solve(Bc);
     const Eigen::MatrixXcd L = -K * P, I = Eigen::MatrixXcd::Identity(2, 2);
-    const Eigen::MatrixXcd Mm = (I - L) * (I + L).inverse();
-    const double s = Eigen::JacobiSVD<Eigen::MatrixXcd>(Mm).singularValues()(0);
+    // M is 2 x 2 (two inputs): the fixed-size SVD that mu_diag2 uses, not a second, dynamic one
+    const Eigen::Matrix2cd Mm = (I - L) * (I + L).inverse();
+    const double s = Eigen::JacobiSVD<Eigen::Matrix2cd>(Mm).singularValues()(0);
     if (std::isfinite(s) && s > worst) {
       worst = s;
       dm.multi_hz = w / (2 * 3.14159265358979);
