@@ -90,9 +90,10 @@ file(GLOB FLEXARM_RT_SOURCES CONFIGURE_DEPENDS
 list(APPEND FLEXARM_RT_SOURCES ${FLEXARM_SRC}/loop/realtime_path.cpp ${FLEXARM_SRC}/loop/arm_packet.cpp
   ${FLEXARM_SRC}/loop/udp_arm.cpp ${FLEXARM_SRC}/loop/udp_socket.cpp ${FLEXARM_SRC}/io/input_table.cpp)
 set(FLEXARM_RT_FIXED_SOURCES ${FLEXARM_SRC}/loop/realtime_path_fixed.cpp)
-file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/plant/*.cpp ${FLEXARM_SRC}/loop/*.cpp
-  ${FLEXARM_SRC}/io/*.cpp ${FLEXARM_SRC}/io/config/*.cpp)
+file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/plant/*.cpp ${FLEXARM_SRC}/loop/*.cpp)
 list(REMOVE_ITEM FLEXARM_SOURCES ${FLEXARM_RT_SOURCES} ${FLEXARM_RT_FIXED_SOURCES})
+file(GLOB FLEXARM_IO_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/io/*.cpp ${FLEXARM_SRC}/io/config/*.cpp)
+list(REMOVE_ITEM FLEXARM_IO_SOURCES ${FLEXARM_RT_SOURCES})
 file(GLOB_RECURSE FLEXARM_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/flexarm/*.hpp)
 
 add_library(flexarm_rt_core STATIC ${FLEXARM_RT_SOURCES})
@@ -137,8 +138,17 @@ target_link_libraries(flexarm
     Threads::Threads)
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
 set_target_properties(flexarm PROPERTIES UNITY_BUILD_BATCH_SIZE 0)  # one unity unit, as flexarm_rt_core
-# private headers of src/ (src/io/config/schema.hpp)
 target_include_directories(flexarm PRIVATE ${FLEXARM_SRC})
+# The io layer of flexarm (src/io: YAML loading and validation, sweeps, CSV and summaries) is a
+# unit of its own at -O1 in Release: text handling that runs once per run or once per output row,
+# on no numerical path, where -O3 bought nothing but 4 CPU s of build (docs/performance.md,
+# "Build time"). Its objects go into libflexarm; the numbers are the same at any -O (no -ffast-math).
+add_library(flexarm_io_objects OBJECT ${FLEXARM_IO_SOURCES})
+set_target_properties(flexarm_io_objects PROPERTIES POSITION_INDEPENDENT_CODE ON UNITY_BUILD_BATCH_SIZE 0)
+target_link_libraries(flexarm_io_objects PRIVATE flexarm_rt_core yaml-cpp)
+target_include_directories(flexarm_io_objects PRIVATE ${FLEXARM_SRC})  # src/io/config/schema.hpp
+target_compile_options(flexarm_io_objects PRIVATE ${FLEXARM_WARNINGS} $<$<CONFIG:Release>:-O1>)
+target_sources(flexarm PRIVATE $<TARGET_OBJECTS:flexarm_io_objects>)
 
 # ---------------------------------------------------------------------------------------------
 # Parameter identification (Ceres): a separate static library for flexarm-sim and the tests.
