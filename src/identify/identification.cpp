@@ -1,6 +1,14 @@
 #include "flexarm/identify/identification.hpp"
 
-#include <ceres/ceres.h>
+// the Ceres headers this file uses, not <ceres/ceres.h> (which pulls in every cost-function kind)
+#include <ceres/cost_function.h>
+#include <ceres/covariance.h>
+#include <ceres/crs_matrix.h>
+#include <ceres/iteration_callback.h>
+#include <ceres/loss_function.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+#include <ceres/types.h>
 
 #include <Eigen/SVD>
 #include <algorithm>
