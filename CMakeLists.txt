@@ -338,6 +338,15 @@ if(FLEXARM_BUILD_TESTS)
         ${CMAKE_CURRENT_SOURCE_DIR})
     set_tests_properties(output_digests PROPERTIES LABELS unit TIMEOUT 300)
   endif()
+  # The -O1 units (flexarm_io_objects, flexarm-sim) hold no weak copy of an Eigen kernel that
+  # the linker could pick for the -O3 code (tools/check_cold_units.sh, docs/performance.md)
+  if(TARGET flexarm-sim)
+    add_test(NAME cold_units_no_eigen
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_cold_units.sh ${CMAKE_NM}
+        "$<TARGET_OBJECTS:flexarm_io_objects>" ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/flexarm-sim.dir
+      COMMAND_EXPAND_LISTS)
+    set_tests_properties(cold_units_no_eigen PROPERTIES LABELS unit TIMEOUT 60)
+  endif()
   # flexarm-rt against flexarm-sim serve-arm on 127.0.0.1 (docs/embedding.md, "The arm interface")
   if(TARGET flexarm-sim AND TARGET flexarm-rt)
     add_test(NAME udp_arm
