@@ -90,10 +90,13 @@ file(GLOB FLEXARM_RT_SOURCES CONFIGURE_DEPENDS
 list(APPEND FLEXARM_RT_SOURCES ${FLEXARM_SRC}/loop/realtime_path.cpp ${FLEXARM_SRC}/loop/arm_packet.cpp
   ${FLEXARM_SRC}/loop/udp_arm.cpp ${FLEXARM_SRC}/loop/udp_socket.cpp ${FLEXARM_SRC}/io/input_table.cpp)
 set(FLEXARM_RT_FIXED_SOURCES ${FLEXARM_SRC}/loop/realtime_path_fixed.cpp)
-file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/plant/*.cpp ${FLEXARM_SRC}/loop/*.cpp)
+file(GLOB FLEXARM_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/plant/*.cpp ${FLEXARM_SRC}/loop/*.cpp
+  ${FLEXARM_SRC}/io/*.cpp)
 list(REMOVE_ITEM FLEXARM_SOURCES ${FLEXARM_RT_SOURCES} ${FLEXARM_RT_FIXED_SOURCES})
-file(GLOB FLEXARM_IO_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/io/*.cpp ${FLEXARM_SRC}/io/config/*.cpp)
-list(REMOVE_ITEM FLEXARM_IO_SOURCES ${FLEXARM_RT_SOURCES})
+# the cold part of io/ (below): the config loader and validator, sweeps
+file(GLOB FLEXARM_IO_COLD_SOURCES CONFIGURE_DEPENDS ${FLEXARM_SRC}/io/config/*.cpp)
+list(APPEND FLEXARM_IO_COLD_SOURCES ${FLEXARM_SRC}/io/sweep.cpp)
+list(REMOVE_ITEM FLEXARM_SOURCES ${FLEXARM_IO_COLD_SOURCES})
 file(GLOB_RECURSE FLEXARM_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/flexarm/*.hpp)
 
 add_library(flexarm_rt_core STATIC ${FLEXARM_RT_SOURCES})
@@ -139,11 +142,14 @@ target_link_libraries(flexarm
 target_compile_options(flexarm PRIVATE ${FLEXARM_WARNINGS})
 set_target_properties(flexarm PROPERTIES UNITY_BUILD_BATCH_SIZE 0)  # one unity unit, as flexarm_rt_core
 target_include_directories(flexarm PRIVATE ${FLEXARM_SRC})
-# The io layer of flexarm (src/io: YAML loading and validation, sweeps, CSV and summaries) is a
-# unit of its own at -O1 in Release: text handling that runs once per run or once per output row,
-# on no numerical path, where -O3 bought nothing but 4 CPU s of build (docs/performance.md,
-# "Build time"). Its objects go into libflexarm; the numbers are the same at any -O (no -ffast-math).
-add_library(flexarm_io_objects OBJECT ${FLEXARM_IO_SOURCES})
+# The cold part of the io layer (src/io/config: YAML loading and validation; src/io/sweep.cpp:
+# sweep specs, cases, summaries and statistics) is a unit of its own at -O1 in Release: text
+# handling that runs once per run or once per sweep case, on no numerical path, where -O3 bought
+# nothing but 4 CPU s of build (docs/architecture.md, "Build cost"). The per-sample output
+# (csv_writer.cpp, run_output.cpp) stays at -O3 in flexarm. Its objects go into libflexarm; the
+# numbers are the same at any -O (no -ffast-math). It must not instantiate Eigen code, whose weak
+# copies the linker could pick for the -O3 code (ctest cold_units_no_eigen).
+add_library(flexarm_io_objects OBJECT ${FLEXARM_IO_COLD_SOURCES})
 set_target_properties(flexarm_io_objects PROPERTIES POSITION_INDEPENDENT_CODE ON UNITY_BUILD_BATCH_SIZE 0)
 target_link_libraries(flexarm_io_objects PRIVATE flexarm_rt_core yaml-cpp)
 target_include_directories(flexarm_io_objects PRIVATE ${FLEXARM_SRC})  # src/io/config/schema.hpp
@@ -339,7 +345,7 @@ if(FLEXARM_BUILD_TESTS)
     set_tests_properties(output_digests PROPERTIES LABELS unit TIMEOUT 300)
   endif()
   # The -O1 units (flexarm_io_objects, flexarm-sim) hold no weak copy of an Eigen kernel that
-  # the linker could pick for the -O3 code (tools/check_cold_units.sh, docs/performance.md)
+  # the linker could pick for the -O3 code (tools/check_cold_units.sh, docs/architecture.md)
   if(TARGET flexarm-sim)
     add_test(NAME cold_units_no_eigen
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_cold_units.sh ${CMAKE_NM}

@@ -1,5 +1,5 @@
 #!/bin/bash
-# ctest cold_units_no_eigen (docs/performance.md, "Build time"). The units that Release compiles
+# ctest cold_units_no_eigen (docs/architecture.md, "Build cost"). The units that Release compiles
 # at -O1 (flexarm_io_objects, flexarm-sim; CMakeLists.txt) must not define a weak (COMDAT) copy
 # of an Eigen template: the linker keeps the first copy it meets, and an -O1 copy of a kernel the
 # -O3 code also instantiates (a product, a solver) could be the one the real-time path and the
