@@ -69,6 +69,8 @@ endif()
 
 # Strict warnings on our own targets only (not -Werror).
 set(FLEXARM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
+# Cold code (flexarm_io_objects, flexarm-sim's own code): -O1 in Release, see flexarm_io_objects below.
+set(FLEXARM_COLD_CODE_OPTIONS $<$<CONFIG:Release>:-O1>)
 
 # ---------------------------------------------------------------------------------------------
 # Library
@@ -153,7 +155,7 @@ add_library(flexarm_io_objects OBJECT ${FLEXARM_IO_COLD_SOURCES})
 set_target_properties(flexarm_io_objects PROPERTIES POSITION_INDEPENDENT_CODE ON UNITY_BUILD_BATCH_SIZE 0)
 target_link_libraries(flexarm_io_objects PRIVATE flexarm_rt_core yaml-cpp)
 target_include_directories(flexarm_io_objects PRIVATE ${FLEXARM_SRC})  # src/io/config/schema.hpp
-target_compile_options(flexarm_io_objects PRIVATE ${FLEXARM_WARNINGS} $<$<CONFIG:Release>:-O1>)
+target_compile_options(flexarm_io_objects PRIVATE ${FLEXARM_WARNINGS} ${FLEXARM_COLD_CODE_OPTIONS})
 target_sources(flexarm PRIVATE $<TARGET_OBJECTS:flexarm_io_objects>)
 
 # ---------------------------------------------------------------------------------------------
@@ -182,8 +184,8 @@ if(FLEXARM_BUILD_APPS AND FLEXARM_SIM_SOURCES)
   add_executable(flexarm-sim ${FLEXARM_SIM_SOURCES})
   target_link_libraries(flexarm-sim PRIVATE flexarm CLI11::CLI11 yaml-cpp)
   target_compile_definitions(flexarm-sim PRIVATE FLEXARM_VERSION="${PROJECT_VERSION}")
-  # -O1 in Release, as the io layer: argument parsing and printing; every numerical path is in the libraries
-  target_compile_options(flexarm-sim PRIVATE ${FLEXARM_WARNINGS} $<$<CONFIG:Release>:-O1>)
+  # cold code as flexarm_io_objects: argument parsing and printing; every numerical path is in the libraries
+  target_compile_options(flexarm-sim PRIVATE ${FLEXARM_WARNINGS} ${FLEXARM_COLD_CODE_OPTIONS})
   set_target_properties(flexarm-sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   if(TARGET flexarm_identify)
     target_link_libraries(flexarm-sim PRIVATE flexarm_identify)
