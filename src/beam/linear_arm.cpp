@@ -1,5 +1,6 @@
 #include "flexarm/beam/linear_arm.hpp"
 
+#include "flexarm/numerics/dense_factorizations.hpp"
 #include "flexarm/numerics/eigen_decomposition.hpp"
 #include <algorithm>
 #include <cmath>

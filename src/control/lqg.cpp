@@ -6,6 +6,7 @@
 
 #include "flexarm/beam/linear_arm.hpp"
 #include "flexarm/control/riccati.hpp"
+#include "flexarm/numerics/dense_factorizations.hpp"
 
 namespace flexarm {
 

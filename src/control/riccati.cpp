@@ -5,6 +5,7 @@
 #include <string>
 
 #include "flexarm/numerics/eigen_decomposition.hpp"
+#include "flexarm/numerics/dense_factorizations.hpp"
 
 namespace flexarm {
 

@@ -12,6 +12,7 @@
 #include "flexarm/loop/continuous_mpoc.hpp"
 #include "flexarm/loop/continuous_pds.hpp"
 #include "flexarm/loop/plant_sensing.hpp"
+#include "flexarm/numerics/dense_factorizations.hpp"
 #include "flexarm/numerics/eigen_decomposition.hpp"
 #include "flexarm/observer/pde_observer.hpp"
 #include "flexarm/operators/chebyshev_operator.hpp"

@@ -15,6 +15,8 @@
 #include <Eigen/LU>
 #include <vector>
 
+#include "flexarm/numerics/dense_factorizations.hpp"
+
 namespace flexarm {
 
 class PairElimination {

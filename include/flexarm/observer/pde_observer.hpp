@@ -31,6 +31,7 @@
 #include "flexarm/beam/beam_dynamics.hpp"
 #include "flexarm/beam/generalized_alpha.hpp"
 #include "flexarm/observer/observer_settings.hpp"
+#include "flexarm/numerics/dense_factorizations.hpp"
 #include "flexarm/sensors/measurement.hpp"
 #include "flexarm/numerics/ranges.hpp"
 #include "flexarm/sensors/measurement_limits.hpp"

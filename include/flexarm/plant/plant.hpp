@@ -29,6 +29,7 @@
 #include <vector>
 #include "flexarm/beam/beam_dynamics.hpp"
 #include "flexarm/beam/generalized_alpha.hpp"
+#include "flexarm/numerics/dense_factorizations.hpp"
 #include "flexarm/plant/integrator_settings.hpp"
 
 namespace flexarm {
