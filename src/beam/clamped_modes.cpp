@@ -1,4 +1,5 @@
-// The clamped modes in long double, compiled once for every Scalar and size (beam/clamped_modes.hpp).
+// The clamped modes in long double, compiled once for every Scalar and size, and clamped_modes at
+// run-time size (beam/clamped_modes.hpp).
 #include "flexarm/beam/clamped_modes.hpp"
 
 #include <algorithm>
@@ -45,4 +46,9 @@ void clamped_modes_ld(const MatLD& K, const VecLD& mu, MatLD& Phi_all, VecLD& om
 }
 
 }  // namespace detail
+
+template void clamped_modes<double, Eigen::Dynamic>(const BeamDynamics<double, Eigen::Dynamic>&,
+                                                    BeamDynamics<double, Eigen::Dynamic>::DofMatrix&,
+                                                    BeamDynamics<double, Eigen::Dynamic>::DofVector&, double&);
+
 }  // namespace flexarm

@@ -46,19 +46,9 @@ class BeamDynamics {
   using DofMatrix = typename Op::DofMatrix;
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 
-  /// Allocates and precomputes; may throw (bad sizes). Not real-time.
-  BeamDynamics(const Model& model, const Op& op)
-      : model_(model), op_(op), EI_(model.EI()), M_(model.tip_mass()), Ih_(model.hub_inertia()),
-        g_(model.gravity()), l_(model.length()), m_(model.beam_mass()) {
-    const int n = op.dofs();
-    mu_ = op.mass_weights * Scalar(model.rho_A());
-    mu_(n - 1) += M_;
-    mu_xi_ = mu_.cwiseProduct(op.xi);
-    sum_mu_xi2_ = mu_xi_.dot(op.xi);
-    f_.resize(n);
-    Sw_.resize(n);
-    build_extensions(model, op);
-  }
+  /// Allocates and precomputes; may throw (bad sizes). Not real-time. Defined below the class:
+  /// BeamDynamics<double> is compiled once (extern template at the end of this file).
+  BeamDynamics(const Model& model, const Op& op);
 
   const Model& model() const noexcept { return model_; }
   const Op& op() const noexcept { return op_; }
@@ -263,53 +253,7 @@ class BeamDynamics {
   using DynVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
   // Precomputes the extension operators (not RT; allocates).
-  void build_extensions(const Model& model, const Op& op) {
-    const int n = op.dofs();
-    const Scalar rhoA = Scalar(model.rho_A());
-    dg_ = model.distributed_gravity();
-    damped_ = model.kelvin_voigt() != 0.0 || model.air_damping() != 0.0;
-    gs_ = model.geometric_stiffening();
-    ext_.setZero(n);
-    if (dg_) qrho_ = op.mass_weights * rhoA;
-    if (damped_) {
-      C_ = (Scalar(model.kelvin_voigt()) * EI_) * op.stiffness;
-      C_.diagonal() += Scalar(model.air_damping()) * op.mass_weights;
-    }
-    if (gs_) {
-      // p(x) = rho A (l^2 - x^2) / 2 + M l: the centrifugal tension per thd^2
-      auto p = [&](Scalar x) { return rhoA * (l_ * l_ - x * x) / Scalar(2) + M_ * l_; };
-      const int nn = op.nodes();
-      if (op.method == SpatialMethod::FiniteDifference) {
-        // energy form: Phi = 1/2 sum_cells h p(x_{i+1/2}) ((w_{i+1} - w_i) / h)^2, G = C^T diag(h p) C
-        const Scalar h = l_ / Scalar(n);
-        Dphi_.setZero(n, n);
-        pw_.resize(n);
-        for (int i = 0; i < n; ++i) {  // cell i between nodes i and i+1 (node 0 = root, w = 0)
-          Dphi_(i, i) = Scalar(1) / h;
-          if (i > 0) Dphi_(i, i - 1) = -Scalar(1) / h;
-          pw_(i) = h * p((Scalar(i) + Scalar(0.5)) * h);
-        }
-        G_ = Dphi_.transpose() * pw_.asDiagonal() * Dphi_;
-      } else {
-        // collocation, as for S: interior rows q_j (-(p w')')(xi_j), tip row p(l) w'(l);
-        // Phi with the model quadrature on all nodes
-        Dphi_ = op.D[1];
-        pw_.resize(nn);
-        for (int k = 0; k < nn; ++k) pw_(k) = op.weights(k) * p(op.xi_all(k));
-        G_.setZero(n, n);
-        for (int j = 0; j < n - 1; ++j) {
-          const Scalar x = op.xi(j);
-          G_.row(j) = op.mass_weights(j) * (rhoA * x * op.D[1].row(j + 1) - p(x) * op.D[2].row(j + 1));
-        }
-        G_.row(n - 1) = p(l_) * op.D[1].row(nn - 1);
-      }
-      Gs_ = Dphi_.transpose() * pw_.asDiagonal() * Dphi_;  // gradient of Phi
-      dw_.setZero(Dphi_.rows());
-      dv_.setZero(Dphi_.rows());
-      gw_.setZero(n);
-      gv_.setZero(n);
-    }
-  }
+  void build_extensions(const Model& model, const Op& op);
 
   // Adds the extension terms' partial derivatives to the residual Jacobian block (see residual_jacobian).
   template <typename V1, typename V2, typename Mat>
@@ -364,5 +308,73 @@ class BeamDynamics {
   mutable DofVector ext_, gw_, gv_;  // workspace
   mutable DynVector dw_, dv_;
 };
+
+template <typename Scalar, int N>
+BeamDynamics<Scalar, N>::BeamDynamics(const Model& model, const Op& op)
+    : model_(model), op_(op), EI_(model.EI()), M_(model.tip_mass()), Ih_(model.hub_inertia()),
+      g_(model.gravity()), l_(model.length()), m_(model.beam_mass()) {
+  const int n = op.dofs();
+  mu_ = op.mass_weights * Scalar(model.rho_A());
+  mu_(n - 1) += M_;
+  mu_xi_ = mu_.cwiseProduct(op.xi);
+  sum_mu_xi2_ = mu_xi_.dot(op.xi);
+  f_.resize(n);
+  Sw_.resize(n);
+  build_extensions(model, op);
+}
+
+template <typename Scalar, int N>
+void BeamDynamics<Scalar, N>::build_extensions(const Model& model, const Op& op) {
+  const int n = op.dofs();
+  const Scalar rhoA = Scalar(model.rho_A());
+  dg_ = model.distributed_gravity();
+  damped_ = model.kelvin_voigt() != 0.0 || model.air_damping() != 0.0;
+  gs_ = model.geometric_stiffening();
+  ext_.setZero(n);
+  if (dg_) qrho_ = op.mass_weights * rhoA;
+  if (damped_) {
+    C_ = (Scalar(model.kelvin_voigt()) * EI_) * op.stiffness;
+    C_.diagonal() += Scalar(model.air_damping()) * op.mass_weights;
+  }
+  if (gs_) {
+    // p(x) = rho A (l^2 - x^2) / 2 + M l: the centrifugal tension per thd^2
+    auto p = [&](Scalar x) { return rhoA * (l_ * l_ - x * x) / Scalar(2) + M_ * l_; };
+    const int nn = op.nodes();
+    if (op.method == SpatialMethod::FiniteDifference) {
+      // energy form: Phi = 1/2 sum_cells h p(x_{i+1/2}) ((w_{i+1} - w_i) / h)^2, G = C^T diag(h p) C
+      const Scalar h = l_ / Scalar(n);
+      Dphi_.setZero(n, n);
+      pw_.resize(n);
+      for (int i = 0; i < n; ++i) {  // cell i between nodes i and i+1 (node 0 = root, w = 0)
+        Dphi_(i, i) = Scalar(1) / h;
+        if (i > 0) Dphi_(i, i - 1) = -Scalar(1) / h;
+        pw_(i) = h * p((Scalar(i) + Scalar(0.5)) * h);
+      }
+      G_ = Dphi_.transpose() * pw_.asDiagonal() * Dphi_;
+    } else {
+      // collocation, as for S: interior rows q_j (-(p w')')(xi_j), tip row p(l) w'(l);
+      // Phi with the model quadrature on all nodes
+      Dphi_ = op.D[1];
+      pw_.resize(nn);
+      for (int k = 0; k < nn; ++k) pw_(k) = op.weights(k) * p(op.xi_all(k));
+      G_.setZero(n, n);
+      for (int j = 0; j < n - 1; ++j) {
+        const Scalar x = op.xi(j);
+        G_.row(j) = op.mass_weights(j) * (rhoA * x * op.D[1].row(j + 1) - p(x) * op.D[2].row(j + 1));
+      }
+      G_.row(n - 1) = p(l_) * op.D[1].row(nn - 1);
+    }
+    Gs_ = Dphi_.transpose() * pw_.asDiagonal() * Dphi_;  // gradient of Phi
+    dw_.setZero(Dphi_.rows());
+    dv_.setZero(Dphi_.rows());
+    gw_.setZero(n);
+    gv_.setZero(n);
+  }
+}
+
+// The run-time-size beam of the simulation and the observers, compiled once in flexarm_rt_core
+// (src/beam/beam_dynamics.cpp): the constructor and build_extensions above are not compiled again
+// in the plant's and the closed loop's units (docs/architecture.md, "Build cost").
+extern template class BeamDynamics<double, Eigen::Dynamic>;
 
 }  // namespace flexarm
