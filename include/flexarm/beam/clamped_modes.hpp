@@ -36,7 +36,6 @@ void clamped_modes(const BeamDynamics<Scalar, N>& beam, typename BeamDynamics<Sc
   imag_ratio_out = Scalar(imag_ratio);
 }
 
-
 // compiled once at run-time size (src/beam/clamped_modes.cpp), as BeamDynamics<double>
 extern template void clamped_modes<double, Eigen::Dynamic>(const BeamDynamics<double, Eigen::Dynamic>&,
                                                            BeamDynamics<double, Eigen::Dynamic>::DofMatrix&,

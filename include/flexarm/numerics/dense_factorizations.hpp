@@ -7,8 +7,9 @@
 /// share (the blocked LU with its GEMM and triangular-solve kernels): the simulation library's unit
 /// compiled them a second time, about 4 CPU s (docs/architecture.md, "Build cost").
 /// The same templates, explicitly instantiated: the results are bit for bit those of Eigen's
-/// implicit instantiations. Include it after <Eigen/Dense> (it includes <Eigen/Cholesky> and
-/// <Eigen/LU>) in any file that factorises a MatrixXd. Not a real-time API (the factorizations allocate).
+/// implicit instantiations. Any file that factorises a MatrixXd includes it (it includes
+/// <Eigen/Cholesky> and <Eigen/LU>); one that does not compiles its own copy, which is correct but
+/// slower to build. Not a real-time API (the factorizations allocate).
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
